@@ -1,0 +1,167 @@
+"""The environment's arguments, validated in one place.
+
+The single and the vector environment take the same keyword arguments; both
+turn them into a :class:`EnvConfig` here, so every bad input gets the same
+clear error whichever env it is given to.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbw_gym.delay import DelayModel
+from sbw_gym.nominal import NominalModel
+from sbw_gym.observation import ObservationLayout
+from sbw_gym.params import SteerByWireParams, get_params
+from sbw_gym.references import RandomReference, Reference, make_reference
+
+__all__ = ["DEFAULT_MAX_CURRENT", "EnvConfig"]
+
+# The paper gives no current limit. Holding 0.5 rad takes about 37 A and the
+# paper's IMC tunings peak near 40 A on its references; 60 A leaves them
+# unsaturated while still bounding what an RL agent can command.
+DEFAULT_MAX_CURRENT = 60.0
+
+
+def _positive(name: str, value: object) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _non_negative(name: str, value: object) -> float:
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def _max_angle(value: object) -> float:
+    value = _positive("max_angle", value)
+    if value > math.pi:
+        raise ValueError(f"max_angle must be in (0, pi] rad, got {value!r}")
+    return value
+
+
+def _whole_ratio(numerator: float, denominator: float) -> int | None:
+    ratio = numerator / denominator
+    whole = round(ratio)
+    return whole if whole >= 1 and abs(ratio - whole) <= 1e-9 * max(1.0, ratio) else None
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything that defines an environment, validated and resolved."""
+
+    params: SteerByWireParams
+    nominal_params: SteerByWireParams
+    delay: DelayModel
+    reference: Reference | RandomReference
+    control_period: float
+    physics_step: float
+    substeps: int
+    episode_steps: int
+    max_current: float
+    max_angle: float
+    friction: bool
+    aligning: str
+    layout: ObservationLayout
+    error_weight: float
+    effort_weight: float
+
+    @classmethod
+    def from_kwargs(
+        cls,
+        params: str | SteerByWireParams = "sim",
+        nominal_params: str | SteerByWireParams | None = None,
+        delay: float | tuple[float, float] = 0.09,
+        delay_jitter: float = 0.0,
+        reference: object = "paper-ramp",
+        control_period: float = 1e-3,
+        physics_step: float = 1e-4,
+        episode_duration: float = 5.0,
+        max_current: float = DEFAULT_MAX_CURRENT,
+        max_angle: float = 1.0,
+        friction: bool = True,
+        aligning: str = "tanh",
+        history_length: int | None = None,
+        preview_steps: int = 0,
+        observe_delay: bool = False,
+        error_weight: float = 10.0,
+        effort_weight: float = 0.0,
+    ) -> EnvConfig:
+        """Validate the env's keyword arguments (see :class:`sbw_gym.env.SteerByWireEnv`)."""
+        resolved = get_params(params, "params")
+        nominal = resolved if nominal_params is None else get_params(nominal_params, "nominal_params")
+        delay_model = DelayModel.from_arguments(delay, delay_jitter)
+        control_period = _positive("control_period", control_period)
+        physics_step = _positive("physics_step", physics_step)
+        substeps = _whole_ratio(control_period, physics_step)
+        if substeps is None:
+            raise ValueError(
+                f"physics_step must divide control_period a whole number of times, "
+                f"got physics_step={physics_step!r}, control_period={control_period!r}"
+            )
+        episode_steps = _whole_ratio(_positive("episode_duration", episode_duration), control_period)
+        if episode_steps is None:
+            raise ValueError(
+                f"episode_duration must be a whole number (>= 1) of control periods, "
+                f"got episode_duration={episode_duration!r}, control_period={control_period!r}"
+            )
+        if not isinstance(friction, bool):
+            raise TypeError(f"friction must be True or False, got {friction!r}")
+        if aligning not in ("tanh", "linear"):
+            raise ValueError(f"aligning must be 'tanh' or 'linear', got {aligning!r}")
+        needed = max(1, math.ceil(delay_model.max_delay / control_period - 1e-9))
+        if history_length is None:
+            history_length = needed
+        if not isinstance(history_length, int) or history_length < 1:
+            raise ValueError(f"history_length must be an integer >= 1, got {history_length!r}")
+        if not isinstance(preview_steps, int) or isinstance(preview_steps, bool) or preview_steps < 0:
+            raise ValueError(f"preview_steps must be an integer >= 0, got {preview_steps!r}")
+        if not isinstance(observe_delay, bool):
+            raise TypeError(f"observe_delay must be True or False, got {observe_delay!r}")
+        return cls(
+            params=resolved,
+            nominal_params=nominal,
+            delay=delay_model,
+            reference=make_reference(reference, control_period),
+            control_period=control_period,
+            physics_step=physics_step,
+            substeps=substeps,
+            episode_steps=episode_steps,
+            max_current=_positive("max_current", max_current),
+            max_angle=_max_angle(max_angle),
+            friction=friction,
+            aligning=aligning,
+            layout=ObservationLayout(history_length, preview_steps, observe_delay),
+            error_weight=_non_negative("error_weight", error_weight),
+            effort_weight=_non_negative("effort_weight", effort_weight),
+        )
+
+    @property
+    def delay_steps_max(self) -> int:
+        """The longest delay in physics steps."""
+        return math.ceil(self.delay.max_delay / self.physics_step - 1e-9)
+
+    @property
+    def queue_capacity(self) -> int:
+        """How many commands can be in flight at once."""
+        return self.delay_steps_max // self.substeps + 2
+
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Low and high bounds of the observation."""
+        return self.layout.bounds(self.control_period, self.delay.max_delay)
+
+    def nominal_model(self) -> NominalModel:
+        """The documented nominal model of this configuration."""
+        return NominalModel(
+            params=self.nominal_params,
+            delay=self.delay.nominal + self.nominal_params.sensor_filter_time_constant,
+            delay_range=(max(0.0, self.delay.low - self.delay.jitter), self.delay.max_delay),
+            control_period=self.control_period,
+            max_current=self.max_current,
+            layout=self.layout,
+        )

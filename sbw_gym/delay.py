@@ -1,0 +1,125 @@
+"""The delay between a commanded current and the plant: models and the delay line.
+
+Semantics
+---------
+The command ``u_k`` issued at ``t_k = k * control_period`` reaches the plant
+``tau_k`` later, rounded to the physics step. From then on the plant applies
+it, until a newer command arrives. The delay ``tau_k`` is
+
+- fixed (``delay=0.09``);
+- drawn once per episode, uniformly in ``[low, high]`` (``delay=(0.02, 0.15)``);
+- and, with ``jitter > 0``, varied per command uniformly in
+  ``[base - jitter, base + jitter]`` (truncated at 0) around that base delay,
+  like a network: a command may overtake an older one, and then the older one
+  is dropped when it arrives, so the plant never applies an older command after
+  a newer one.
+
+At reset the line is empty and the plant applies 0 A, as if the controller had
+commanded 0 A for all t < 0.
+
+The line is a monotone queue: pending commands with strictly increasing
+arrival times. A new command evicts every pending one that would arrive no
+earlier than it (those can never be applied), so each command is pushed and
+popped at most once: O(1) amortized per step, whatever the jitter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+__all__ = ["DelayModel", "next_arrival", "pop_arrived", "push_command"]
+
+
+@dataclass(frozen=True)
+class DelayModel:
+    """Base delay uniform in ``[low, high]`` s per episode, plus per-command ``jitter`` s."""
+
+    low: float
+    high: float
+    jitter: float = 0.0
+
+    @classmethod
+    def from_arguments(cls, delay: object, jitter: object = 0.0) -> DelayModel:
+        """Validate the env's ``delay`` and ``delay_jitter`` arguments."""
+        if isinstance(delay, (int, float)) and not isinstance(delay, bool):
+            low = high = float(delay)
+        elif isinstance(delay, (tuple, list)) and len(delay) == 2:
+            low, high = (float(d) for d in delay)
+        else:
+            raise TypeError(f"delay must be a number of seconds or a (low, high) range, got {delay!r}")
+        if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low <= high):
+            raise ValueError(f"delay must satisfy 0 <= low <= high (s), finite, got {delay!r}")
+        if not isinstance(jitter, (int, float)) or not math.isfinite(jitter) or jitter < 0:
+            raise ValueError(f"delay_jitter must be a finite number >= 0 s, got {jitter!r}")
+        return cls(low, high, float(jitter))
+
+    @property
+    def max_delay(self) -> float:
+        """The longest delay any command can have (s)."""
+        return self.high + self.jitter
+
+    @property
+    def nominal(self) -> float:
+        """The delay a designer would assume: the middle of the base range (s)."""
+        return 0.5 * (self.low + self.high)
+
+    def draw_base(self, rng: np.random.Generator) -> float:
+        """The episode's base delay; a fixed delay consumes no random numbers."""
+        return self.low if self.low == self.high else float(rng.uniform(self.low, self.high))
+
+    def draw_commands(self, rng: np.random.Generator, base: float, n: int) -> np.ndarray | None:
+        """Per-command delays for ``n`` commands, or None when every command has ``base``."""
+        if self.jitter == 0.0:
+            return None
+        return np.maximum(base + rng.uniform(-self.jitter, self.jitter, size=n), 0.0)
+
+
+# The queue of row i lives in row i of ``values`` and ``arrivals`` (ring buffers),
+# with its head index and length in ``state[i, head]`` and ``state[i, head + 1]``.
+# Rows are indexed in place rather than sliced, and ring indices wrap by a
+# comparison: a slice is an object to build, and an integer division costs
+# more than the rest of a step.
+
+
+@njit(cache=True, inline="always")
+def _wrap(index, capacity):
+    return index - capacity if index >= capacity else index
+
+
+@njit(cache=True, inline="always")
+def push_command(values, arrivals, state, head, i, value, arrival):
+    """Enqueue ``value`` for row ``i``, arriving at physics step ``arrival``."""
+    capacity = values.shape[1]
+    start = state[i, head]
+    length = state[i, head + 1]
+    while length > 0 and arrivals[i, _wrap(start + length - 1, capacity)] >= arrival:
+        length -= 1
+    tail = _wrap(start + length, capacity)
+    values[i, tail] = value
+    arrivals[i, tail] = arrival
+    state[i, head + 1] = length + 1
+
+
+@njit(cache=True, inline="always")
+def pop_arrived(values, arrivals, state, head, i, now, applied):
+    """The command row ``i`` applies at physics step ``now``, dequeuing what has arrived."""
+    capacity = values.shape[1]
+    start = state[i, head]
+    length = state[i, head + 1]
+    while length > 0 and arrivals[i, start] <= now:
+        applied = values[i, start]
+        start = _wrap(start + 1, capacity)
+        length -= 1
+    state[i, head] = start
+    state[i, head + 1] = length
+    return applied
+
+
+@njit(cache=True, inline="always")
+def next_arrival(arrivals, state, head, i, never):
+    """The physics step at which row ``i``'s next pending command arrives, or ``never``."""
+    return arrivals[i, state[i, head]] if state[i, head + 1] > 0 else never

@@ -1,0 +1,221 @@
+"""The delayed steer-by-wire environment (a single plant)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sbw_gym.config import EnvConfig
+from sbw_gym.nominal import NominalModel
+from sbw_gym.simulator import DELTA, REWARD, STEP, Simulator
+
+__all__ = ["SteerByWireEnv", "action_value"]
+
+
+def action_value(action: object) -> float:
+    """The single action entry as a float; a clear error for a wrong shape or a non-finite value."""
+    if type(action) is np.ndarray and action.shape == (1,):
+        value = float(action[0])
+    else:
+        array = np.asarray(action, dtype=float) if not isinstance(action, str) else None
+        if array is None or array.size != 1 or array.ndim > 1:
+            shape = "a string" if array is None else f"shape {array.shape}"
+            raise ValueError(f"action must have shape (1,), got {shape}")
+        value = float(array.reshape(-1)[0])
+    if not math.isfinite(value):
+        raise ValueError(f"action must be a finite number in [-1, 1], got {value!r}")
+    return value
+
+
+class SteerByWireEnv(gym.Env):
+    r"""Track a front-wheel angle through a steer-by-wire actuator whose current arrives late.
+
+    ## Description
+
+    The steering actuator of a steer-by-wire car (motor, reducer, rack and
+    pinion, steering linkage) from Du, Chen, Liu and Chen, "2DOF Internal
+    Model Control for Steer-by-wire Systems with Time Delay" (2021), in the
+    front-wheel angle :math:`\delta` (rad), driven by the motor current
+    :math:`i` (A) that the controller commanded :math:`\tau` earlier:
+
+    .. math::
+        M_r \ddot\delta + B_r \dot\delta + \frac{K_0 \rho_f}{L_s}\tanh\delta
+        + \frac{K_0 \xi_f}{L_s}\operatorname{sign}\dot\delta = K_0 K_{eq}\, i(t - \tau)
+
+    with stick-slip Coulomb friction. The goal is to make :math:`\delta`
+    follow a reference angle (a ramp, sine, chirp, step, random or your own
+    signal). Parameters come from the paper's Tables 1-2
+    (:class:`sbw_gym.params.SteerByWireParams`).
+
+    Timing: observation k is taken at :math:`t_k = k T` (T the control
+    period); action k is the command over :math:`[t_k, t_{k+1})` and reaches
+    the plant :math:`\tau` later, at physics-step resolution; the reference in
+    observation k is :math:`r(t_k)`. See :mod:`sbw_gym.delay` for the delay
+    line's semantics (fixed, random per episode, jitter).
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``: the commanded current as a fraction of
+    ``max_current``. Values outside [-1, 1] are clipped; NaN or infinite
+    values raise ``ValueError``.
+
+    | Num | Action | Min | Max | Unit |
+    |-----|--------|-----|-----|------|
+    | 0 | commanded motor current / max_current | -1 | 1 | 1 (x max_current A) |
+
+    ## Observation Space
+
+    A flat float32 ``Box``; the layout (``env.nominal_model.layout``, an
+    :class:`sbw_gym.observation.ObservationLayout`) names every slice. With H
+    the history length (default ``ceil(max_delay / T)``, enough for the
+    Markov property) and P the preview steps:
+
+    | Index | Field | Unit | Description |
+    |---|---|---|---|
+    | 0 | `reference` | rad | reference angle r(t_k) |
+    | 1 | `angle` | rad | measured front-wheel angle y(t_k) (noise and filter for the bench preset) |
+    | 2 | `error` | rad | r(t_k) - y(t_k) |
+    | 3 | `angle_rate` | rad/s | (y(t_k) - y(t_k-1)) / T; 0 at reset |
+    | 4 .. 3+H | `commands` | 1 | past actions, newest first: entry j is action k-1-j |
+    | 4+H .. 3+H+P | `preview` | rad | r(t_k+1) .. r(t_k+P), only with ``preview_steps`` > 0 |
+    | last | `delay` | s | the episode's base delay, only with ``observe_delay=True`` |
+
+    ## Rewards
+
+    .. math:: r_k = -w_e |r(t_{k+1}) - \delta(t_{k+1})| - w_u a_k^2
+
+    the paper's error measure on the true angle after the step, scaled by
+    ``error_weight`` :math:`w_e` (1/rad), minus ``effort_weight`` :math:`w_u`
+    times the squared action. Bounds: :math:`r_k \le 0`; while the episode
+    runs :math:`|\delta| \le` ``max_angle``, so
+    :math:`r_k \ge -w_e(\max|r| + \text{max\_angle}) - w_u`.
+
+    ## Starting State
+
+    The wheel at rest at 0 rad, the plant applying 0 A, the command history
+    all zeros and the delay line empty (as if 0 A had been commanded for all
+    t < 0). Per episode the base delay (for a range) and the reference (for a
+    random reference) are drawn from ``np_random``, and so are the jitter and
+    the sensor noise of the whole episode.
+
+    ## Episode End
+
+    - Termination: :math:`|\delta| >` ``max_angle`` (a safety limit far
+      outside the references).
+    - Truncation: after ``episode_duration`` s (5 s, 5000 steps by default;
+      the registered time limit). Pass ``max_episode_steps`` to ``gym.make``
+      together with a different ``episode_duration``.
+
+    At the last step ``info["episode_metrics"]`` holds the paper's metrics
+    over all samples t_0 .. t_end (:class:`sbw_gym.metrics.EpisodeMetrics`).
+    Every step ``info`` holds ``delay`` (s, of this step's command),
+    ``reference`` and ``angle`` (rad, at t_{k+1}) and ``current`` (A, acting
+    on the plant at t_{k+1}).
+
+    ## Arguments
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `params` | str or SteerByWireParams | `"sim"` | plant preset (`"sim"`, `"bench"`) or parameters |
+    | `nominal_params` | str, SteerByWireParams or None | `None` | parameters reported to controllers (default: `params`); differ to model a mismatched plant |
+    | `delay` | float or (float, float) | `0.09` | delay (s), or a range drawn uniformly per episode |
+    | `delay_jitter` | float | `0.0` | per-command uniform jitter (s) around the base delay |
+    | `reference` | str, reference, callable or array | `"paper-ramp"` | preset name (`sbw_gym.references.PRESET_REFERENCES`), object with `sample(t)`, `RandomReference`, callable `t -> rad`, or samples at the control period |
+    | `control_period` | float | `1e-3` | sample time T (s), as the paper's 1 kHz bench |
+    | `physics_step` | float | `1e-4` | integration step (s); must divide `control_period` |
+    | `episode_duration` | float | `5.0` | episode length (s) |
+    | `max_current` | float | `60.0` | current (A) at action 1; an assumption, the paper gives none |
+    | `max_angle` | float | `1.0` | safety limit (rad) beyond which the episode terminates |
+    | `friction` | bool | `True` | Coulomb friction on or off |
+    | `aligning` | str | `"tanh"` | `"tanh"` aligning torque or `"linear"` (tanh(d) = d, the design model) |
+    | `history_length` | int or None | `None` | past commands in the observation (default covers the longest delay) |
+    | `preview_steps` | int | `0` | future reference samples in the observation |
+    | `observe_delay` | bool | `False` | append the episode's base delay to the observation |
+    | `error_weight` | float | `10.0` | reward per rad of absolute error |
+    | `effort_weight` | float | `0.0` | reward penalty per squared action |
+    | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"` |
+
+    ``reset(options=...)`` accepts ``{"delay": s, "reference": ...}`` to fix
+    this episode's base delay or reference.
+
+    ## Version History
+
+    - v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        self.config = EnvConfig.from_kwargs(**kwargs)
+        self.render_mode = render_mode
+        self._sim = Simulator(self.config, 1)
+        self._action = np.zeros(1)
+        self._running = False
+        layout = self.config.layout
+        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.observation_space = spaces.Box(*self.config.observation_bounds(), dtype=np.float32)
+        self._trace: list[tuple[float, float, float, float]] = []
+        self._renderer = None
+        self._render_every = max(1, round(1.0 / (self.metadata["render_fps"] * self.config.control_period)))
+
+    @property
+    def nominal_model(self) -> NominalModel:
+        """The documented nominal model, for controller design."""
+        return self.config.nominal_model()
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        self._sim.reset_row(0, self.np_random, options)
+        self._running = True
+        self._trace.clear()
+        info = self._sim.info_row(0)
+        if self.render_mode is not None:
+            self._record(0.0)
+        return self._sim.obs[0].copy(), info
+
+    def step(self, action: object) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if not self._running:
+            raise RuntimeError("call reset() before step(), and again after an episode ends")
+        a = action_value(action)
+        self._action[0] = a
+        sim = self._sim
+        sim.step(self._action)
+        x = sim.x[0]
+        reward = float(x[REWARD])
+        terminated = abs(float(x[DELTA])) > self.config.max_angle
+        truncated = int(sim.ix[0, STEP]) >= self.config.episode_steps
+        info = sim.info_row(0)
+        if terminated or truncated:
+            self._running = False
+            info["episode_metrics"] = sim.metrics(0)._asdict()
+        if self.render_mode is not None:
+            self._record(a * self.config.max_current)
+            if self.render_mode == "human" and (int(sim.ix[0, STEP]) % self._render_every == 0 or not self._running):
+                self.render()
+        return sim.obs[0].copy(), reward, terminated, truncated, info
+
+    def _record(self, command: float) -> None:
+        sim = self._sim
+        self._trace.append((float(sim.ix[0, STEP]) * self.config.control_period, float(sim.ref[sim.ix[0, STEP], 0]),
+                            float(sim.x[0, DELTA]), command))  # fmt: skip
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from sbw_gym.rendering import TraceRenderer
+
+        if self._renderer is None:
+            self._renderer = TraceRenderer(self.render_mode, self.config.max_current)
+        return self._renderer.draw(self._trace)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

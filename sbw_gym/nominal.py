@@ -1,0 +1,55 @@
+"""The nominal model an environment documents for controller design.
+
+A controller is designed from what an engineer would know of the plant: its
+datasheet parameters, the identified delay, the control period and the current
+limit, plus the observation layout to read its measurements from. This record
+is that knowledge, and the only thing of an environment a controller may read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from sbw_gym.observation import ObservationLayout
+from sbw_gym.params import SteerByWireParams
+
+__all__ = ["NominalModel", "nominal_model"]
+
+
+@dataclass(frozen=True)
+class NominalModel:
+    """What a controller designer knows of an environment.
+
+    Attributes
+    ----------
+    params
+        The plant's datasheet parameters (may differ from the simulated plant).
+    delay
+        The identified input-to-measurement delay (s): the middle of the base
+        delay range plus the sensor filter's time constant (a first-order lag
+        of time constant T looks like a delay T, as on the paper's bench, 33).
+    delay_range
+        The (shortest, longest) delay any command can have (s).
+    control_period
+        The sample time of observations and actions (s).
+    max_current
+        The current (A) that the action +1 commands.
+    layout
+        Where each field lies in the observation.
+    """
+
+    params: SteerByWireParams
+    delay: float
+    delay_range: tuple[float, float]
+    control_period: float
+    max_current: float
+    layout: ObservationLayout
+
+
+def nominal_model(env: object) -> NominalModel:
+    """The nominal model of a (possibly wrapped) single or vector environment."""
+    getter = getattr(env, "get_wrapper_attr", None)
+    model = getter("nominal_model") if getter is not None else getattr(env, "nominal_model", None)
+    if not isinstance(model, NominalModel):
+        raise TypeError(f"env must be an sbw_gym environment with a nominal_model, got {type(env).__name__}")
+    return model

@@ -1,0 +1,42 @@
+"""The registered environment ids.
+
+Each id is registered twice: under the ``sbw_gym/`` namespace (the canonical
+name) and without it, so that ``gym.make("sbw_gym:SteerByWire-v0")`` imports
+the package and finds the id in one string.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+__all__ = ["ENV_IDS", "ENV_KWARGS", "register_envs"]
+
+_EPISODE_STEPS = 5000  # 5 s at the default 1 ms control period
+
+ENV_KWARGS: dict[str, dict] = {
+    # The paper's simulation study (section 4.1): Table 1-2 plant, 90 ms delay, the ramp of Fig. 3.
+    "SteerByWire-v0": {"params": "sim", "delay": 0.09, "reference": "paper-ramp"},
+    # Training: any delay from 20 to 150 ms (the range of Fig. 4), random references.
+    "SteerByWireRandom-v0": {"params": "sim", "delay": (0.02, 0.15), "reference": "random"},
+    # The bench (section 5): 45 ms transport delay, a noisy sensor behind a 35 ms low-pass.
+    "SteerByWireBench-v0": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
+    # Network-like time-varying delay: 90 ms +- 30 ms per command.
+    "SteerByWireJitter-v0": {"params": "sim", "delay": 0.09, "delay_jitter": 0.03, "reference": "random"},
+}
+
+ENV_IDS: tuple[str, ...] = tuple(f"sbw_gym/{name}" for name in ENV_KWARGS)
+
+
+def register_envs() -> None:
+    """Register every id (idempotent)."""
+    for name, kwargs in ENV_KWARGS.items():
+        for env_id in (f"sbw_gym/{name}", name):
+            if env_id in gym.registry:
+                continue
+            gym.register(
+                id=env_id,
+                entry_point="sbw_gym.env:SteerByWireEnv",
+                vector_entry_point="sbw_gym.vector_env:SteerByWireVectorEnv",
+                max_episode_steps=_EPISODE_STEPS,
+                kwargs=dict(kwargs),
+            )
