@@ -26,7 +26,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from sbw_gym.config import EnvConfig
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
-from sbw_gym.simulator import Simulator
+from sbw_gym.simulator import BASE_DELAY, Simulator
 
 __all__ = ["SteerByWireVectorEnv"]
 
@@ -65,6 +65,11 @@ class SteerByWireVectorEnv(VectorEnv):
     def nominal_model(self) -> NominalModel:
         """The documented nominal model, for controller design."""
         return self.config.nominal_model()
+
+    @property
+    def base_delays(self) -> np.ndarray:
+        """Each sub-env's base delay this episode (s, a view)."""
+        return self._sim.x[:, BASE_DELAY]
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict | None = None
