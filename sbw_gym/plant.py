@@ -12,9 +12,11 @@ Integration: the linear part is integrated exactly over a physics step h
 held over the step; the current switches and the friction is decided at every
 physics step. The aligning torque's nonlinear remainder k_nl (tanh(delta) -
 delta), a smooth term (about k delta^3 / 3, under 2% of the linear spring
-below 0.25 rad) is evaluated once per control period and held over it: one
-tanh per control period instead of one per physics step, which is what makes
-the batched env fast; the convergence tests bound what this costs. With
+below 0.25 rad), is linearized once per control period about the angle at
+its start and evaluated from that line at every physics step: one tanh per
+control period instead of one per physics step, which is what makes the
+batched env fast, at an error second order in the angle's change over a
+period; the convergence tests bound what this costs. With
 ``friction=False, aligning="linear"`` the integration is the exact sampled
 linear model, so it agrees with python-control's simulation of G_i(s) to
 rounding.
@@ -24,7 +26,9 @@ the drive (everything but damping and friction) is inside the friction band
 ``|b i - k tanh(delta)| <= f``; otherwise it breaks away against friction
 opposing the drive. A moving wheel feels friction opposing its velocity, and a
 step in which the velocity would change sign ends at rest instead, so friction
-alone can never reverse the wheel (no chattering around zero velocity).
+alone can never reverse the wheel (no chattering around zero velocity). When
+the velocity reaches zero inside a step, the step is split there: the wheel
+sticks, or reverses under the drive for the rest of the step.
 """
 
 from __future__ import annotations
@@ -41,8 +45,8 @@ from sbw_gym.params import SteerByWireParams
 __all__ = ["COEFFICIENTS", "PlantCoefficients", "aligning_remainder", "plant_substep"]
 
 # Indices into the coefficient vector that the compiled step reads.
-A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION = range(10)
-COEFFICIENTS = 10
+A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION, PHYSICS_STEP = range(11)
+COEFFICIENTS = 11
 
 
 @dataclass(frozen=True)
@@ -73,6 +77,7 @@ class PlantCoefficients:
                 k,
                 k if aligning == "tanh" else 0.0,
                 f,
+                physics_step,
             ]
         )
         return cls(vector)
@@ -80,13 +85,21 @@ class PlantCoefficients:
 
 @njit(cache=True, inline="always")
 def aligning_remainder(delta, c):
-    """k_nl (tanh(delta) - delta): the aligning torque's departure from its linear design model."""
-    return c[NONLINEAR_STIFFNESS] * (math.tanh(delta) - delta)
+    """k_nl (tanh(delta) - delta) and its slope in delta: the aligning torque's departure
+    from its linear design model, linearized at ``delta`` for one control period."""
+    t = math.tanh(delta)
+    return c[NONLINEAR_STIFFNESS] * (t - delta), -c[NONLINEAR_STIFFNESS] * t * t
 
 
 @njit(cache=True, inline="always")
-def plant_substep(delta, rate, current, remainder, c):
-    """Advance (angle rad, rate rad/s) by one physics step under ``current`` (A)."""
+def plant_substep(delta, rate, current, anchor, remainder, slope, c):
+    """Advance (angle rad, rate rad/s) by one physics step under ``current`` (A).
+
+    ``remainder`` and ``slope`` linearize the aligning torque's nonlinear
+    remainder about the angle ``anchor`` (see :func:`aligning_remainder`);
+    it is taken at the step's midpoint angle, predicted from the rate.
+    """
+    remainder += slope * (delta + 0.5 * c[PHYSICS_STEP] * rate - anchor)
     drive = c[INPUT_GAIN] * current - remainder
     friction = c[FRICTION]
     if friction > 0.0:
@@ -100,5 +113,16 @@ def plant_substep(delta, rate, current, remainder, c):
     new_delta = c[A00] * delta + c[A01] * rate + c[G0] * drive
     new_rate = c[A10] * delta + c[A11] * rate + c[G1] * drive
     if friction > 0.0 and new_rate * rate < 0.0:
-        new_rate = 0.0
+        # The velocity reaches zero inside the step, at the fraction theta
+        # (linear interpolation). From there the wheel sticks if the drive is
+        # inside the friction band, or sets off the other way with friction
+        # reversed, for the rest of the step (second order in the step).
+        theta = rate / (rate - new_rate)
+        stop = delta + theta * (new_delta - delta)
+        total = c[INPUT_GAIN] * current - remainder - c[STIFFNESS] * stop
+        if abs(total) <= friction:
+            return stop, 0.0
+        rest = (1.0 - theta) * c[PHYSICS_STEP]
+        acceleration = total - (friction if total > 0.0 else -friction)
+        return stop + 0.5 * acceleration * rest * rest, acceleration * rest
     return new_delta, new_rate

@@ -256,8 +256,8 @@ def sample_reference(reference: Reference, t: np.ndarray, argument: str = "refer
         raise ValueError(f"{argument} returned shape {values.shape} for {t.shape[0]} sample times")
     if not np.all(np.isfinite(values)):
         bad = int(np.flatnonzero(~np.isfinite(values))[0])
-        raise ValueError(f"{argument} returned a non-finite value {values[bad]!r} at t = {t[bad]:g} s")
+        raise ValueError(f"{argument} returned a non-finite value {float(values[bad])!r} at t = {t[bad]:g} s")
     if np.any(np.abs(values) > np.pi):
         bad = int(np.flatnonzero(np.abs(values) > np.pi)[0])
-        raise ValueError(f"{argument} must stay within +-pi rad, got {values[bad]!r} at t = {t[bad]:g} s")
+        raise ValueError(f"{argument} must stay within +-pi rad, got {float(values[bad])!r} at t = {t[bad]:g} s")
     return values

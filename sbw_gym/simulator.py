@@ -87,12 +87,13 @@ def advance(actions, x, ix, qv, qa, hist, ref, delays, noise, obs, p, substeps, 
         delta = x[i, DELTA]
         rate = x[i, RATE]
         applied = x[i, APPLIED]
-        remainder = aligning_remainder(delta, p)
+        anchor = delta
+        remainder, slope = aligning_remainder(anchor, p)
         for s in range(substeps):
             if start + s >= arrival:
                 applied = pop_arrived(qv, qa, ix, QUEUE, i, start + s, applied)
                 arrival = next_arrival(qa, ix, QUEUE, i, _NEVER)
-            delta, rate = plant_substep(delta, rate, applied, remainder, p)
+            delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, p)
         k += 1
         raw = delta + (noise[k, i] if noise.shape[0] > 1 else 0.0)
         measured = x[i, MEASURED]
