@@ -1,0 +1,198 @@
+"""Two-degree-of-freedom internal model control (the paper's Fig. 2).
+
+::
+
+    u = Q_r r - Q_d (y - yhat),    yhat = G_i_hat(s) e^{-tau_hat s} u
+
+The internal model is the nominal G_i(s) (eq. 8) followed by the exact design
+delay, a buffer of the controller's own past commands (after clipping at the
+current limit, so the model sees exactly what reached the plant; this is also
+the standard IMC anti-windup). The filters use a rational approximation of
+the delay (Table 3):
+
+    Q_r = M_-^{-1} F_r,  F_r = 1/(lambda_r s + 1)^n     (21)-(22)
+    Q_d = M_-^{-1} F_d,  F_d = 1/(lambda_d s + 1)^m     (24)-(25)
+
+with M_- the minimum-phase part of G_i(s) * approx(s). With a matched linear
+model the closed loop is y = M Q_r r + (1 - M Q_d) D (eq. 15), for the
+all-pole approximation y = (tau s + 1) e^{-tau s} / (lambda_r s + 1)^n r.
+
+Discretization: Q_r and Q_d are designed in continuous time and discretized
+once at the control period with Tustin's bilinear transform
+(``method="tustin"``): it maps the stable continuous poles into the unit disc
+and keeps the DC gain, and it treats the filter input as varying linearly
+between samples, as the sampled reference and model error do. The
+zero-order hold is wrong for these biproper, plant-inverting filters: it
+assumes a staircase input, whose steps the filters' high-frequency gain
+(up to 6e5 A/rad for lambda = 0.5 ms) turns into large current spikes
+(measured on the matched linear plant: 0.15 rad closed-loop discrepancy
+for all-pole, divergence for Taylor). With Tustin the closed loop matches
+the continuous design delayed by half a sample (the hold's lag) to 3e-5 rad
+on the paper ramp for every approximation; the first-order hold gives
+0.2-1.5 mrad (see tests/baselines/test_imc.py).
+The internal model G_i is discretized with the zero-order hold, which is
+exact: the env holds each command over the control period.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+
+from baselines.delay_approximations import APPROXIMATIONS, delay_approximation, minimum_phase_part
+from baselines.policy import Controller, make_design, positive
+from baselines.state_space import DiscreteFilter
+from sbw_gym.observation import ObservationLayout
+from sbw_gym.params import SteerByWireParams
+
+__all__ = ["DISCRETIZATION", "IMC2DOF", "imc_filters", "plant_model"]
+
+#: How Q_r and Q_d are discretized (see the module docstring).
+DISCRETIZATION = "tustin"
+
+
+def plant_model(params: SteerByWireParams) -> ct.TransferFunction:
+    """G_i(s) = K0*Keq / (Mr s^2 + Br s + K0*rho_f/Ls), eq. 8 (current in A to angle in rad)."""
+    num, den = params.transfer_function_coefficients()
+    return ct.tf(num, den)
+
+
+def _tf_coefficients(system: ct.TransferFunction) -> tuple[np.ndarray, np.ndarray]:
+    return (
+        np.atleast_1d(np.squeeze(system.num[0][0])).astype(float),
+        np.atleast_1d(np.squeeze(system.den[0][0])).astype(float),
+    )
+
+
+def _relative_degree(system: ct.TransferFunction) -> int:
+    num, den = _tf_coefficients(system)
+    return len(np.trim_zeros(den, "f")) - len(np.trim_zeros(num, "f"))
+
+
+def imc_filters(
+    params: SteerByWireParams,
+    delay: float,
+    approximation: str,
+    lambda_r: float,
+    lambda_d: float,
+    n: int | None = None,
+    m: int | None = None,
+) -> tuple[ct.TransferFunction, ct.TransferFunction]:
+    """The continuous filters (Q_r, Q_d) of eqs. 21-25 for the given approximation.
+
+    ``n`` and ``m`` default to the relative degree of M_-, the smallest orders
+    that make Q_r and Q_d proper (3 for all-pole and Pade, 2 for Taylor and
+    none, as in Table 4).
+
+    >>> q_r, q_d = imc_filters(SteerByWireParams(), 0.09, "all-pole", 0.0055, 0.4)
+    >>> [round(float(q(0).real), 4) for q in (q_r, q_d)]  # 1 / G_i(0) = K0*rho_f/Ls / (K0*Keq)
+    [80.7494, 80.7494]
+    """
+    if approximation not in APPROXIMATIONS:
+        raise ValueError(f"approximation must be one of {sorted(APPROXIMATIONS)}, got {approximation!r}")
+    lambda_r = positive("lambda_r", lambda_r)
+    lambda_d = positive("lambda_d", lambda_d)
+    minimum_phase = plant_model(params) * minimum_phase_part(delay_approximation(approximation, delay))
+    degree = _relative_degree(minimum_phase)
+    orders = {}
+    for name, value in (("n", n), ("m", m)):
+        if value is None:
+            value = degree
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < degree:
+            raise ValueError(
+                f"{name} must be an integer >= {degree} (the relative degree of M_- for "
+                f"approximation {approximation!r}, so that Q is proper), got {value!r}"
+            )
+        orders[name] = int(value)
+    num, den = _tf_coefficients(minimum_phase)
+    filters = []
+    for lam, order in ((lambda_r, orders["n"]), (lambda_d, orders["m"])):
+        filt_den = np.array([1.0])
+        for _ in range(order):
+            filt_den = np.polymul(filt_den, [lam, 1.0])
+        filters.append(ct.tf(den, np.polymul(num, filt_den)))
+    return filters[0], filters[1]
+
+
+class IMC2DOF(Controller):
+    """The paper's 2DOF IMC with a chosen delay approximation (Fig. 2, Table 3).
+
+    Parameters
+    ----------
+    approximation
+        ``"all-pole"`` (the paper's IMC_d), ``"pade"``, ``"taylor"`` or
+        ``"none"`` (IMC_nd: the filters ignore the delay).
+    lambda_r, lambda_d
+        Time constants (s, > 0) of the tracking and disturbance filters F_r, F_d.
+    n, m
+        Their orders; default the smallest making Q_r, Q_d proper.
+    params, delay, control_period, max_current, layout
+        Design inputs: nominal parameters, design delay tau_hat (s, >= 0; the
+        internal model's buffer holds ``round(delay / control_period)``
+        commands), sample time (s), current limit (A), observation layout
+        (default: the env's default layout for that delay). Use
+        :meth:`from_env` to take them from an env's nominal model.
+    discretization
+        ``ct.sample_system`` method for Q_r and Q_d (default ``"tustin"``).
+
+    Examples
+    --------
+    >>> imc = IMC2DOF("all-pole", lambda_r=0.0055, lambda_d=0.4)
+    >>> imc.predict(np.zeros(imc.design.layout.size))[0]
+    array([0.])
+    """
+
+    fields = ("reference", "angle")
+
+    def __init__(
+        self,
+        approximation: str = "all-pole",
+        lambda_r: float = 0.0055,
+        lambda_d: float = 0.4,
+        n: int | None = None,
+        m: int | None = None,
+        *,
+        params: str | SteerByWireParams = "sim",
+        delay: float = 0.09,
+        control_period: float = 1e-3,
+        max_current: float = 60.0,
+        layout: ObservationLayout | None = None,
+        discretization: str = DISCRETIZATION,
+    ) -> None:
+        design = make_design(params, delay, control_period, max_current, layout)
+        self.approximation = approximation
+        self.q_r, self.q_d = imc_filters(design.params, design.delay, approximation, lambda_r, lambda_d, n, m)
+        self.lambda_r, self.lambda_d = float(lambda_r), float(lambda_d)
+        self.discretization = discretization
+        T = design.control_period
+        self._q_r = DiscreteFilter.from_system(ct.sample_system(self.q_r, T, method=discretization))
+        self._q_d = DiscreteFilter.from_system(ct.sample_system(self.q_d, T, method=discretization))
+        self._model = DiscreteFilter.from_system(ct.sample_system(plant_model(design.params), T, method="zoh"))
+        self._lag = design.delay_steps
+        super().__init__(
+            design,
+            {
+                "q_r": self._q_r.initial_state(),
+                "q_d": self._q_d.initial_state(),
+                "model": self._model.initial_state(),
+                "commands": np.zeros(self._lag + 1),  # u_k, u_{k-1}, ..., u_{k-lag} (A)
+            },
+        )
+
+    def current(self, fields, state):
+        estimate = self._model.output(state["model"], np.zeros(len(fields["angle"])))
+        mismatch = fields["angle"] - estimate
+        return self._q_r.step(state["q_r"], fields["reference"]) - self._q_d.step(state["q_d"], mismatch)
+
+    def applied(self, current, state):
+        commands = state["commands"]
+        commands[:, 1:] = commands[:, :-1]
+        commands[:, 0] = current
+        # The command that reaches the plant during this period is u_{k-lag}.
+        self._model.advance(state["model"], commands[:, self._lag])
+
+    def __repr__(self) -> str:
+        return (
+            f"IMC2DOF({self.approximation!r}, lambda_r={self.lambda_r:g}, lambda_d={self.lambda_d:g}, "
+            f"delay={self.design.delay:g})"
+        )

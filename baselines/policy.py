@@ -1,0 +1,272 @@
+"""The policy interface every classical controller shares.
+
+A :class:`Controller` is a Stable-Baselines3 ``PolicyPredictor``::
+
+    action, state = controller.predict(observation, state=None, episode_start=None, deterministic=True)
+
+on one observation (shape ``(obs_dim,)`` -> action ``(1,)``) or a batch from
+the vector env (``(N, obs_dim)`` -> ``(N, 1)``). The controller keeps one row
+of internal state per env (its filters, its buffer of past commands), sized to
+the batch on the first call and whenever N changes, and resets a row wherever
+``episode_start`` is true. The returned ``state`` is always None: the state is
+the controller's own, as for any non-recurrent SB3 policy.
+
+A subclass gives its per-env initial state (named arrays) to ``__init__`` and
+overrides one design hook, :meth:`Controller.current`, which maps the
+observation fields it reads (by name, through the env's
+:class:`~sbw_gym.observation.ObservationLayout`) and its state to the
+commanded motor current in A. The base class turns that into the action
+(current / max_current, clipped to [-1, 1]) and calls
+:meth:`Controller.applied` with the clipped current, so a controller that
+models its own commands (IMC's internal model, the Smith predictor) sees
+exactly what reached the plant.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbw_gym.nominal import NominalModel, nominal_model
+from sbw_gym.observation import ObservationLayout
+from sbw_gym.params import SteerByWireParams, get_params
+
+__all__ = ["DESIGN_KEYS", "Controller", "DesignInputs", "design_inputs", "make_design", "non_negative", "positive"]
+
+#: The design inputs every controller takes as keyword arguments.
+DESIGN_KEYS = ("params", "delay", "control_period", "max_current", "layout")
+
+
+def positive(name: str, value: object) -> float:
+    """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return value
+
+
+def non_negative(name: str, value: object) -> float:
+    """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and >= 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class DesignInputs:
+    """Everything a controller is designed from: the plant's nominal model, as an engineer knows it.
+
+    Attributes
+    ----------
+    params
+        Nominal plant parameters (the linear design model G_i(s), eq. 8).
+    delay
+        Design delay (s).
+    control_period
+        Sample time (s).
+    max_current
+        Current (A) commanded by the action +1.
+    layout
+        Where each observation field lies.
+    """
+
+    params: SteerByWireParams
+    delay: float
+    control_period: float
+    max_current: float
+    layout: ObservationLayout
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.params, SteerByWireParams):
+            raise TypeError(f"params must be a SteerByWireParams, got {type(self.params).__name__}")
+        if not isinstance(self.layout, ObservationLayout):
+            raise TypeError(f"layout must be an ObservationLayout, got {type(self.layout).__name__}")
+        non_negative("delay", self.delay)
+        positive("control_period", self.control_period)
+        positive("max_current", self.max_current)
+
+    @property
+    def delay_steps(self) -> int:
+        """The design delay in control periods (rounded to the nearest period)."""
+        return round(self.delay / self.control_period)
+
+
+def design_inputs(
+    env: object | None = None,
+    *,
+    params: str | SteerByWireParams | None = None,
+    delay: float | None = None,
+    control_period: float | None = None,
+    max_current: float | None = None,
+    layout: ObservationLayout | None = None,
+) -> DesignInputs:
+    """The design inputs from ``sbw_gym.nominal_model(env)``, each overridable; all explicit when ``env`` is None."""
+    model: NominalModel | None = nominal_model(env) if env is not None else None
+    if model is None:
+        missing = [
+            name
+            for name, value in (
+                ("params", params),
+                ("delay", delay),
+                ("control_period", control_period),
+                ("max_current", max_current),
+                ("layout", layout),
+            )
+            if value is None
+        ]
+        if missing:
+            raise ValueError(f"without an env, pass {', '.join(missing)} explicitly")
+    return DesignInputs(
+        params=get_params(params) if params is not None else model.params,
+        delay=float(delay) if delay is not None else model.delay,
+        control_period=float(control_period) if control_period is not None else model.control_period,
+        max_current=float(max_current) if max_current is not None else model.max_current,
+        layout=layout if layout is not None else model.layout,
+    )
+
+
+def make_design(
+    params: str | SteerByWireParams = "sim",
+    delay: float = 0.09,
+    control_period: float = 1e-3,
+    max_current: float = 60.0,
+    layout: ObservationLayout | None = None,
+) -> DesignInputs:
+    """Design inputs from explicit values; the layout defaults to the env's default for that delay.
+
+    The defaults are those of ``SteerByWire-v0`` (the paper's simulation at 90 ms).
+    """
+    delay = non_negative("delay", delay)
+    control_period = positive("control_period", control_period)
+    if layout is None:
+        layout = ObservationLayout(history_length=max(1, math.ceil(delay / control_period - 1e-9)))
+    return DesignInputs(get_params(params), delay, control_period, positive("max_current", max_current), layout)
+
+
+class Controller:
+    """Base class: an SB3 ``PolicyPredictor`` with per-env state, reading fields by name.
+
+    Parameters
+    ----------
+    design
+        The design inputs (see :func:`design_inputs`).
+    initial_state
+        Name -> the initial value of that state array for one env (any shape);
+        the controller holds a batch of each, one row per env.
+    """
+
+    #: The observation fields :meth:`current` receives.
+    fields: Sequence[str] = ("reference", "angle")
+
+    def __init__(self, design: DesignInputs, initial_state: Mapping[str, np.ndarray] | None = None) -> None:
+        self.design = design
+        for name in self.fields:
+            if name not in design.layout:
+                raise ValueError(f"{type(self).__name__} reads observation field {name!r}, absent from the layout")
+        self._initial = {k: np.asarray(v, dtype=float) for k, v in (initial_state or {}).items()}
+        self._state: dict[str, np.ndarray] = {}
+        self._num_envs = 0
+
+    @property
+    def max_current(self) -> float:
+        """Current (A) that the action +1 commands."""
+        return self.design.max_current
+
+    @property
+    def control_period(self) -> float:
+        """Sample time (s)."""
+        return self.design.control_period
+
+    def reset(self) -> None:
+        """Forget every env's state (the next call starts fresh episodes)."""
+        self._state = {}
+        self._num_envs = 0
+
+    def _resize(self, num_envs: int) -> None:
+        self._state = {k: np.tile(v, (num_envs,) + (1,) * v.ndim) for k, v in self._initial.items()}
+        self._num_envs = num_envs
+
+    def _reset_rows(self, rows: np.ndarray) -> None:
+        for name, value in self._state.items():
+            value[rows] = self._initial[name]
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """The action for one observation ``(obs_dim,)`` or a batch ``(N, obs_dim)``.
+
+        ``state`` is ignored (the state is internal); rows where ``episode_start``
+        is true restart from the initial state. ``deterministic`` is ignored:
+        these controllers are deterministic.
+        """
+        obs = np.asarray(observation, dtype=float)
+        size = self.design.layout.size
+        if obs.ndim not in (1, 2) or obs.shape[-1] != size:
+            raise ValueError(f"observation must have shape ({size},) or (N, {size}), got {obs.shape}")
+        single = obs.ndim == 1
+        batch = obs.reshape(1, size) if single else obs
+        n = batch.shape[0]
+        if n != self._num_envs:
+            self._resize(n)
+        elif episode_start is not None:
+            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if starts.size == 1:
+                starts = np.repeat(starts, n)
+            if starts.shape != (n,):
+                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
+            if starts.any():
+                self._reset_rows(starts)
+        layout = self.design.layout
+        fields = {name: batch[:, layout[name]] for name in self.fields}
+        fields = {name: (v[:, 0] if v.shape[1] == 1 else v) for name, v in fields.items()}
+        current = np.asarray(self.current(fields, self._state), dtype=float).reshape(n)
+        limit = self.max_current
+        applied = np.clip(current, -limit, limit)
+        self.applied(applied, self._state)
+        action = applied / limit
+        return (action.reshape(1) if single else action.reshape(n, 1)), None
+
+    def current(self, fields: Mapping[str, np.ndarray], state: dict[str, np.ndarray]) -> np.ndarray:
+        """The design hook: commanded current (A), shape (N,), from the fields read and the state.
+
+        ``fields[name]`` has shape (N,) for one-entry fields, (N, size) otherwise.
+        Update ``state`` (arrays with one row per env) in place.
+        """
+        raise NotImplementedError
+
+    def applied(self, current: np.ndarray, state: dict[str, np.ndarray]) -> None:
+        """Called with the current actually commanded (clipped to +-max_current), to update ``state``."""
+
+    @classmethod
+    def from_env(cls, env: object, **overrides: object) -> Controller:
+        """A controller designed from ``sbw_gym.nominal_model(env)``.
+
+        ``overrides`` may replace any design input (``params``, ``delay``,
+        ``control_period``, ``max_current``, ``layout``) and give the
+        subclass's tuning arguments.
+        """
+        design = {k: overrides.pop(k) for k in DESIGN_KEYS if k in overrides}
+        d = design_inputs(env, **design)  # type: ignore[arg-type]
+        return cls(
+            **overrides,
+            params=d.params,
+            delay=d.delay,
+            control_period=d.control_period,
+            max_current=d.max_current,
+            layout=d.layout,
+        )
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(delay={self.design.delay:g}, control_period={self.control_period:g})"
