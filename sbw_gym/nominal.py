@@ -49,7 +49,10 @@ class NominalModel:
 def nominal_model(env: object) -> NominalModel:
     """The nominal model of a (possibly wrapped) single or vector environment."""
     getter = getattr(env, "get_wrapper_attr", None)
-    model = getter("nominal_model") if getter is not None else getattr(env, "nominal_model", None)
+    try:
+        model = getter("nominal_model") if getter is not None else getattr(env, "nominal_model", None)
+    except AttributeError:
+        model = None
     if not isinstance(model, NominalModel):
         raise TypeError(f"env must be an sbw_gym environment with a nominal_model, got {type(env).__name__}")
     return model

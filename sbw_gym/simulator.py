@@ -167,6 +167,8 @@ class Simulator:
         else:
             delay_model = c.delay
             base = delay_model.draw_base(rng)
+        # The plant resolves delays to its physics step; the episode's delay is the one it applies.
+        base = round(base / c.physics_step) * c.physics_step
         reference = make_reference(options["reference"], c.control_period) if "reference" in options else c.reference
         if isinstance(reference, RandomReference):
             reference = reference.draw(rng)
