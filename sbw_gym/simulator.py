@@ -95,6 +95,9 @@ def advance(actions, x, ix, qv, qa, hist, ref, delays, noise, obs, p, substeps, 
                 arrival = next_arrival(qa, ix, QUEUE, i, _NEVER)
             delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, p)
         k += 1
+        # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
+        if start + substeps >= arrival:
+            applied = pop_arrived(qv, qa, ix, QUEUE, i, start + substeps, applied)
         raw = delta + (noise[k, i] if noise.shape[0] > 1 else 0.0)
         measured = x[i, MEASURED]
         x[i, PREVIOUS] = measured

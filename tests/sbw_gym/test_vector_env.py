@@ -1,0 +1,78 @@
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import sbw_gym
+from sbw_gym.env import SteerByWireEnv
+from sbw_gym.nominal import nominal_model
+from sbw_gym.vector_env import SteerByWireVectorEnv
+
+
+def _policy(obs, layout):
+    return np.clip(8.0 * obs[..., layout.index("error")] + 0.3, -1, 1)
+
+
+@pytest.mark.parametrize("env_id", sbw_gym.ENV_IDS)
+def test_vector_env_equals_single_envs_with_the_same_seeds(env_id):
+    n, steps, seed = 4, 300, 11
+    vec = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    layout = nominal_model(vec).layout
+    obs, _ = vec.reset(seed=seed)
+    vec_obs, vec_rewards = [obs], []
+    for _ in range(steps):
+        obs, rewards, _, _, _ = vec.step(_policy(obs, layout)[:, None])
+        vec_obs.append(obs)
+        vec_rewards.append(rewards)
+    vec_obs, vec_rewards = np.array(vec_obs), np.array(vec_rewards)
+    for i in range(n):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=seed + i)
+        single_obs, single_rewards = [obs], []
+        for _ in range(steps):
+            obs, reward, _, _, _ = env.step(np.array([_policy(obs, layout)], dtype=np.float32))
+            single_obs.append(obs)
+            single_rewards.append(reward)
+        np.testing.assert_allclose(vec_obs[:, i], np.array(single_obs), rtol=0, atol=1e-6)
+        np.testing.assert_allclose(vec_rewards[:, i], single_rewards, rtol=0, atol=1e-9)
+
+
+def test_next_step_autoreset_and_episode_metrics():
+    vec = SteerByWireVectorEnv(num_envs=2, episode_duration=0.01, reference="paper-ramp")
+    first, _ = vec.reset(seed=0)
+    for k in range(10):
+        obs, rewards, terminated, truncated, infos = vec.step(np.full((2, 1), 0.5))
+    assert truncated.all() and not terminated.any()
+    assert infos["_episode_metrics"].all()
+    assert infos["episode_metrics"]["steps"].tolist() == [10, 10]
+    single = SteerByWireEnv(episode_duration=0.01, reference="paper-ramp")
+    single.reset(seed=0)
+    for _ in range(10):
+        *_, info = single.step(np.array([0.5], dtype=np.float32))
+    assert infos["episode_metrics"]["mean_abs_error"][0] == pytest.approx(info["episode_metrics"]["mean_abs_error"])
+    obs, rewards, terminated, truncated, infos = vec.step(np.full((2, 1), 0.9))  # the action is ignored
+    np.testing.assert_array_equal(obs, first)
+    assert rewards.tolist() == [0.0, 0.0] and not (terminated | truncated).any()
+    assert "episode_metrics" not in infos
+
+
+def test_make_vec_passes_the_registered_time_limit():
+    vec = gym.make_vec("sbw_gym/SteerByWire-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert isinstance(vec, SteerByWireVectorEnv) and vec.episode_steps == 5000
+    assert vec.observation_space.shape == (3, 94) and vec.action_space.shape == (3, 1)
+
+
+def test_vector_env_bad_input():
+    with pytest.raises(ValueError, match="num_envs must be an integer >= 1"):
+        SteerByWireVectorEnv(num_envs=0)
+    vec = SteerByWireVectorEnv(num_envs=3)
+    with pytest.raises(RuntimeError, match="call reset"):
+        vec.step(np.zeros((3, 1)))
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=r"actions must have shape \(3, 1\) or \(3,\), got \(2, 1\)"):
+        vec.step(np.zeros((2, 1)))
+    with pytest.raises(ValueError, match=r"sub-env\(s\) \[1\] got \[nan\]"):
+        vec.step(np.array([[0.0], [np.nan], [0.0]]))
+    with pytest.raises(ValueError, match="seed must be an int or a list of 3 seeds"):
+        vec.reset(seed=[1, 2])
