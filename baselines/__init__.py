@@ -1,1 +1,39 @@
-"""baselines."""
+"""Classical controllers of the reference paper behind one policy interface.
+
+Every controller is a Stable-Baselines3 ``PolicyPredictor``
+(:class:`baselines.policy.Controller`). :data:`POLICIES` maps stable names to
+``"module:factory"`` strings; each factory takes an env and returns a fresh
+controller designed from its nominal model::
+
+    import gymnasium as gym
+    from baselines import make_policy
+    env = gym.make("sbw_gym:SteerByWire-v0")
+    imc = make_policy("imc-allpole", env)
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from baselines.imc import IMC2DOF
+from baselines.pid import PID
+from baselines.policy import Controller
+
+__all__ = ["IMC2DOF", "PID", "POLICIES", "Controller", "make_policy"]
+
+#: Stable policy name -> "module:factory"; ``factory(env)`` returns a fresh Controller.
+POLICIES: dict[str, str] = {
+    "imc-allpole": "baselines.factories:imc_allpole",
+    "imc-pade": "baselines.factories:imc_pade",
+    "imc-taylor": "baselines.factories:imc_taylor",
+    "imc-nodelay": "baselines.factories:imc_nodelay",
+    "pid": "baselines.factories:pid",
+}
+
+
+def make_policy(name: str, env: object) -> Controller:
+    """A fresh controller called ``name`` (a key of :data:`POLICIES`), designed for ``env``."""
+    if name not in POLICIES:
+        raise ValueError(f"name must be one of {sorted(POLICIES)}, got {name!r}")
+    module, _, factory = POLICIES[name].partition(":")
+    return getattr(importlib.import_module(module), factory)(env)

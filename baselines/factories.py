@@ -1,0 +1,52 @@
+"""Factories the leaderboard finds by name: ``factory(env) -> Controller``.
+
+Each builds a fresh controller designed from ``sbw_gym.nominal_model(env)``
+(a gym env, wrapped or not, or the vector env), with the paper's bench tuning
+when the nominal model has a sensor filter
+(``params.sensor_filter_time_constant > 0``, the bench preset) and the
+simulation tuning otherwise. The paper tunes Pade and Taylor only in
+simulation; on the bench those two use the simulation tuning (designed for
+the bench's nominal delay).
+"""
+
+from __future__ import annotations
+
+from baselines.policy import Controller
+from baselines.presets import preset_for
+from sbw_gym.nominal import nominal_model
+
+__all__ = ["imc_allpole", "imc_nodelay", "imc_pade", "imc_taylor", "is_bench", "pid"]
+
+
+def is_bench(env: object) -> bool:
+    """Whether the env's nominal model is the bench's (its angle sensor is low-pass filtered)."""
+    return nominal_model(env).params.sensor_filter_time_constant > 0
+
+
+def _build(name: str, env: object) -> Controller:
+    return preset_for(name, is_bench(env)).build(env)
+
+
+def imc_allpole(env: object) -> Controller:
+    """The paper's IMC_d: 2DOF IMC with the all-pole delay approximation."""
+    return _build("imc-allpole", env)
+
+
+def imc_pade(env: object) -> Controller:
+    """2DOF IMC with the first-order Pade approximation."""
+    return _build("imc-pade", env)
+
+
+def imc_taylor(env: object) -> Controller:
+    """2DOF IMC with the first-order Taylor approximation."""
+    return _build("imc-taylor", env)
+
+
+def imc_nodelay(env: object) -> Controller:
+    """The paper's IMC_nd: 2DOF IMC whose filters ignore the delay."""
+    return _build("imc-nodelay", env)
+
+
+def pid(env: object) -> Controller:
+    """The paper's PID baseline."""
+    return _build("pid", env)
