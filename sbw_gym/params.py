@@ -128,12 +128,17 @@ def get_params(params: str | SteerByWireParams, argument: str = "params") -> Ste
     )
 
 
-def parameter_table(params: SteerByWireParams | None = None) -> str:
-    """The parameters as a Markdown table (Parameter | Value | Unit | Description)."""
-    params = params or SteerByWireParams()
-    rows = ["| Parameter | Value | Unit | Description |", "|---|---|---|---|"]
-    for f in dataclasses.fields(params):
-        rows.append(
-            f"| `{f.name}` | {getattr(params, f.name):g} | {f.metadata['unit']} | {f.metadata['doc']} |"
-        )
+def parameter_table() -> str:
+    """The presets as a Markdown table (Parameter | sim | bench | Unit | Description).
+
+    The README's parameter table is this table (a test holds them equal).
+    """
+    names = list(PRESETS)
+    rows = [
+        "| Parameter | " + " | ".join(f"`{n}`" for n in names) + " | Unit | Description |",
+        "|---|" + "---|" * len(names) + "---|---|",
+    ]
+    for f in dataclasses.fields(SteerByWireParams):
+        values = " | ".join(f"{getattr(PRESETS[n], f.name):g}" for n in names)
+        rows.append(f"| `{f.name}` | {values} | {f.metadata['unit']} | {f.metadata['doc']} |")
     return "\n".join(rows)

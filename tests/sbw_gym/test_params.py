@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import pytest
 
@@ -59,7 +60,14 @@ def test_scaled_multiplies_named_fields_only():
         SteerByWireParams().scaled(weight=2.0)
 
 
-def test_parameter_table_lists_every_field_with_its_default():
+def test_parameter_table_lists_every_field_of_every_preset():
     table = parameter_table()
     for f in dataclasses.fields(SteerByWireParams):
-        assert f"| `{f.name}` | {f.default:g} | {f.metadata['unit']} |" in table
+        sim, bench = getattr(PRESETS["sim"], f.name), getattr(PRESETS["bench"], f.name)
+        assert f"| `{f.name}` | {sim:g} | {bench:g} | {f.metadata['unit']} |" in table
+
+
+def test_readme_parameter_table_is_the_generated_one():
+    readme = (Path(__file__).parents[2] / "README.md").read_text()
+    block = readme.split("<!-- params:start -->")[1].split("<!-- params:end -->")[0].strip()
+    assert block == parameter_table(), "regenerate: python -c 'from sbw_gym.params import parameter_table as t; print(t())'"
