@@ -157,7 +157,6 @@ class SteerByWireEnv(gym.Env):
         self._sim = Simulator(self.config, 1)
         self._action = np.zeros(1)
         self._running = False
-        layout = self.config.layout
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(*self.config.observation_bounds(), dtype=np.float32)
         self._trace: list[tuple[float, float, float, float]] = []

@@ -50,6 +50,8 @@ def tracking_metrics(reference: np.ndarray, angle: np.ndarray) -> tuple[float, f
     reference = np.asarray(reference, dtype=float)
     angle = np.asarray(angle, dtype=float)
     if reference.shape != angle.shape or reference.size == 0:
-        raise ValueError(f"reference and angle must have the same non-empty shape, got {reference.shape}, {angle.shape}")
+        raise ValueError(
+            f"reference and angle must have the same non-empty shape, got {reference.shape}, {angle.shape}"
+        )
     error = np.abs(reference - angle)
     return float(error.max()), float(error.mean()), float(np.sqrt(np.mean(error**2)))

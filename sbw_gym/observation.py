@@ -85,8 +85,11 @@ class ObservationLayout:
         return field.start
 
     def bounds(self, control_period: float, max_delay: float) -> tuple[np.ndarray, np.ndarray]:
-        """Low and high bounds of every entry: angles within +-pi rad (references are checked
-        to stay there and the wheel's safety limit is at most pi), commands within +-1."""
+        """Low and high bounds of every entry.
+
+        Angles lie within +-pi rad (references are checked to stay there and the
+        wheel's safety limit is at most pi), commands within +-1.
+        """
         limits = {
             "reference": math.pi,
             "angle": math.pi,

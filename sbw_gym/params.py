@@ -49,9 +49,7 @@ class SteerByWireParams:
     sensor_noise_std: float = _param(
         0.0, "rad", "standard deviation of white noise on the measured angle (0: exact sensor)"
     )
-    sensor_filter_time_constant: float = _param(
-        0.0, "s", "first-order low-pass on the measured angle (0: no filter)"
-    )
+    sensor_filter_time_constant: float = _param(0.0, "s", "first-order low-pass on the measured angle (0: no filter)")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -97,9 +95,7 @@ class SteerByWireParams:
         unknown = set(factors) - {f.name for f in dataclasses.fields(self)}
         if unknown:
             raise ValueError(f"scaled: unknown parameter(s) {sorted(unknown)}")
-        return dataclasses.replace(
-            self, **{name: getattr(self, name) * k for name, k in factors.items()}
-        )
+        return dataclasses.replace(self, **{name: getattr(self, name) * k for name, k in factors.items()})
 
 
 PRESETS: dict[str, SteerByWireParams] = {
@@ -123,8 +119,7 @@ def get_params(params: str | SteerByWireParams, argument: str = "params") -> Ste
             raise ValueError(f"{argument} must be one of {sorted(PRESETS)}, got {params!r}")
         return PRESETS[params]
     raise TypeError(
-        f"{argument} must be a preset name {sorted(PRESETS)} or a SteerByWireParams, "
-        f"got {type(params).__name__}"
+        f"{argument} must be a preset name {sorted(PRESETS)} or a SteerByWireParams, got {type(params).__name__}"
     )
 
 

@@ -20,8 +20,8 @@ import numpy as np
 __all__ = [
     "PRESET_REFERENCES",
     "Chirp",
-    "RandomReference",
     "Ramp",
+    "RandomReference",
     "Reference",
     "Samples",
     "Signal",
@@ -223,9 +223,7 @@ PRESET_REFERENCES: dict[str, Reference | RandomReference] = {
 }
 
 
-def make_reference(
-    reference: object, period: float, argument: str = "reference"
-) -> Reference | RandomReference:
+def make_reference(reference: object, period: float, argument: str = "reference") -> Reference | RandomReference:
     """Turn a preset name, reference object, callable or array into a reference.
 
     An array holds samples ``period`` s apart (the control period), from t = 0.

@@ -70,4 +70,5 @@ def test_parameter_table_lists_every_field_of_every_preset():
 def test_readme_parameter_table_is_the_generated_one():
     readme = (Path(__file__).parents[2] / "README.md").read_text()
     block = readme.split("<!-- params:start -->")[1].split("<!-- params:end -->")[0].strip()
-    assert block == parameter_table(), "regenerate: python -c 'from sbw_gym.params import parameter_table as t; print(t())'"
+    regenerate = "python -c 'from sbw_gym.params import parameter_table as t; print(t())'"
+    assert block == parameter_table(), f"regenerate the README table: {regenerate}"

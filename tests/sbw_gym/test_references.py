@@ -6,8 +6,8 @@ import pytest
 from sbw_gym.references import (
     PRESET_REFERENCES,
     Chirp,
-    RandomReference,
     Ramp,
+    RandomReference,
     Sine,
     Step,
     make_reference,
@@ -69,7 +69,7 @@ def test_callables_and_arrays_are_references():
 
 
 def test_bad_references_raise_clear_errors():
-    with pytest.raises(ValueError, match="reference must be one of .*got 'zigzag'"):
+    with pytest.raises(ValueError, match=r"reference must be one of .*got 'zigzag'"):
         make_reference("zigzag", 1e-3)
     with pytest.raises(TypeError, match="reference must be a preset name"):
         make_reference(3.0, 1e-3)

@@ -41,7 +41,7 @@ def test_vector_env_equals_single_envs_with_the_same_seeds(env_id):
 def test_next_step_autoreset_and_episode_metrics():
     vec = SteerByWireVectorEnv(num_envs=2, episode_duration=0.01, reference="paper-ramp")
     first, _ = vec.reset(seed=0)
-    for k in range(10):
+    for _ in range(10):
         obs, rewards, terminated, truncated, infos = vec.step(np.full((2, 1), 0.5))
     assert truncated.all() and not terminated.any()
     assert infos["_episode_metrics"].all()
