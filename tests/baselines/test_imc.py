@@ -1,0 +1,136 @@
+"""IMC2DOF against the paper's closed-loop transfer functions (eq. 15), simulated independently."""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+
+from baselines.delay_approximations import (
+    APPROXIMATIONS,
+    all_pole_approximation,
+    minimum_phase_part,
+    pade_approximation,
+    taylor_approximation,
+)
+from baselines.imc import IMC2DOF, imc_filters
+from sbw_gym.evaluation import evaluate
+from sbw_gym.params import SteerByWireParams
+
+from .conftest import first_order_power
+
+TAU = 0.09
+T = 1e-3
+
+# approximation, lambda_r, lambda_d, closed-loop numerator of y/r = num(s) e^{-tau s} / (lambda_r s + 1)^n, n
+CASES = [
+    ("all-pole", 0.0055, 0.4, [TAU, 1.0], 3),
+    ("pade", 0.004, 0.3, [TAU / 2, 1.0], 3),
+    ("taylor", 0.0005, 0.25, [1.0], 2),
+    ("none", 0.0005, 0.5, [1.0], 2),
+]
+
+
+def continuous_response(num, lam, order, time, lag):
+    """y(t) = (num(s)/(lam s + 1)^order) r(t - lag) for the paper ramp, simulated by python-control."""
+    fine = np.arange(0.0, time[-1] + 1e-4 / 2, 1e-4)
+    ramp = 0.25 * np.clip(fine, 0.0, 1.0)
+    out = ct.forced_response(ct.tf(num, first_order_power(lam, order)), fine, ramp).outputs
+    return np.interp(time - lag, fine, out, left=0.0)
+
+
+@pytest.mark.parametrize(("approximation", "lambda_r", "lambda_d", "num", "order"), CASES)
+def test_closed_loop_matches_design(approximation, lambda_r, lambda_d, num, order, linear_kwargs):
+    """With a matched linear model, y = M Q_r r: the model error is zero and the loop is feed-forward.
+
+    The discrete loop holds each command for a sample, half a sample of lag
+    the continuous design lacks. Against the design delayed by tau + T/2 the
+    measured discrepancy is 2.7e-5 rad at most (the all-pole ramp end), so
+    1e-4 rad leaves a margin of 3; against tau alone it is 6e-4 rad
+    (a*T/2 = 1.25e-4 rad on the ramp plus the corners), within 1e-3 rad.
+    """
+    imc = IMC2DOF(approximation, lambda_r, lambda_d, delay=TAU, max_current=linear_kwargs["max_current"])
+    trajectory = evaluate(imc, seeds=[0], record=True, env_kwargs={**linear_kwargs, "delay": TAU})[0].trajectory
+    half_sample = continuous_response(num, lambda_r, order, trajectory.time, TAU + T / 2)
+    assert np.max(np.abs(trajectory.angle - half_sample)) < 1e-4
+    no_hold = continuous_response(num, lambda_r, order, trajectory.time, TAU)
+    assert np.max(np.abs(trajectory.angle - no_hold)) < 1e-3
+    # Not vacuous: the response does move to the ramp's 0.25 rad.
+    assert trajectory.angle[-1] == pytest.approx(0.25, abs=1e-6)
+
+
+def test_all_pole_lead_beats_no_delay_model_on_the_ramp(linear_kwargs):
+    """The (tau s + 1) lead removes the delay's ramp lag: error 3 lambda_r a, not a (tau + 2 lambda_r)."""
+    errors = {}
+    for approximation, lam in (("all-pole", 0.0055), ("none", 0.0005)):
+        imc = IMC2DOF(approximation, lam, 0.4, delay=TAU, max_current=linear_kwargs["max_current"])
+        tr = evaluate(imc, seeds=[0], record=True, env_kwargs=linear_kwargs)[0].trajectory
+        errors[approximation] = (tr.reference - tr.angle)[700]  # mid-ramp, t = 0.7 s
+    assert errors["all-pole"] == pytest.approx(0.25 * 3 * 0.0055, abs=2e-4)
+    assert errors["none"] == pytest.approx(0.25 * (TAU + 2 * 0.0005), abs=2e-4)
+
+
+@pytest.mark.parametrize("approximation", sorted(APPROXIMATIONS))
+@pytest.mark.parametrize("delay", [0.0, 0.03, 0.09, 0.15])
+def test_filters_proper_and_stable(approximation, delay):
+    for lam, q in [
+        (lam, q)
+        for lam in (1e-4, 0.0055, 0.4, 10.0)
+        for q in imc_filters(SteerByWireParams(), delay, approximation, lam, 2 * lam)
+    ]:
+        num = np.trim_zeros(np.atleast_1d(np.squeeze(q.num[0][0])), "f")
+        den = np.trim_zeros(np.atleast_1d(np.squeeze(q.den[0][0])), "f")
+        assert len(num) <= len(den), "Q must be proper"
+        assert np.all(np.roots(den).real < 0), "Q must be stable"
+        # Q(0) = 1/G_i(0): the loop is offset-free.
+        assert float(q(0).real) == pytest.approx(5060 / (10.12 * 6.192), rel=1e-9)
+
+
+def test_default_orders_are_table_4():
+    """n = m default to the relative degree of M_-: 3 for all-pole and Pade, 2 for Taylor and none."""
+    params = SteerByWireParams()
+    for approximation, order in (("all-pole", 3), ("pade", 3), ("taylor", 2), ("none", 2)):
+        for q, lam in zip(imc_filters(params, TAU, approximation, 0.01, 0.1), (0.01, 0.1)):
+            num = np.trim_zeros(np.atleast_1d(np.squeeze(q.num[0][0])), "f")
+            den = np.trim_zeros(np.atleast_1d(np.squeeze(q.den[0][0])), "f")
+            assert len(num) == len(den), f"{approximation}: Q biproper at the default order"
+            poles = np.roots(den)
+            assert np.sum(np.isclose(poles, -1 / lam, rtol=1e-3)) == order
+
+
+def test_delay_approximations_against_literature():
+    w = 3.0
+    # First-order Pade (1 - tau s/2) / (1 + tau s/2): an all-pass.
+    pade = pade_approximation(0.1)
+    assert complex(pade(1j * w)) == pytest.approx((1 - 0.05j * w) / (1 + 0.05j * w))
+    assert abs(complex(pade(1j * w))) == pytest.approx(1.0)
+    assert complex(all_pole_approximation(0.1)(1j * w)) == pytest.approx(1 / (1 + 0.1j * w))
+    assert complex(taylor_approximation(0.1)(1j * w)) == pytest.approx(1 - 0.1j * w)
+    # The minimum-phase parts are Table 3's.
+    assert complex(minimum_phase_part(pade)(1j * w)) == pytest.approx(1 / (1 + 0.05j * w))
+    assert complex(minimum_phase_part(taylor_approximation(0.1))(1j * w)) == pytest.approx(1.0)
+    assert complex(minimum_phase_part(all_pole_approximation(0.1))(1j * w)) == pytest.approx(1 / (1 + 0.1j * w))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"lambda_r": 0.0}, "lambda_r must be a finite number > 0"),
+        ({"lambda_d": -0.1}, "lambda_d must be a finite number > 0"),
+        ({"lambda_r": float("nan")}, "lambda_r must be a finite number > 0"),
+        ({"delay": -0.01}, "delay must be a finite number >= 0"),
+        ({"approximation": "smith"}, "approximation must be one of"),
+        ({"n": 2}, "n must be an integer >= 3"),
+        ({"approximation": "taylor", "m": 1}, "m must be an integer >= 2"),
+        ({"control_period": 0.0}, "control_period must be a finite number > 0"),
+    ],
+)
+def test_bad_arguments(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        IMC2DOF(**kwargs)
+
+
+def test_delay_approximation_rejects_negative_delay():
+    for function in APPROXIMATIONS.values():
+        with pytest.raises(ValueError, match="delay must be a finite number >= 0"):
+            function(-0.1)
