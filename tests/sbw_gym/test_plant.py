@@ -37,7 +37,8 @@ def test_linear_plant_matches_python_control(quiet_env, delay):
     u = np.where(index >= 0, actions.astype(float)[np.clip(index, 0, len(actions) - 1)] * 60.0, 0.0)
     response = ct.forced_response(ct.sample_system(ct.tf(num, den), fine, method="zoh"), T=t, U=u)
     expected = response.outputs[::100][: len(angle)]
-    assert np.max(np.abs(angle - expected)) < 1e-9 * max(1.0, np.max(np.abs(expected)) * 1e3)
+    # rad: measured about 1e-8, the rounding of 10^5 steps of the fine recurrence on angles of 0.1 rad
+    assert np.max(np.abs(angle - expected)) < 1e-7
     assert np.max(np.abs(angle)) > 0.01  # the input did move the wheel
 
 
