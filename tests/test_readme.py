@@ -1,0 +1,28 @@
+"""The README's commands and examples are the ones that work."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def _bash_commands() -> list[str]:
+    block = re.search(r"```bash\n(.*?)```", README, flags=re.S).group(1)
+    return [line.split("#")[0].strip() for line in block.strip().splitlines()]
+
+
+def test_ci_runs_the_readme_test_command():
+    main_job, tests = _bash_commands()
+    assert "sbw-leaderboard" in main_job and "pytest" in tests
+    ci = (ROOT / ".ci" / "run").read_text().splitlines()
+    assert tests in [line.strip() for line in ci]
+
+
+def test_python_examples_run(capsys):
+    for block in re.findall(r"```python\n(.*?)```", README, flags=re.S):
+        exec(compile(block, "README.md", "exec"), {})
+    printed = capsys.readouterr().out
+    assert "mean_abs_error" in printed  # the baseline example printed its metrics
