@@ -1,0 +1,99 @@
+"""The per-episode state an agent carries between control steps.
+
+An agent decides every ``action_repeat`` control periods and holds its
+decision in between; a residual agent adds its (bounded) decision to a base
+controller's command at every control period. Both the training env
+(:mod:`agents.vec_env`) and the loaded policy (:mod:`agents.policy`) step this
+one class, so what the network sees in training is what it sees when scored.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.observation import LEADING_FIELDS, ObservationDesign
+
+__all__ = ["AgentState"]
+
+
+class AgentState:
+    """Command record, decision clock and held decision of ``num_envs`` episodes.
+
+    Parameters
+    ----------
+    design
+        The observation design (it fixes the history length and the action repeat).
+    num_envs
+        Episodes in the batch.
+    base
+        A controller with a batched ``predict(obs, state, episode_start, deterministic)``
+        (a ``PolicyPredictor``) whose command the decision corrects, or None for a
+        plain agent whose decision is the command.
+    residual_scale
+        Largest correction of a residual agent, as a fraction of the current limit;
+        in (0, 1], required with ``base`` and ignored without.
+    """
+
+    def __init__(
+        self, design: ObservationDesign, num_envs: int, base: object | None = None, residual_scale: float = 0.0
+    ) -> None:
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if base is not None and not 0 < residual_scale <= 1:
+            raise ValueError(f"residual_scale must be in (0, 1] for a residual agent, got {residual_scale!r}")
+        self.design = design
+        self.num_envs = num_envs
+        self.base = base
+        self.residual_scale = float(residual_scale) if base is not None else 0.0
+        self.commands = np.zeros((num_envs, design.history))
+        self.clock = np.zeros(num_envs, dtype=np.int64)
+        self.held = np.zeros(num_envs)
+        self.previous_reference = np.zeros(num_envs)
+        self.previous_angle = np.zeros(num_envs)
+        self._fresh = np.ones(num_envs, dtype=bool)
+        self._base_state = None
+
+    def start(self, raw: np.ndarray, mask: np.ndarray) -> None:
+        """Begin new episodes in the rows of ``mask``, whose first observations are in ``raw``."""
+        mask = np.asarray(mask, dtype=bool)
+        if not mask.any():
+            return
+        lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
+        self.commands[mask] = 0.0
+        self.clock[mask] = 0
+        self.held[mask] = 0.0
+        self.previous_reference[mask] = lead[mask, 0]
+        self.previous_angle[mask] = lead[mask, 1]
+        self._fresh |= mask
+
+    def due(self) -> np.ndarray:
+        """Rows whose agent decides at this control step."""
+        return self.clock % self.design.action_repeat == 0
+
+    def features(self, raw: np.ndarray) -> np.ndarray:
+        """The agent's features of every row, shape (num_envs, design.size)."""
+        return self.design.features(raw, self.commands, self.previous_reference, self.previous_angle)
+
+    def decide(self, raw: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
+        """Hold the network's ``decisions`` (in [-1, 1], one per row of ``mask``) from now on."""
+        mask = np.asarray(mask, dtype=bool)
+        lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
+        self.held[mask] = np.clip(np.asarray(decisions, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        self.previous_reference[mask] = lead[mask, 0]
+        self.previous_angle[mask] = lead[mask, 1]
+
+    def command(self, raw: np.ndarray) -> np.ndarray:
+        """The command of every row at this control step, shape (num_envs, 1), in [-1, 1]; advances the clock."""
+        if self.base is None:
+            command = self.held.copy()
+        else:
+            base, self._base_state = self.base.predict(
+                raw, state=self._base_state, episode_start=self._fresh.copy(), deterministic=True
+            )
+            base = np.asarray(base, dtype=np.float64).reshape(self.num_envs)
+            command = np.clip(base + self.residual_scale * self.held, -1.0, 1.0)
+        self._fresh[:] = False
+        self.commands[:, 1:] = self.commands[:, :-1]
+        self.commands[:, 0] = command
+        self.clock += 1
+        return command.reshape(self.num_envs, 1)

@@ -1,0 +1,142 @@
+"""Score shipped agents against the classical baselines on held-out episodes.
+
+::
+
+    python -m agents.compare [--models NAME ...] [--episodes 50] [--out agents/RESULTS.md]
+
+Scenarios: the randomized delay (20-150 ms, random references and the paper's
+ramp) and the mismatched plants of the leaderboard (90 ms, mass and aligning
+stiffness +-20%, damping -+20%, random references), on seeds disjoint from
+training, validation and the leaderboard's (from 200000 on). Every policy is
+scored by :func:`sbw_gym.evaluation.evaluate` at the 1 ms control period.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SCENARIOS", "main", "score"]
+
+TEST_SEED = 200_000
+
+_PLUS = {"mass": 1.2, "damping": 0.8, "aligning_coefficient": 1.2}
+_MINUS = {"mass": 0.8, "damping": 1.2, "aligning_coefficient": 0.8}
+
+
+def _mismatched(scale: dict[str, float]) -> Any:
+    from sbw_gym.params import PRESETS
+
+    return PRESETS["sim"].scaled(**scale)
+
+
+SCENARIOS: dict[str, Callable[[], dict[str, Any]]] = {
+    "random-delay/random": lambda: {"delay": (0.02, 0.15), "reference": "random"},
+    "random-delay/paper-ramp": lambda: {"delay": (0.02, 0.15), "reference": "paper-ramp"},
+    "mismatch-plus/random": lambda: {"params": _mismatched(_PLUS), "nominal_params": "sim", "delay": 0.09,
+                                     "reference": "random"},
+    "mismatch-minus/random": lambda: {"params": _mismatched(_MINUS), "nominal_params": "sim", "delay": 0.09,
+                                      "reference": "random"},
+}
+"""Scenario name -> env kwargs (built lazily)."""
+
+
+def score(make: Callable[[Any], Any], env_kwargs: dict[str, Any], seeds: Sequence[int]) -> dict[str, float]:
+    """Mean of the paper's metrics of ``make(env)`` over ``seeds`` in one batched env."""
+    from agents.validation import summarize
+    from sbw_gym.evaluation import evaluate
+    from sbw_gym.vector_env import SteerByWireVectorEnv
+
+    env = SteerByWireVectorEnv(num_envs=len(seeds), **env_kwargs)
+    return summarize(evaluate(make(env), env=env, seeds=seeds))
+
+
+def _policies(models: Sequence[str]) -> dict[str, Callable[[Any], Any]]:
+    import agents
+    from baselines import POLICIES, make_policy
+
+    table: dict[str, Callable[[Any], Any]] = {}
+    for name in POLICIES:
+        table[name] = lambda env, name=name: make_policy(name, env)
+    for name in models:
+        table[name] = lambda env, name=name: agents.make(env, name=name)
+    return table
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print (and optionally write) a markdown table of every policy on every scenario."""
+    import torch
+
+    torch.set_num_threads(1)
+    import agents
+
+    parser = argparse.ArgumentParser(prog="python -m agents.compare", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--models", nargs="*", help="shipped model names (default: all)")
+    parser.add_argument("--episodes", type=int, default=50)
+    parser.add_argument("--out", type=Path)
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    models = agents.available() if args.models is None else args.models
+    seeds = tuple(range(TEST_SEED, TEST_SEED + args.episodes))
+    policies = _policies(models)
+    rows: dict[str, dict[str, dict[str, float]]] = {}
+    for scenario, kwargs in SCENARIOS.items():
+        env_kwargs = kwargs()
+        varied = env_kwargs["reference"] == "random" or isinstance(env_kwargs["delay"], tuple)
+        scenario_seeds = seeds if varied else seeds[:1]
+        for name, make in policies.items():
+            started = time.perf_counter()
+            try:
+                rows.setdefault(name, {})[scenario] = score(make, env_kwargs, scenario_seeds)
+            except Exception as error:  # a baseline that cannot be built for a scenario is reported, not fatal
+                print(f"{name} on {scenario}: {error}", file=sys.stderr)
+                continue
+            print(f"{scenario:26s} {name:28s} mean |e| {rows[name][scenario]['mean_abs_error']:.5f} "
+                  f"max |e| {rows[name][scenario]['max_abs_error']:.5f} ({time.perf_counter() - started:.1f} s)",
+                  file=sys.stderr)
+    text = _table(rows, list(SCENARIOS), args.episodes)
+    print(text)
+    if args.out:
+        args.out.write_text(text)
+    return 0
+
+
+def _table(rows: dict[str, dict[str, dict[str, float]]], scenarios: list[str], episodes: int) -> str:
+    imc = rows.get("imc-allpole", {})
+    lines = [
+        f"Held-out episodes: seeds {TEST_SEED}..{TEST_SEED + episodes - 1} per scenario "
+        "(the paper-ramp scenario: its references are fixed, the delay is drawn per seed).",
+        "Each cell: mean |e| (mrad) / mean of per-episode max |e| (mrad), and in brackets both as a ratio to "
+        "imc-allpole.",
+        "",
+        "| policy | " + " | ".join(scenarios) + " | mean ratio to IMC (mean, max) |",
+        "|---|" + "---|" * (len(scenarios) + 1),
+    ]
+    for name, cells in rows.items():
+        parts, mean_ratios, max_ratios = [], [], []
+        for scenario in scenarios:
+            cell = cells.get(scenario)
+            if cell is None:
+                parts.append("n/a")
+                continue
+            ref = imc.get(scenario)
+            text = f"{1e3 * cell['mean_abs_error']:.2f} / {1e3 * cell['max_abs_error']:.2f}"
+            if ref:
+                mean_ratio = cell["mean_abs_error"] / ref["mean_abs_error"]
+                max_ratio = cell["max_abs_error"] / ref["max_abs_error"]
+                mean_ratios.append(mean_ratio)
+                max_ratios.append(max_ratio)
+                text += f" ({mean_ratio:.2f}, {max_ratio:.2f})"
+            parts.append(text)
+        summary = f"{np.mean(mean_ratios):.2f}, {np.mean(max_ratios):.2f}" if mean_ratios else "n/a"
+        lines.append(f"| {name} | " + " | ".join(parts) + f" | {summary} |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

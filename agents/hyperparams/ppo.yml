@@ -1,0 +1,21 @@
+# PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
+sbw_gym/SteerByWireRandom-v0:
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  n_envs: 16
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
+  n_steps: 500
+  batch_size: 400
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  env_kwargs: {}
+  agent_kwargs:
+    design: subsampled
+    history: 150
+    action_repeat: 10

@@ -1,0 +1,119 @@
+"""What the agent sees: observation designs computed from the env's raw observation.
+
+The delayed plant is Markov given the commands still in flight, so every
+design carries a command history. The agent keeps its own 1 ms record of the
+commands it sent (:class:`agents.agent_state.AgentState`) rather than reading
+the env's ``commands`` field, so a model works on any env layout (any
+``history_length``, with or without preview) and reads only the four leading
+fields, whose positions are fixed by :class:`sbw_gym.observation.ObservationLayout`.
+
+Designs
+-------
+``"full"``
+    reference, angle, error, angle rate and the last ``history`` commands at 1 ms.
+``"subsampled"``
+    reference, angle, error, angle rate, the reference and angle slopes over the
+    last decision period, and the command history averaged over blocks of
+    ``action_repeat`` steps (exact for a plain policy, whose command is constant
+    over a block; a low-pass summary for a residual one).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbw_gym.observation import ObservationLayout
+
+__all__ = ["DESIGNS", "LEADING_FIELDS", "ObservationDesign"]
+
+DESIGNS = ("full", "subsampled")
+
+_LAYOUT = ObservationLayout(history_length=1)
+LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
+"""Positions of reference, angle, error and angle rate in every raw observation."""
+
+# Feature scales: angles up to ~0.3 rad, angle rates up to a few rad/s. VecNormalize
+# refines them; these only keep the raw features within a few units.
+_ANGLE_SCALE = 0.3
+_RATE_SCALE = 3.0
+
+
+@dataclass(frozen=True)
+class ObservationDesign:
+    """How raw observations and the command record become the agent's features.
+
+    Parameters
+    ----------
+    name
+        One of :data:`DESIGNS`.
+    history
+        Commands remembered, in control periods (150 covers the longest training delay at 1 ms).
+    action_repeat
+        Control periods between two decisions of the agent.
+    control_period
+        The env's control period (s).
+    """
+
+    name: str = "subsampled"
+    history: int = 150
+    action_repeat: int = 10
+    control_period: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.name not in DESIGNS:
+            raise ValueError(f"name must be one of {DESIGNS}, got {self.name!r}")
+        if not isinstance(self.action_repeat, int) or isinstance(self.action_repeat, bool) or self.action_repeat < 1:
+            raise ValueError(f"action_repeat must be an integer >= 1, got {self.action_repeat!r}")
+        if not isinstance(self.history, int) or isinstance(self.history, bool) or self.history < 1:
+            raise ValueError(f"history must be an integer >= 1, got {self.history!r}")
+        if self.name == "subsampled" and self.history % self.action_repeat:
+            raise ValueError(
+                f"history must be a multiple of action_repeat for the subsampled design, "
+                f"got history={self.history}, action_repeat={self.action_repeat}"
+            )
+        if not self.control_period > 0:
+            raise ValueError(f"control_period must be > 0 s, got {self.control_period!r}")
+
+    @property
+    def size(self) -> int:
+        """Number of features."""
+        if self.name == "full":
+            return 4 + self.history
+        return 6 + self.history // self.action_repeat
+
+    def features(
+        self, raw: np.ndarray, commands: np.ndarray, previous_reference: np.ndarray, previous_angle: np.ndarray
+    ) -> np.ndarray:
+        """Features of a batch.
+
+        Parameters
+        ----------
+        raw
+            Raw env observations, shape (N, obs_dim).
+        commands
+            The commands sent, newest first, shape (N, history), in [-1, 1].
+        previous_reference, previous_angle
+            Reference and measured angle at the previous decision, shape (N,)
+            (equal to the current ones at the first decision of an episode).
+
+        Examples
+        --------
+        >>> design = ObservationDesign("subsampled", history=4, action_repeat=2)
+        >>> raw = np.array([[0.3, 0.0, 0.3, 0.0]])
+        >>> design.features(raw, np.array([[1.0, 1.0, 0.5, 0.0]]), np.array([0.3]), np.array([0.0])).round(3)
+        array([[ 1.  ,  0.  ,  1.  ,  0.  ,  0.  ,  0.  ,  1.  ,  0.25]], dtype=float32)
+        """
+        lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
+        reference, angle, error, rate = lead.T
+        base = [reference / _ANGLE_SCALE, angle / _ANGLE_SCALE, error / _ANGLE_SCALE, rate / _RATE_SCALE]
+        if self.name == "full":
+            return np.column_stack([*base, commands]).astype(np.float32)
+        period = self.action_repeat * self.control_period
+        slopes = [
+            (reference - previous_reference) / period / _RATE_SCALE,
+            (angle - previous_angle) / period / _RATE_SCALE,
+        ]
+        blocks = commands.reshape(len(commands), -1, self.action_repeat).mean(axis=2)
+        return np.column_stack([*base, *slopes, blocks]).astype(np.float32)

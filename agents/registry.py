@@ -1,0 +1,155 @@
+"""Shipped models: list them, load them as ``PolicyPredictor``s, hand them to the leaderboard.
+
+A model lives in ``agents/models/<name>/``:
+
+``model.zip``
+    the SB3 model (policy weights; no replay buffer),
+``vecnormalize.pkl``
+    SB3's ``VecNormalize`` statistics, when the agent was trained with them,
+``metadata.json``
+    how it was made and what it scored (see :func:`agents.train.main`), including
+    the ``agent`` block that :func:`load` needs: algorithm, observation design,
+    action repeat, residual mode.
+
+The leaderboard finds policies by "module:factory" strings; for the agents
+that is ``agents:make`` with the model's name, ``make(env, name=...)``, or
+``factory(name)``, which returns ``env -> policy``.
+"""
+
+from __future__ import annotations
+
+import json
+import pickle
+import zipfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.observation import ObservationDesign
+from agents.policy import AgentPolicy
+
+__all__ = ["MODELS_DIR", "ModelFileError", "available", "factory", "load", "make", "read_metadata"]
+
+MODELS_DIR = Path(__file__).with_name("models")
+
+
+class ModelFileError(RuntimeError):
+    """A model file is missing or unreadable; the message names the file."""
+
+
+def available(models_dir: str | Path | None = None) -> list[str]:
+    """Names of the shipped models (folders with a ``metadata.json``), sorted."""
+    root = Path(models_dir) if models_dir is not None else MODELS_DIR
+    if not root.is_dir():
+        return []
+    return sorted(p.name for p in root.iterdir() if (p / "metadata.json").is_file())
+
+
+def _model_dir(name: str, models_dir: str | Path | None) -> Path:
+    if not isinstance(name, str) or not name:
+        raise TypeError(f"name must be a model name string, got {name!r}")
+    root = Path(models_dir) if models_dir is not None else MODELS_DIR
+    path = Path(name) if Path(name).is_dir() and models_dir is None and "/" in name else root / name
+    if not path.is_dir():
+        raise ValueError(f"name must be one of the shipped models {available(models_dir)}, got {name!r}")
+    return path
+
+
+def read_metadata(name: str, models_dir: str | Path | None = None) -> dict[str, Any]:
+    """The ``metadata.json`` of model ``name`` (a name in :func:`available` or a model folder path)."""
+    path = _model_dir(name, models_dir) / "metadata.json"
+    if not path.is_file():
+        raise ModelFileError(f"model file {path} is missing")
+    try:
+        return json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise ModelFileError(f"model file {path} is corrupt: {error}") from error
+
+
+def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
+    if not path.is_file():
+        raise ModelFileError(f"model file {path} is missing")
+    try:
+        with path.open("rb") as handle:
+            stats = pickle.load(handle)
+        rms = stats.obs_rms
+        return (np.asarray(rms.mean, np.float64), np.asarray(rms.var, np.float64), float(stats.clip_obs),
+                float(stats.epsilon))
+    except Exception as error:
+        raise ModelFileError(f"model file {path} is corrupt: {error}") from error
+
+
+def _network(algo: str, path: Path) -> Any:
+    from agents.algorithms import algorithm_class
+
+    if not path.is_file():
+        raise ModelFileError(f"model file {path} is missing")
+    try:
+        model = algorithm_class(algo).load(path, device="cpu")
+    except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as error:
+        raise ModelFileError(f"model file {path} is corrupt: {error}") from error
+    return model.policy
+
+
+def load(name: str, env: object | None = None, models_dir: str | Path | None = None) -> AgentPolicy:
+    """Model ``name`` as a ``PolicyPredictor`` on the env's raw observations, batched or single.
+
+    Parameters
+    ----------
+    name
+        A name from :func:`available` (or the path of a model folder).
+    env
+        The env it will be scored on; a residual agent builds its base controller
+        from this env's nominal model. Default: the env it was trained on.
+    models_dir
+        Where to look for ``name`` (default: the shipped models).
+
+    Raises
+    ------
+    ModelFileError
+        When a model file is missing or corrupt (the message names the file).
+    """
+    folder = _model_dir(name, models_dir)
+    meta = read_metadata(name, models_dir)
+    agent = meta["agent"]
+    design = ObservationDesign(**agent["design"])
+    network = _network(meta["algo"], folder / "model.zip")
+    normalize = _normalization(folder / "vecnormalize.pkl") if agent.get("normalize_obs") else None
+    base_factory: Callable[[int], object] | None = None
+    if agent.get("base"):
+        base_factory = _base_factory(agent["base"], env, meta)
+    return AgentPolicy(network, design, normalize, base_factory, float(agent.get("residual_scale", 0.0)), folder.name)
+
+
+def _base_factory(base: str, env: object | None, meta: dict[str, Any]) -> Callable[[int], object]:
+    import gymnasium as gym
+
+    from agents.residual import base_controller
+
+    def build(num_envs: int) -> object:
+        design_env = env
+        if design_env is None:
+            design_env = gym.make_vec(
+                meta["env_id"], num_envs=1, vectorization_mode="vector_entry_point", **meta.get("env_kwargs", {})
+            )
+        return base_controller(design_env, base)
+
+    return build
+
+
+def make(env: object, name: str) -> AgentPolicy:
+    """Leaderboard factory: model ``name`` for ``env`` (``"agents:make"`` with ``name=...``)."""
+    return load(name, env=env)
+
+
+def factory(name: str) -> Callable[[object], AgentPolicy]:
+    """``env -> load(name, env)``: the factory form of a shipped model."""
+    if name not in available():
+        raise ValueError(f"name must be one of the shipped models {available()}, got {name!r}")
+
+    def build(env: object) -> AgentPolicy:
+        return load(name, env=env)
+
+    return build

@@ -1,0 +1,33 @@
+"""The base controller a residual agent corrects: the paper's IMC (all-pole approximation).
+
+The controller comes from the baselines package by its policy name, built
+from the env's documented nominal model, so a residual agent scored on a
+mismatched plant corrects the same IMC the leaderboard scores on its own.
+"""
+
+from __future__ import annotations
+
+__all__ = ["DEFAULT_BASE", "base_controller"]
+
+DEFAULT_BASE = "imc-allpole"
+
+
+def base_controller(env: object, name: str = DEFAULT_BASE) -> object:
+    """The baselines policy ``name`` built for ``env`` (a batched ``PolicyPredictor`` with ``reset``).
+
+    Raises
+    ------
+    ImportError
+        When the baselines package or its ``POLICIES`` table is missing.
+    ValueError
+        When ``name`` is not one of the baselines' policy names.
+    """
+    try:
+        from baselines import POLICIES, make_policy
+    except ImportError as error:
+        raise ImportError(
+            f"a residual agent needs the baselines package's POLICIES table for its base controller {name!r}"
+        ) from error
+    if name not in POLICIES:
+        raise ValueError(f"base must be one of the baselines policies {sorted(POLICIES)}, got {name!r}")
+    return make_policy(name, env)

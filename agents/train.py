@@ -1,0 +1,250 @@
+r"""``sbw-train``: train an SB3 agent on a steer-by-wire env and save it as a shippable model.
+
+::
+
+    sbw-train --algo sac --env sbw_gym/SteerByWireRandom-v0 --timesteps 120000 --seed 0 \\
+        --out agents/models/sac-plain [--residual] [--design subsampled] [--action-repeat 10]
+
+The hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo
+format); command-line flags override them. The run's logs (TensorBoard, CSV),
+checkpoints and best network go to ``--log-dir`` (default ``runs/<name>``); the
+output folder gets what is shipped: ``model.zip`` (the final network, or the best
+with ``--keep best``), ``vecnormalize.pkl`` and ``metadata.json`` (command, seed,
+timesteps, wall time, package versions, validation metrics and the metrics of
+the check episode that the tests replay).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import shutil
+import sys
+import time
+from importlib import metadata as importlib_metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.hyperparams import ALGOS, Hyperparams, load_hyperparams
+from agents.observation import DESIGNS, ObservationDesign
+
+__all__ = ["CHECK_SEED", "build_env", "main", "package_versions", "train"]
+
+CHECK_SEED = 7
+"""The fixed seed whose episode metrics the metadata records and the tests replay."""
+
+_PACKAGES = ("sbw-gym", "torch", "stable-baselines3", "sb3-contrib", "gymnasium", "numpy", "numba", "control")
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of the packages a model depends on, plus Python's."""
+    versions = {"python": sys.version.split()[0]}
+    for package in _PACKAGES:
+        try:
+            versions[package] = importlib_metadata.version(package)
+        except importlib_metadata.PackageNotFoundError:
+            versions[package] = "not installed"
+    return versions
+
+
+def build_env(
+    env_id: str,
+    n_envs: int,
+    design: ObservationDesign,
+    env_kwargs: dict[str, Any],
+    residual_scale: float = 0.0,
+    base: str | None = None,
+    seed: int | None = None,
+) -> Any:
+    """The training env: the project's vector env behind the SB3 adapter."""
+    import gymnasium as gym
+
+    from agents.residual import base_controller
+    from agents.vec_env import SB3VecEnv
+
+    venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
+    controller = base_controller(venv, base) if base else None
+    env = SB3VecEnv(venv, design, base=controller, residual_scale=residual_scale)
+    if seed is not None:
+        env.seed(seed)
+    return env
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sbw-train", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--algo", required=True, choices=ALGOS)
+    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v0", help="env id (default: %(default)s)")
+    parser.add_argument("--timesteps", type=int, help="agent decisions summed over sub-envs (default: the YAML's)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="folder of the shipped model (default: runs/<name>/model)")
+    parser.add_argument("--name", help="model name (default: <algo>-<plain|residual>-s<seed>)")
+    parser.add_argument("--log-dir", type=Path, help="logs, checkpoints, best network (default: runs/<name>)")
+    parser.add_argument("--hyperparams", type=Path, help="YAML file (default: agents/hyperparams/<algo>.yml)")
+    parser.add_argument("--design", choices=DESIGNS, help="observation design (default: the YAML's)")
+    parser.add_argument("--action-repeat", type=int, help="control periods per decision (default: the YAML's)")
+    parser.add_argument("--n-envs", type=int, help="sub-envs (default: the YAML's)")
+    parser.add_argument("--residual", action="store_true", help="correct the paper's IMC (all-pole) instead")
+    parser.add_argument("--residual-scale", type=float, default=0.2, help="bound of the correction (default: 0.2)")
+    parser.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between validations")
+    parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes (default: 50)")
+    parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
+    parser.add_argument("--keep", choices=("final", "best"), default="final", help="network to ship")
+    parser.add_argument("--no-progress-bar", action="store_true")
+    parser.add_argument("--device", default="cpu")
+    return parser
+
+
+def _algo_kwargs(hp: Hyperparams, n_actions: int = 1) -> dict[str, Any]:
+    kwargs = dict(hp.algo_kwargs)
+    noise_type = kwargs.pop("noise_type", None)
+    noise_std = float(kwargs.pop("noise_std", 0.1))
+    if noise_type is not None:
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        noise = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}[noise_type]
+        kwargs["action_noise"] = noise(mean=np.zeros(n_actions), sigma=noise_std * np.ones(n_actions))
+    return kwargs
+
+
+def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
+    """Run one training as described by the parsed command line; returns the metadata written."""
+    import torch
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.algorithms import algorithm_class
+    from agents.policy import AgentPolicy
+    from agents.residual import DEFAULT_BASE, base_controller
+    from agents.validation import VALIDATION_SEEDS, ValidationCallback, summarize
+    from sbw_gym.evaluation import evaluate
+
+    torch.set_num_threads(1)
+    hp = load_hyperparams(args.algo, args.env, args.hyperparams)
+    agent_kwargs = dict(hp.agent_kwargs)
+    design = ObservationDesign(
+        name=args.design or agent_kwargs.get("design", "subsampled"),
+        history=int(agent_kwargs.get("history", 150)),
+        action_repeat=args.action_repeat or int(agent_kwargs.get("action_repeat", 10)),
+    )
+    residual = args.residual or bool(agent_kwargs.get("residual", False))
+    base = DEFAULT_BASE if residual else None
+    residual_scale = float(agent_kwargs.get("residual_scale", args.residual_scale)) if residual else 0.0
+    n_envs = args.n_envs or hp.n_envs
+    timesteps = args.timesteps or hp.n_timesteps
+    kind = "residual" if residual else "plain"
+    name = args.name or (args.out.name if args.out else f"{args.algo}-{kind}-s{args.seed}")
+    log_dir = args.log_dir or Path("runs") / name
+    out = args.out or log_dir / "model"
+    log_dir.mkdir(parents=True, exist_ok=True)
+
+    env = build_env(args.env, n_envs, design, hp.env_kwargs, residual_scale, base, seed=args.seed)
+    if hp.normalize:
+        env = VecNormalize(env, gamma=float(hp.algo_kwargs.get("gamma", 0.99)), **hp.normalize)
+    algo_class = algorithm_class(args.algo)
+    model = algo_class(
+        hp.policy,
+        env,
+        seed=args.seed,
+        device=args.device,
+        policy_kwargs=hp.policy_kwargs,
+        verbose=0,
+        **_algo_kwargs(hp),
+    )
+    model.set_logger(configure(str(log_dir), ["csv", "tensorboard", "log"]))
+
+    import gymnasium as gym
+
+    env_kwargs = {**gym.spec(args.env).kwargs, **hp.env_kwargs}
+
+    def make_policy(network: object, normalize: tuple | None) -> AgentPolicy:
+        factory = (lambda n: base_controller(_design_env(args.env, hp.env_kwargs), base)) if base else None
+        return AgentPolicy(network, design, normalize, factory, residual_scale, name)
+
+    seeds = VALIDATION_SEEDS[: args.eval_episodes]
+    reference = None
+    try:
+        imc = base_controller(_design_env(args.env, hp.env_kwargs), DEFAULT_BASE)
+        reference = summarize(evaluate(imc, seeds=seeds, env_kwargs=env_kwargs))["mean_abs_error"]
+    except (ImportError, ValueError):
+        pass
+    validation = ValidationCallback(
+        make_policy, env_kwargs, eval_freq=args.eval_freq, seeds=seeds, best_path=log_dir / "best", reference=reference
+    )
+    checkpoints = CheckpointCallback(
+        max(args.checkpoint_freq // n_envs, 1), str(log_dir / "checkpoints"), name_prefix="model",
+        save_vecnormalize=True,
+    )
+    started = time.time()
+    model.learn(timesteps, callback=CallbackList([validation, checkpoints]), progress_bar=not args.no_progress_bar)
+    wall_time = time.time() - started
+
+    final = validation.score()
+    validation.history.append((model.num_timesteps, final))
+    out.mkdir(parents=True, exist_ok=True)
+    if args.keep == "best" and (log_dir / "best" / "model.zip").is_file():
+        shutil.copy(log_dir / "best" / "model.zip", out / "model.zip")
+        if (log_dir / "best" / "vecnormalize.pkl").is_file():
+            shutil.copy(log_dir / "best" / "vecnormalize.pkl", out / "vecnormalize.pkl")
+    else:
+        model.save(out / "model.zip")
+        if isinstance(env, VecNormalize):
+            env.save(out / "vecnormalize.pkl")
+    meta: dict[str, Any] = {
+        "name": out.name,
+        "algo": args.algo,
+        "env_id": args.env,
+        "env_kwargs": hp.env_kwargs,
+        "agent": {
+            "design": {"name": design.name, "history": design.history, "action_repeat": design.action_repeat,
+                       "control_period": design.control_period},
+            "base": base,
+            "residual_scale": residual_scale,
+            "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
+        },
+        "command": " ".join(["sbw-train", *(shlex.quote(a) for a in argv)]),
+        "seed": args.seed,
+        "timesteps": int(model.num_timesteps),
+        "n_envs": n_envs,
+        "wall_time_s": round(wall_time, 1),
+        "kept": args.keep,
+        "versions": package_versions(),
+        "hyperparams": {"policy": hp.policy, "policy_kwargs": hp.policy_kwargs, "normalize": hp.normalize,
+                        **{k: v for k, v in hp.algo_kwargs.items()}},
+        "validation": {"seeds": [seeds[0], seeds[-1]], "imc_mean_abs_error": reference,
+                       "history": [{"timesteps": t, **s} for t, s in validation.history]},
+    }
+    (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
+
+    from agents.registry import load
+
+    shipped = load(str(out), env=None)
+    result = evaluate(shipped, seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
+    meta["check"] = {"seed": CHECK_SEED, "env_id": args.env, "metrics": result.metrics._asdict()}
+    meta["validation"]["shipped"] = summarize(evaluate(load(str(out)), seeds=seeds, env_kwargs=env_kwargs))
+    (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
+    return meta
+
+
+def _design_env(env_id: str, env_kwargs: dict[str, Any]) -> Any:
+    import gymnasium as gym
+
+    return gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", **env_kwargs)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point of ``sbw-train``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(argv)
+    meta = train(args, argv)
+    shipped = meta["validation"]["shipped"]
+    print(f"saved {meta['name']}: {meta['timesteps']} timesteps in {meta['wall_time_s']:.0f} s; validation mean "
+          f"|e| {shipped['mean_abs_error']:.5f} rad, max |e| {shipped['max_abs_error']:.5f} rad")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,168 @@
+"""Gymnasium's batched ``VectorEnv`` seen through Stable-Baselines3's ``VecEnv`` interface.
+
+The project's vector env (:class:`sbw_gym.vector_env.SteerByWireVectorEnv`)
+follows Gymnasium 1.x: next-step autoreset, arrays of infos. SB3 expects a
+``VecEnv``: the step that ends an episode returns the *reset* observation,
+with the last one in ``infos[i]["terminal_observation"]`` and
+``infos[i]["TimeLimit.truncated"]`` telling a time limit from a failure. This
+adapter provides that, plus what the agents need on top:
+
+* action repeat: one SB3 step holds the agent's decision for
+  ``design.action_repeat`` control periods (rewards summed), the plant and its
+  1 ms samples unchanged;
+* a residual mode: the decision corrects a base controller's command at every
+  control period (:class:`agents.agent_state.AgentState`);
+* the agent's features (:class:`agents.observation.ObservationDesign`) as observations.
+
+When an episode ends, the adapter spends one more control step so that the
+vector env resets it (that step's action is ignored for the ended sub-envs,
+as Gymnasium specifies); the other sub-envs spend it still holding their
+decision. A hold in which some sub-env's episode ends early (a failure) stops
+there for all. Every episode of the training ids lasts a whole number of holds,
+so in practice every sub-env ends together and holds are always whole.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
+
+from agents.agent_state import AgentState
+from agents.observation import ObservationDesign
+
+__all__ = ["SB3VecEnv"]
+
+
+class SB3VecEnv(VecEnv):
+    """Adapter from a Gymnasium ``VectorEnv`` (next-step autoreset) to SB3's ``VecEnv``.
+
+    Parameters
+    ----------
+    venv
+        The batched env, e.g. ``SteerByWireVectorEnv`` or ``gym.make_vec(..., "vector_entry_point")``.
+    design
+        The agent's observation design and action repeat.
+    base
+        Base controller of a residual agent (see :class:`~agents.agent_state.AgentState`), or None.
+    residual_scale
+        Bound of the residual correction (fraction of the current limit).
+    """
+
+    def __init__(
+        self,
+        venv: gym.vector.VectorEnv,
+        design: ObservationDesign | None = None,
+        base: object | None = None,
+        residual_scale: float = 0.0,
+    ) -> None:
+        self.venv = venv
+        self.design = design if design is not None else ObservationDesign()
+        n = venv.num_envs
+        self.state = AgentState(self.design, n, base=base, residual_scale=residual_scale)
+        observation_space = spaces.Box(-np.inf, np.inf, (self.design.size,), np.float32)
+        action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        super().__init__(n, observation_space, action_space)
+        self._raw: np.ndarray | None = None
+        self._actions: np.ndarray | None = None
+        self._returns = np.zeros(n)
+        self._lengths = np.zeros(n, dtype=np.int64)
+        self._start_time = time.time()
+
+    def reset(self) -> np.ndarray:
+        seeds = self._seeds
+        seed: list[int | None] | None = None if all(s is None for s in seeds) else list(seeds)
+        options = self._options[0] if self._options and self._options[0] else None
+        raw, _ = self.venv.reset(seed=seed, options=options)
+        self._reset_seeds()
+        self._reset_options()
+        self._raw = raw
+        self.state.start(raw, np.ones(self.num_envs, dtype=bool))
+        self._returns[:] = 0.0
+        self._lengths[:] = 0
+        return self.state.features(raw)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 1)
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+        if self._raw is None or self._actions is None:
+            raise RuntimeError("call reset() and step_async() before step_wait()")
+        n = self.num_envs
+        state = self.state
+        state.decide(self._raw, np.ones(n, dtype=bool), self._actions)
+        rewards = np.zeros(n)
+        dones = np.zeros(n, dtype=bool)
+        infos: list[dict[str, Any]] = [{} for _ in range(n)]
+        raw = self._raw
+        for _ in range(self.design.action_repeat):
+            raw, reward, terminated, truncated, vinfos = self.venv.step(state.command(raw))
+            rewards += reward
+            self._lengths += 1
+            ended = terminated | truncated
+            if ended.any():
+                self._finish(raw, terminated, truncated, vinfos, infos)
+                dones = ended
+                break
+        if dones.any():
+            # One more step resets the ended sub-envs (their action is ignored); the others keep holding.
+            raw_next, reward, _, _, _ = self.venv.step(state.command(raw))
+            still = ~dones
+            rewards[still] += reward[still]
+            self._lengths[still] += 1
+            raw = raw_next
+            state.start(raw, dones)
+        self._returns += rewards
+        for i in np.flatnonzero(dones):
+            infos[i]["episode"] = {
+                "r": float(self._returns[i]),
+                "l": int(self._lengths[i]),
+                "t": round(time.time() - self._start_time, 6),
+            }
+            self._returns[i] = 0.0
+            self._lengths[i] = 0
+        self._raw = raw
+        return state.features(raw), rewards.astype(np.float32), dones, infos
+
+    def _finish(
+        self,
+        raw: np.ndarray,
+        terminated: np.ndarray,
+        truncated: np.ndarray,
+        vinfos: dict,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """Fill the SB3 infos of the sub-envs whose episode ended on this control step."""
+        ended = terminated | truncated
+        terminal = self.state.features(raw)
+        metrics = vinfos.get("episode_metrics", {})
+        for i in np.flatnonzero(ended):
+            infos[i]["terminal_observation"] = terminal[i]
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+            infos[i]["episode_metrics"] = {name: float(values[i]) for name, values in metrics.items()}
+
+    def close(self) -> None:
+        self.venv.close()
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        raise AttributeError(f"{type(self).__name__} cannot set {attr_name!r} on single sub-envs of a batched env")
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any) -> list[Any]:
+        raise AttributeError(f"{type(self).__name__} cannot call {method_name!r} on single sub-envs of a batched env")
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: Any = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        if seed is None:
+            seed = int(np.random.default_rng().integers(2**31 - 1))
+        self._seeds = [seed + i for i in range(self.num_envs)]
+        return self._seeds

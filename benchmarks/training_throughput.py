@@ -1,0 +1,113 @@
+"""Training throughput: the environment's share of SB3 training time, and SB3 fps per env backend.
+
+Prints, for PPO and SAC with the shipped settings (``agents/hyperparams``,
+action repeat 10, the subsampled observation design), the fraction of the
+training wall time spent stepping the environment (the project's vector env
+behind :class:`agents.vec_env.SB3VecEnv`; target under 10%), and SB3's fps
+(1 ms control steps per second, action repeat 1, raw observations) with the
+project's vector env against SB3's ``DummyVecEnv`` of single envs made with
+``gym.make``.
+
+    python benchmarks/training_throughput.py [--ppo-steps 20000] [--sac-steps 3000] [--n-envs 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+import torch
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
+
+import sbw_gym  # noqa: F401  (registers the ids)
+from agents.hyperparams import load_hyperparams
+from agents.observation import ObservationDesign
+from agents.train import _algo_kwargs, build_env
+
+ENV_ID = "sbw_gym/SteerByWireRandom-v0"
+
+
+class TimedVecEnv(VecEnvWrapper):
+    """Accumulates the wall time spent in the wrapped env's reset and step."""
+
+    def __init__(self, venv):
+        super().__init__(venv)
+        self.seconds = 0.0
+
+    def reset(self):
+        start = time.perf_counter()
+        obs = self.venv.reset()
+        self.seconds += time.perf_counter() - start
+        return obs
+
+    def step_wait(self):
+        start = time.perf_counter()
+        out = self.venv.step_wait()
+        self.seconds += time.perf_counter() - start
+        return out
+
+
+def env_share(algo: str, timesteps: int) -> tuple[float, float, float]:
+    """(env seconds, total seconds, timesteps/s) of training ``algo`` with the shipped settings."""
+    hp = load_hyperparams(algo, ENV_ID)
+    design = ObservationDesign(**{k: hp.agent_kwargs[k] for k in ("history", "action_repeat")},
+                               name=hp.agent_kwargs["design"])
+    timed = TimedVecEnv(build_env(ENV_ID, hp.n_envs, design, hp.env_kwargs, seed=0))
+    env = VecNormalize(timed, **hp.normalize) if hp.normalize else timed
+    kwargs = _algo_kwargs(hp)
+    if "learning_starts" in kwargs:
+        kwargs["learning_starts"] = min(kwargs["learning_starts"], timesteps // 5)
+    model = {"ppo": PPO, "sac": SAC}[algo](hp.policy, env, policy_kwargs=hp.policy_kwargs, device="cpu", seed=0,
+                                           **kwargs)
+    start = time.perf_counter()
+    model.learn(timesteps)
+    total = time.perf_counter() - start
+    return timed.seconds, total, model.num_timesteps / total
+
+
+def ppo_fps(venv, timesteps: int) -> float:
+    """SB3 PPO's timesteps per second on ``venv`` (small nets, so the env's cost shows)."""
+    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=512, n_epochs=1, device="cpu", seed=0,
+                policy_kwargs={"net_arch": [32]})
+    start = time.perf_counter()
+    model.learn(timesteps)
+    return model.num_timesteps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--ppo-steps", type=int, default=20_000)
+    parser.add_argument("--sac-steps", type=int, default=3_000)
+    parser.add_argument("--fps-steps", type=int, default=20_000)
+    parser.add_argument("--n-envs", type=int, default=8)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+
+    for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
+        env_seconds, total, rate = env_share(algo, steps)
+        print(f"{algo.upper()}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
+              f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time")
+
+    from agents.vec_env import SB3VecEnv
+
+    n = args.n_envs
+    ours = SB3VecEnv(gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point"),
+                     ObservationDesign("full", history=150, action_repeat=1))
+    dummy = DummyVecEnv([lambda: gym.make(ENV_ID) for _ in range(n)])
+    ours_fps, dummy_fps = ppo_fps(ours, args.fps_steps), ppo_fps(dummy, args.fps_steps)
+    print(f"SB3 PPO fps, {n} envs, 1 ms steps: project vector env {ours_fps:.0f}, DummyVecEnv of gym.make envs "
+          f"{dummy_fps:.0f} ({ours_fps / dummy_fps:.2f}x)")
+    for label, venv in (("project vector env", ours), ("DummyVecEnv", dummy)):
+        venv.reset()
+        actions = np.zeros((n, 1), np.float32)
+        start = time.perf_counter()
+        for _ in range(2000):
+            venv.step(actions)
+        print(f"raw VecEnv.step, {n} envs: {label} {2000 * n / (time.perf_counter() - start):.0f} env-steps/s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,48 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.observation import LEADING_FIELDS, ObservationDesign
+from sbw_gym.observation import ObservationLayout
+
+
+def test_leading_fields_are_where_every_layout_puts_them():
+    for layout in (ObservationLayout(150), ObservationLayout(90, preview_steps=5, observe_delay=True)):
+        assert LEADING_FIELDS == tuple(layout.index(n) for n in ("reference", "angle", "error", "angle_rate"))
+
+
+def test_subsampled_design_is_exact_for_held_commands():
+    design = ObservationDesign("subsampled", history=150, action_repeat=10)
+    decisions = np.linspace(-1, 1, 15)
+    commands = np.repeat(decisions, 10)[None, :]  # newest first, each held 10 steps
+    raw = np.array([[0.1, 0.05, 0.05, 0.3]])
+    features = design.features(raw, commands, np.array([0.09]), np.array([0.04]))
+    assert features.shape == (1, design.size) == (1, 21)
+    np.testing.assert_allclose(features[0, 6:], decisions, rtol=1e-6)
+    # slopes over one decision period (10 ms), in units of 3 rad/s
+    np.testing.assert_allclose(features[0, 4:6], [0.01 / 0.01 / 3, 0.01 / 0.01 / 3], rtol=1e-5)
+
+
+def test_full_design_keeps_every_command():
+    design = ObservationDesign("full", history=20, action_repeat=5)
+    commands = np.random.default_rng(0).uniform(-1, 1, (3, 20))
+    raw = np.zeros((3, 154))
+    features = design.features(raw, commands, np.zeros(3), np.zeros(3))
+    assert features.shape == (3, 24)
+    np.testing.assert_allclose(features[:, 4:], commands, rtol=1e-6)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"name": "stacked"}, "name must be one of"),
+        ({"action_repeat": 0}, "action_repeat must be an integer >= 1"),
+        ({"history": 0}, "history must be an integer >= 1"),
+        ({"history": 25, "action_repeat": 10}, "history must be a multiple of action_repeat"),
+        ({"control_period": 0.0}, "control_period must be > 0"),
+    ],
+)
+def test_bad_design_arguments_are_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        ObservationDesign(**kwargs)

@@ -1,0 +1,69 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.observation import ObservationDesign
+from agents.policy import AgentPolicy
+from sbw_gym.evaluation import evaluate
+
+KWARGS = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2}
+
+
+class CountingNetwork:
+    """A stand-in network: returns its call count (scaled) and records the batches it saw."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+        self.batches: list[int] = []
+
+    def predict(self, features, deterministic=True):
+        self.calls += 1
+        self.batches.append(len(features))
+        return np.full((len(features), 1), 0.1 * self.calls), None
+
+
+def test_holds_each_decision_for_action_repeat_steps_per_episode():
+    network = CountingNetwork()
+    policy = AgentPolicy(network, ObservationDesign(action_repeat=10))
+    obs = np.zeros((2, 154))
+    actions = [policy.predict(obs, episode_start=np.array([k == 0, k in (0, 4)]))[0] for k in range(12)]
+    actions = np.array(actions)[:, :, 0]
+    # env 0 decides at steps 0 and 10; env 1 restarts its clock at step 4, deciding at 0, 4
+    assert network.batches == [2, 1, 1]
+    np.testing.assert_allclose(actions[:4, 0], 0.1)
+    np.testing.assert_allclose(actions[4:10, 0], 0.1)
+    np.testing.assert_allclose(actions[10:, 0], 0.3)
+    np.testing.assert_allclose(actions[4:, 1], 0.2)
+
+
+def test_single_observation_gives_a_single_action():
+    policy = AgentPolicy(CountingNetwork(), ObservationDesign())
+    action, state = policy.predict(np.zeros(154))
+    assert action.shape == (1,) and state is None
+
+
+def test_residual_agent_with_a_zero_network_is_its_base_controller():
+    pytest.importorskip("baselines")
+    import gymnasium as gym
+
+    from baselines import make_policy
+
+    class Zero:
+        def predict(self, features, deterministic=True):
+            return np.zeros((len(features), 1)), None
+
+    design_env = gym.make_vec("sbw_gym/SteerByWireRandom-v0", num_envs=1, vectorization_mode="vector_entry_point")
+    policy = AgentPolicy(Zero(), ObservationDesign(), base_factory=lambda n: make_policy("imc-allpole", design_env),
+                         residual_scale=0.2)
+    seeds = (3, 4, 5)
+    imc = evaluate(make_policy("imc-allpole", design_env), seeds=seeds, env_kwargs=KWARGS)
+    agent = evaluate(policy, seeds=seeds, env_kwargs=KWARGS)
+    for a, b in zip(agent, imc, strict=True):
+        assert a.metrics == b.metrics
+
+
+def test_bad_observation_shape_is_refused():
+    policy = AgentPolicy(CountingNetwork(), ObservationDesign())
+    with pytest.raises(ValueError, match="observation must have shape"):
+        policy.predict(np.zeros((1, 2, 3)))

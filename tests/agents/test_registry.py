@@ -1,0 +1,75 @@
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+import agents
+from agents.registry import ModelFileError
+
+
+@pytest.fixture(scope="module")
+def model_dir(tmp_path_factory):
+    """A freshly initialized (untrained) SAC model in the shipped format."""
+    import torch
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from agents.observation import ObservationDesign
+    from agents.vec_env import SB3VecEnv
+    from sbw_gym import SteerByWireVectorEnv
+
+    torch.set_num_threads(1)
+    root = tmp_path_factory.mktemp("models")
+    folder = root / "tiny"
+    folder.mkdir()
+    env = VecNormalize(SB3VecEnv(SteerByWireVectorEnv(num_envs=2, delay=0.05), ObservationDesign()), norm_reward=False)
+    SAC("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, device="cpu", seed=0).save(folder / "model.zip")
+    env.save(folder / "vecnormalize.pkl")
+    meta = {"algo": "sac", "env_id": "sbw_gym/SteerByWireRandom-v0", "env_kwargs": {},
+            "agent": {"design": {"name": "subsampled", "history": 150, "action_repeat": 10},
+                      "base": None, "residual_scale": 0.0, "normalize_obs": True}}
+    (folder / "metadata.json").write_text(json.dumps(meta))
+    return root
+
+
+def test_available_lists_model_folders(model_dir):
+    assert agents.available(model_dir) == ["tiny"]
+
+
+def test_loaded_model_acts_on_batches_and_single_observations(model_dir):
+    policy = agents.load("tiny", models_dir=model_dir)
+    actions, _ = policy.predict(np.zeros((3, 154), np.float32), episode_start=np.ones(3, bool))
+    assert actions.shape == (3, 1) and np.all(np.abs(actions) <= 1)
+    single, _ = agents.load("tiny", models_dir=model_dir).predict(np.zeros(154, np.float32))
+    np.testing.assert_allclose(single, actions[0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("filename", ["model.zip", "vecnormalize.pkl", "metadata.json"])
+def test_missing_model_file_is_named(model_dir, tmp_path, filename):
+    broken = tmp_path / "broken"
+    shutil.copytree(model_dir / "tiny", broken)
+    (broken / filename).unlink()
+    if filename == "metadata.json":
+        assert agents.available(tmp_path) == []
+        with pytest.raises(ModelFileError, match=f"{broken / filename}.* is missing"):
+            agents.read_metadata(str(broken))
+        return
+    with pytest.raises(ModelFileError, match=f"{broken / filename}.* is missing"):
+        agents.load("broken", models_dir=tmp_path)
+
+
+@pytest.mark.parametrize("filename", ["model.zip", "vecnormalize.pkl", "metadata.json"])
+def test_corrupt_model_file_is_named(model_dir, tmp_path, filename):
+    broken = tmp_path / "broken"
+    shutil.copytree(model_dir / "tiny", broken)
+    (broken / filename).write_bytes(b"\x00not a model")
+    with pytest.raises(ModelFileError, match=f"{broken / filename}.* is corrupt"):
+        agents.load("broken", models_dir=tmp_path)
+
+
+def test_unknown_name_lists_the_shipped_models(model_dir):
+    with pytest.raises(ValueError, match=r"name must be one of the shipped models \['tiny'\]"):
+        agents.load("nope", models_dir=model_dir)

@@ -1,0 +1,38 @@
+"""Every shipped model loads and replays the check episode recorded in its metadata."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+
+import agents
+from sbw_gym.evaluation import evaluate
+
+
+@pytest.mark.parametrize("name", agents.available())
+def test_shipped_model_replays_its_check_episode(name):
+    meta = agents.read_metadata(name)
+    check = meta["check"]
+    env_kwargs = {**gym.spec(check["env_id"]).kwargs, **meta.get("env_kwargs", {})}
+    result = evaluate(agents.load(name), seeds=(check["seed"],), env_kwargs=env_kwargs)[0]
+    assert result.metrics._asdict() == pytest.approx(check["metrics"], rel=1e-6)
+
+
+@pytest.mark.parametrize("name", agents.available())
+def test_shipped_model_is_small_and_documented(name):
+    folder = agents.MODELS_DIR / name
+    assert sum(p.stat().st_size for p in folder.iterdir()) < 5_000_000
+    meta = agents.read_metadata(name)
+    for key in ("command", "seed", "timesteps", "wall_time_s", "versions", "validation"):
+        assert key in meta
+
+
+def test_factory_form_builds_the_same_policy_for_an_env():
+    names = agents.available()
+    if not names:
+        pytest.skip("no shipped model")
+    env = gym.make_vec("sbw_gym/SteerByWireRandom-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    policy = agents.factory(names[0])(env)
+    a = evaluate(policy, env=env, seeds=(1, 2))
+    b = evaluate(agents.make(env, name=names[0]), env=env, seeds=(1, 2))
+    assert [r.metrics for r in a] == [r.metrics for r in b]

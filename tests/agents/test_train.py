@@ -1,0 +1,72 @@
+from __future__ import annotations
+
+import json
+
+import pytest
+
+import agents
+from agents.train import CHECK_SEED, main
+
+TINY = {
+    "sac": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000\n  gradient_steps: 1\n  train_freq: 1",
+    "td3": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000\n  noise_type: normal\n  noise_std: 0.1",
+    "tqc": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000",
+    "ppo": "n_steps: 32\n  batch_size: 64\n  n_epochs: 2",
+    "recurrentppo": "n_steps: 32\n  batch_size: 64\n  n_epochs: 2",
+}
+POLICY = {"recurrentppo": "MlpLstmPolicy"}
+
+
+def write_yaml(tmp_path, algo, extra=""):
+    path = tmp_path / f"{algo}.yml"
+    path.write_text(
+        "sbw_gym/SteerByWireRandom-v0:\n"
+        "  n_timesteps: 600\n"
+        f"  policy: {POLICY.get(algo, 'MlpPolicy')}\n"
+        "  n_envs: 4\n"
+        "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n"
+        "  policy_kwargs: \"dict(net_arch=[16])\"\n"
+        "  env_kwargs: {episode_duration: 0.2}\n"
+        "  agent_kwargs: {design: subsampled, history: 150, action_repeat: 10}\n"
+        f"  {TINY[algo]}\n{extra}"
+    )
+    return path
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "tqc", "ppo", "recurrentppo"])
+def test_training_smoke_writes_a_loadable_model_whose_check_replays(tmp_path, algo):
+    out = tmp_path / "model"
+    args = ["--algo", algo, "--hyperparams", str(write_yaml(tmp_path, algo)), "--out", str(out),
+            "--log-dir", str(tmp_path / "logs"), "--eval-freq", "300", "--eval-episodes", "2", "--no-progress-bar"]
+    assert main(args) == 0
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["algo"] == algo and meta["timesteps"] >= 600 and meta["command"].startswith("sbw-train --algo")
+    assert {"torch", "stable-baselines3", "gymnasium"} <= set(meta["versions"])
+    # periodic validation happened (two scorings plus the final one) and was logged for TensorBoard
+    assert len(meta["validation"]["history"]) >= 2
+    assert list((tmp_path / "logs").glob("events.out.tfevents.*"))
+    assert (tmp_path / "logs" / "best" / "model.zip").is_file()
+    from sbw_gym.evaluation import evaluate
+
+    policy = agents.load(str(out))
+    result = evaluate(policy, seeds=(CHECK_SEED,), env_kwargs={"delay": (0.02, 0.15), "reference": "random",
+                                                                "episode_duration": 0.2})[0]
+    assert result.metrics._asdict() == pytest.approx(meta["check"]["metrics"], rel=1e-9)
+
+
+def test_residual_training_smoke(tmp_path):
+    pytest.importorskip("baselines")
+    out = tmp_path / "model"
+    args = ["--algo", "sac", "--hyperparams", str(write_yaml(tmp_path, "sac")), "--out", str(out), "--residual",
+            "--log-dir", str(tmp_path / "logs"), "--eval-freq", "10000", "--eval-episodes", "2", "--no-progress-bar"]
+    assert main(args) == 0
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["agent"]["base"] == "imc-allpole" and meta["agent"]["residual_scale"] == 0.2
+    # the residual agent scores far closer to the IMC than to an untrained plain agent
+    assert meta["validation"]["shipped"]["mean_abs_error"] < 3 * meta["validation"]["imc_mean_abs_error"]
+
+
+def test_unknown_env_id_in_the_yaml_is_named(tmp_path):
+    with pytest.raises(ValueError, match="has no entry in"):
+        main(["--algo", "sac", "--env", "sbw_gym/SteerByWire-v0", "--hyperparams", str(write_yaml(tmp_path, "sac")),
+              "--out", str(tmp_path / "m")])

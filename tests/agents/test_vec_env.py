@@ -1,0 +1,70 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.observation import ObservationDesign
+from agents.vec_env import SB3VecEnv
+from sbw_gym import SteerByWireVectorEnv
+
+KWARGS = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.1}
+
+
+def test_action_repeat_sums_the_raw_env_rewards_and_holds_the_command():
+    design = ObservationDesign("subsampled", action_repeat=10)
+    env = SB3VecEnv(SteerByWireVectorEnv(num_envs=3, **KWARGS), design)
+    raw = SteerByWireVectorEnv(num_envs=3, **KWARGS)
+    env.seed(5)
+    env.reset()
+    raw.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        action = rng.uniform(-1, 1, (3, 1))
+        _, reward, done, _ = env.step(action)
+        expected = np.zeros(3)
+        for _ in range(10):
+            _, r, *_ = raw.step(action)
+            expected += r
+        np.testing.assert_allclose(reward, expected, rtol=1e-6)
+        assert not done.any()
+    # the agent's own record holds each decision for 10 control periods
+    np.testing.assert_allclose(env.state.commands[:, :10], np.repeat(np.clip(action, -1, 1), 10, axis=1))
+
+
+def test_episode_end_follows_sb3_conventions():
+    design = ObservationDesign("full", action_repeat=10)
+    venv = SteerByWireVectorEnv(num_envs=2, **KWARGS)  # 100 control steps: 10 decisions
+    env = SB3VecEnv(venv, design)
+    env.seed(1)
+    first = env.reset()
+    for step in range(10):
+        obs, _, done, infos = env.step(np.full((2, 1), 0.2))
+        if step < 9:
+            assert not done.any()
+    assert done.all()
+    for info in infos:
+        assert info["TimeLimit.truncated"] is True
+        assert info["terminal_observation"].shape == (design.size,)
+        assert info["episode"]["l"] == 100
+        assert set(info["episode_metrics"]) >= {"mean_abs_error", "max_abs_error"}
+    # the returned observation is the next episode's first one: no command in the record yet
+    assert np.all(obs[:, 4:] == 0)
+    assert not np.allclose(infos[0]["terminal_observation"][4:], 0)
+    assert first.shape == obs.shape
+
+
+def test_seeded_reset_is_reproducible():
+    envs = [SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS)) for _ in range(2)]
+    outs = []
+    for env in envs:
+        env.seed(3)
+        env.reset()
+        outs.append(env.step(np.full((2, 1), -0.3))[0])
+    np.testing.assert_array_equal(outs[0], outs[1])
+
+
+def test_single_sub_env_methods_are_refused():
+    env = SB3VecEnv(SteerByWireVectorEnv(num_envs=1, **KWARGS))
+    with pytest.raises(AttributeError, match="cannot set"):
+        env.set_attr("x", 1)
+    assert env.get_attr("num_envs") == [1]
