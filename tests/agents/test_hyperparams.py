@@ -1,0 +1,30 @@
+from __future__ import annotations
+
+import pytest
+
+from agents.hyperparams import ALGOS, load_hyperparams, parse_expression
+
+
+def test_zoo_style_expressions_are_parsed_without_eval():
+    assert parse_expression("dict(net_arch=dict(pi=[64, 64], vf=[64]), log_std_init=-1.0)", "x") == {
+        "net_arch": {"pi": [64, 64], "vf": [64]},
+        "log_std_init": -1.0,
+    }
+    assert parse_expression("{'norm_obs': True, 'norm_reward': False}", "x") == {"norm_obs": True, "norm_reward": False}
+    with pytest.raises(ValueError, match="policy_kwargs must be a literal"):
+        parse_expression("__import__('os').system('true')", "policy_kwargs")
+
+
+@pytest.mark.parametrize("algo", ALGOS)
+def test_every_shipped_yaml_has_the_training_env(algo):
+    hp = load_hyperparams(algo, "sbw_gym/SteerByWireRandom-v0")
+    assert hp.n_timesteps > 0 and hp.n_envs >= 1
+    assert hp.agent_kwargs["action_repeat"] >= 1
+    assert "n_timesteps" not in hp.algo_kwargs and "agent_kwargs" not in hp.algo_kwargs
+
+
+def test_bad_algo_and_missing_file_are_named(tmp_path):
+    with pytest.raises(ValueError, match="algo must be one of"):
+        load_hyperparams("dqn", "sbw_gym/SteerByWireRandom-v0")
+    with pytest.raises(FileNotFoundError, match="no hyperparameter file"):
+        load_hyperparams("sac", "sbw_gym/SteerByWireRandom-v0", tmp_path / "none.yml")
