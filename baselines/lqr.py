@@ -1,0 +1,154 @@
+"""A predictor-based discrete LQR: optimal state feedback on the state tau ahead.
+
+The plant (eq. 8) as a physical state space x = (delta, delta'), discretized
+once with the zero-order hold (exact for held commands), with a constant
+input disturbance d standing for friction and model error::
+
+    x_{k+1} = Phi x_k + Gamma (u_{k-N} + d_k),   d_{k+1} = d_k,   y_k = delta_k
+
+1. A steady-state Kalman filter (current-estimator form) estimates (x_k, d_k)
+   from the measured angle and the controller's own past commands.
+2. The known commands still in the delay line carry the estimate N = tau/T
+   steps ahead: p_k = Phi^N x_k + sum_i Phi^i Gamma (u_{k-1-i} + d_k), the state
+   that u_k starts to act on (the reduction of a delayed system to a
+   delay-free one).
+3. u_k = u_ff(r*) - d_k - K (p_k - x*(r*)), K the discrete LQR gain
+   (``ct.dlqr``) of the delay-free pair (Phi, Gamma) with weights
+   Q = diag(q_angle, q_rate), R = 1 A^-2, and x*(r*), u_ff(r*) the steady
+   state that holds the target r* (moving at its rate).
+4. The target r* is the reference extrapolated linearly over the delay,
+   r_k + (N + 1) T (r_k - r_{k-1}) / T: without preview the controller must
+   guess where the reference will be when its command arrives (the IMC_d
+   design does the same through its (tau s + 1) lead).
+
+The disturbance state gives integral action on the measured angle (offset-free
+tracking under friction). Commands are clipped at the current limit before
+they enter the delay-line buffer, so the prediction stays exact in saturation
+and nothing winds up.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from baselines.policy import Controller, make_design, non_negative, positive
+from sbw_gym.observation import ObservationLayout
+from sbw_gym.params import SteerByWireParams
+
+__all__ = ["PredictorLQR", "plant_state_space"]
+
+
+def plant_state_space(params: SteerByWireParams) -> ct.StateSpace:
+    """G_i(s) as x = (delta rad, delta' rad/s), input current (A), output delta."""
+    a = np.array([[0.0, 1.0], [-params.stiffness / params.mass, -params.damping / params.mass]])
+    b = np.array([[0.0], [params.input_gain / params.mass]])
+    return ct.ss(a, b, np.array([[1.0, 0.0]]), np.array([[0.0]]))
+
+
+class PredictorLQR(Controller):
+    """Discrete LQR on the delay-compensated (predicted) state with a disturbance observer.
+
+    Parameters
+    ----------
+    q_angle
+        State weight on the angle error (A^2/rad^2).
+    q_rate
+        State weight on the angle-rate error (A^2 s^2/rad^2).
+    process_noise
+        Kalman design: std of the disturbance's random walk per step (A).
+    measurement_noise
+        Kalman design: std of the angle measurement (rad).
+    extrapolate
+        Aim at the reference extrapolated over the delay (default True).
+    friction_compensation
+        Add the nominal Coulomb friction current in the direction the
+        reference moves (default True); the observer handles the rest.
+    params, delay, control_period, max_current, layout
+        Design inputs (see :class:`baselines.imc.IMC2DOF`).
+    """
+
+    fields = ("reference", "angle")
+
+    def __init__(
+        self,
+        q_angle: float = 1e6,
+        q_rate: float = 1e2,
+        process_noise: float = 0.1,
+        measurement_noise: float = 1e-4,
+        extrapolate: bool = True,
+        friction_compensation: bool = True,
+        *,
+        params: str | SteerByWireParams = "sim",
+        delay: float = 0.09,
+        control_period: float = 1e-3,
+        max_current: float = 60.0,
+        layout: ObservationLayout | None = None,
+    ) -> None:
+        design = make_design(params, delay, control_period, max_current, layout)
+        self.q_angle, self.q_rate = positive("q_angle", q_angle), non_negative("q_rate", q_rate)
+        self.process_noise = positive("process_noise", process_noise)
+        self.measurement_noise = positive("measurement_noise", measurement_noise)
+        self.extrapolate = bool(extrapolate)
+        self.friction_compensation = bool(friction_compensation)
+        T = design.control_period
+        p = design.params
+        plant = ct.sample_system(plant_state_space(p), T, method="zoh")
+        phi, gamma = np.asarray(plant.A), np.asarray(plant.B)[:, 0]
+        self._phi, self._gamma = phi, gamma
+        gain, _, _ = ct.dlqr(phi, gamma[:, None], np.diag([self.q_angle, self.q_rate]), np.array([[1.0]]))
+        self.gain = np.asarray(gain)[0]
+        # Observer of (delta, delta', d): the disturbance enters like the current.
+        a = np.zeros((3, 3))
+        a[:2, :2], a[:2, 2], a[2, 2] = phi, gamma, 1.0
+        self._a, self._b, self._c = a, np.r_[gamma, 0.0], np.array([1.0, 0.0, 0.0])
+        noise = np.diag([1e-12, 1e-12, self.process_noise**2])
+        cov = solve_discrete_are(a.T, self._c[:, None], noise, np.array([[self.measurement_noise**2]]))
+        self.observer_gain = cov @ self._c / (self._c @ cov @ self._c + self.measurement_noise**2)
+        self._lag = N = design.delay_steps
+        powers = [np.eye(2)]
+        for _ in range(N):
+            powers.append(phi @ powers[-1])
+        self._phi_n = powers[N]
+        self._spread = np.stack([powers[i] @ gamma for i in range(N)], axis=1) if N else np.zeros((2, 0))
+        self._horizon = (N + 1) * T
+        super().__init__(
+            design,
+            {
+                "prior": np.zeros(3),  # predicted (delta, delta', d) at t_k before measuring y_k
+                "estimate": np.zeros(3),
+                "commands": np.zeros(N + 1),  # u_{k-1}, ..., u_{k-1-N} (A); after applied(): u_k, ..., u_{k-N}
+                "reference": np.zeros(1),
+                "started": np.zeros(1),
+            },
+        )
+
+    def current(self, fields, state):
+        r, y = fields["reference"], fields["angle"]
+        prior = state["prior"]
+        estimate = prior + np.outer(y - prior @ self._c, self.observer_gain)
+        state["estimate"][:] = estimate
+        x, d = estimate[:, :2], estimate[:, 2]
+        N = self._lag
+        p = x @ self._phi_n.T + (state["commands"][:, :N] + d[:, None]) @ self._spread.T
+        previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)
+        rate = (r - previous) / self.control_period if self.extrapolate else np.zeros_like(r)
+        state["reference"][:, 0], state["started"][:, 0] = r, 1.0
+        target = r + self._horizon * rate
+        params = self.design.params
+        feedforward = (params.stiffness * target + params.damping * rate) / params.input_gain
+        if self.friction_compensation:
+            # The datasheet Coulomb friction, pushed along the reference's motion.
+            feedforward = feedforward + params.friction_current * np.sign(rate)
+        error = p - np.stack([target, rate], axis=1)
+        return feedforward - d - error @ self.gain
+
+    def applied(self, current, state):
+        commands = state["commands"]
+        commands[:, 1:] = commands[:, :-1]
+        commands[:, 0] = current
+        state["prior"][:] = state["estimate"] @ self._a.T + np.outer(commands[:, self._lag], self._b)
+
+    def __repr__(self) -> str:
+        return f"PredictorLQR(q_angle={self.q_angle:g}, q_rate={self.q_rate:g}, delay={self.design.delay:g})"

@@ -1,0 +1,1 @@
+"""Reproduction of the paper's simulation and bench studies (``sbw-reproduce``)."""
