@@ -16,10 +16,12 @@ from __future__ import annotations
 import importlib
 
 from baselines.imc import IMC2DOF
+from baselines.lqr import PredictorLQR
 from baselines.pid import PID
 from baselines.policy import Controller
+from baselines.smith import SmithPID
 
-__all__ = ["IMC2DOF", "PID", "POLICIES", "Controller", "make_policy"]
+__all__ = ["IMC2DOF", "PID", "POLICIES", "Controller", "PredictorLQR", "SmithPID", "make_policy"]
 
 #: Stable policy name -> "module:factory"; ``factory(env)`` returns a fresh Controller.
 POLICIES: dict[str, str] = {
@@ -28,6 +30,8 @@ POLICIES: dict[str, str] = {
     "imc-taylor": "baselines.factories:imc_taylor",
     "imc-nodelay": "baselines.factories:imc_nodelay",
     "pid": "baselines.factories:pid",
+    "smith-pid": "baselines.factories:smith_pid",
+    "lqr": "baselines.factories:lqr",
 }
 
 

@@ -5,8 +5,8 @@ Each builds a fresh controller designed from ``sbw_gym.nominal_model(env)``
 when the nominal model has a sensor filter
 (``params.sensor_filter_time_constant > 0``, the bench preset) and the
 simulation tuning otherwise. The paper tunes Pade and Taylor only in
-simulation; on the bench those two use the simulation tuning (designed for
-the bench's nominal delay).
+simulation; on the bench those two, and the Smith-PID, use the simulation
+tuning (designed for the bench's nominal delay).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from baselines.policy import Controller
 from baselines.presets import preset_for
 from sbw_gym.nominal import nominal_model
 
-__all__ = ["imc_allpole", "imc_nodelay", "imc_pade", "imc_taylor", "is_bench", "pid"]
+__all__ = ["imc_allpole", "imc_nodelay", "imc_pade", "imc_taylor", "is_bench", "lqr", "pid", "smith_pid"]
 
 
 def is_bench(env: object) -> bool:
@@ -50,3 +50,13 @@ def imc_nodelay(env: object) -> Controller:
 def pid(env: object) -> Controller:
     """The paper's PID baseline."""
     return _build("pid", env)
+
+
+def smith_pid(env: object) -> Controller:
+    """A Smith predictor around a PID tuned for the delay-free plant (ours, beyond the paper)."""
+    return _build("smith-pid", env)
+
+
+def lqr(env: object) -> Controller:
+    """The predictor-based discrete LQR with a disturbance observer (ours, beyond the paper)."""
+    return _build("lqr", env)

@@ -53,6 +53,18 @@ class Preset:
 
 _IMC = "baselines.imc:IMC2DOF"
 _PID = "baselines.pid:PID"
+_SMITH = "baselines.smith:SmithPID"
+_LQR = "baselines.lqr:PredictorLQR"
+
+# Beyond the paper. Tuned by the grid search of baselines.tuning on the nominal
+# simulation plant at 90 ms, scored on the randomized training references
+# (seeds 1000-1015), never on the paper's ramp. Score (mean over episodes of
+# the mean / max abs error, rad): Smith-PID 0.0348 / 0.095, LQR 0.0146 / 0.059.
+# Both optima lie on the edge of the grid searched (P = 400, I = 8000, D = 1 of
+# P <= 400, I <= 8000, D <= 1; q_angle = 3e6 of <= 3e6, q_rate = 10 of >= 10):
+# a wider grid may do a little better.
+_SMITH_TUNING = {"P": 400.0, "I": 8000.0, "D": 1.0, "N": 100.0}
+_LQR_TUNING = {"q_angle": 3e6, "q_rate": 10.0, "process_noise": 1e-3, "measurement_noise": 1e-4}
 
 #: Simulation tunings (the paper's section 4.1, tau = 90 ms).
 SIM: dict[str, Preset] = {
@@ -88,6 +100,8 @@ SIM: dict[str, Preset] = {
             {"P": 42.48, "I": 507.4, "D": 0.0, "N": 100.0},
             "section 4.1, Simulink PID block (parallel form), simulation",
         ),
+        Preset("sim/smith-pid", _SMITH, _SMITH_TUNING, "ours: grid search in baselines.tuning (see above)"),
+        Preset("sim/lqr", _LQR, _LQR_TUNING, "ours: grid search in baselines.tuning (see above)"),
     )
 }
 
@@ -113,6 +127,12 @@ BENCH: dict[str, Preset] = {
             {"P": 28.6, "I": 143.2, "D": 0.0, "N": 100.0},
             "section 5, PID on the bench",
         ),
+        Preset(
+            "bench/lqr",
+            _LQR,
+            {**_LQR_TUNING, "measurement_noise": 1e-3},
+            "ours: the simulation tuning, its Kalman filter told the bench's 1 mrad sensor noise",
+        ),
     )
 }
 
@@ -121,7 +141,7 @@ PRESETS: dict[str, Preset] = {p.name: p for p in (*SIM.values(), *BENCH.values()
 
 
 def preset_for(name: str, bench: bool) -> Preset:
-    """The bench or simulation preset called ``name``; the paper gives no bench Pade or Taylor, so those use sim's."""
+    """The bench or simulation preset called ``name``; without a bench tuning (Pade, Taylor, Smith-PID) sim's."""
     table = BENCH if bench else SIM
     if name in table:
         return table[name]
