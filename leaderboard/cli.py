@@ -1,0 +1,204 @@
+"""``sbw-leaderboard``: score every policy on the benchmark suite and write the leaderboard.
+
+Usage::
+
+    sbw-leaderboard [--quick] [--jobs N] [--out DIR] [--policy [NAME=]module:factory ...]
+                    [--only NAME ...] [--resume] [--no-plots] [--no-progress]
+    sbw-leaderboard readme [--out DIR] [--readme README.md]
+    sbw-leaderboard list [--quick]
+    sbw-leaderboard schema
+
+The run scores every shipped baseline and SB3 model (and each ``--policy``)
+on ``sbw-suite`` (``--quick``: ``sbw-suite-quick``), then writes into
+``--out`` (default ``results/leaderboard``, or ``results/leaderboard/quick``
+with ``--quick``): ``results.json``, ``results.csv``, ``leaderboard.md`` and
+the PNG figures; it prints the Markdown table sorted by rank, the total time
+and episodes/s. The current folder is importable for ``--policy``, as with
+``python -m``. Exit status: 0, or 1 if any policy failed (the others are
+still scored), 130 on Ctrl-C (progress kept for ``--resume``), 2 on bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from leaderboard.policies import parse_policy_argument, registered_policies
+from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
+from leaderboard.runner import PARTIAL_NAME, RESULTS_NAME, ResumeError, run_suite
+from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
+from leaderboard.table import leaderboard_markdown, readme_block, standings, update_readme
+
+__all__ = ["DEFAULT_OUT", "QUICK_OUT", "main", "write_outputs"]
+
+DEFAULT_OUT = Path("results") / "leaderboard"
+QUICK_OUT = DEFAULT_OUT / "quick"
+TABLE_NAME = "leaderboard.md"
+CSV_NAME = "results.csv"
+
+
+def _run_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="sbw-leaderboard",
+        description="Score every policy on the sbw-gym benchmark suite and write the leaderboard. "
+        "Other commands: 'sbw-leaderboard readme' (regenerate the README's leaderboard block), "
+        "'sbw-leaderboard list' (policies and scenarios), 'sbw-leaderboard schema' (results.json's JSON Schema).",
+    )
+    parser.add_argument("--quick", action="store_true", help="the small sbw-suite-quick (CI, a first look)")
+    parser.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel worker processes (default 1)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"output folder (default {DEFAULT_OUT}, or {QUICK_OUT} with --quick)",
+    )
+    parser.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        metavar="[NAME=]module:factory",
+        help="add a policy: factory(env) returns a PolicyPredictor (repeatable)",
+    )
+    parser.add_argument(
+        "--only",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="score only these shipped policies (repeatable; --policy ones are always scored)",
+    )
+    parser.add_argument("--resume", action="store_true", help="skip the episodes already in DIR's results")
+    parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG figures")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict[str, str]:
+    shipped = registered_policies()
+    unknown = sorted(set(args.only) - set(shipped))
+    if unknown:
+        parser.error(f"--only: unknown policy {unknown}; shipped policies are {sorted(shipped)}")
+    policies = {name: entry for name, entry in shipped.items() if not args.only or name in args.only}
+    for text in args.policy:
+        try:
+            name, entry = parse_policy_argument(text)
+        except ValueError as error:
+            parser.error(str(error))
+        if name in policies and policies[name] != entry:
+            parser.error(f"--policy: the name {name!r} is taken by {policies[name]!r}; give yours a NAME=")
+        policies[name] = entry
+    if not policies:
+        parser.error("no policies to score: no baselines or agents are installed and no --policy was given")
+    return policies
+
+
+def write_outputs(document: dict, out: Path, plots: bool = True) -> list[str]:
+    """results.csv, leaderboard.md and the figures for a finished run; returns warnings."""
+    atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
+    atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
+    if not plots:
+        return []
+    from leaderboard.plots import write_figures
+
+    order = [s.policy for s in standings(document) if s.rank is not None]
+    order += [s.policy for s in standings(document) if s.rank is None and s.groups]
+    _, warnings = write_figures(document, out, order)
+    return warnings
+
+
+def _run(argv: Sequence[str]) -> int:
+    parser = _run_parser()
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f"--jobs must be >= 1, got {args.jobs}")
+    if os.getcwd() not in sys.path:
+        sys.path.insert(0, os.getcwd())
+    suite: Suite = QUICK_SUITE if args.quick else DEFAULT_SUITE
+    out = args.out or (QUICK_OUT if args.quick else DEFAULT_OUT)
+    policies = _policies(args, parser)
+    print(
+        f"{suite.name} v{suite.version}: {len(suite.scenarios)} scenarios, {suite.episodes} episodes per policy; "
+        f"{len(policies)} policies: {', '.join(policies)}",
+        file=sys.stderr,
+    )
+    try:
+        summary = run_suite(suite, policies, out, jobs=args.jobs, resume=args.resume, progress=not args.no_progress)
+    except ResumeError as error:
+        print(f"sbw-leaderboard: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(
+            f"\ninterrupted: progress kept in {out / PARTIAL_NAME}; {out / RESULTS_NAME} is untouched. "
+            "Continue with --resume.",
+            file=sys.stderr,
+        )
+        return 130
+    document = summary.document
+    for warning in write_outputs(document, out, plots=not args.no_plots):
+        print(f"warning: {warning}", file=sys.stderr)
+    print(leaderboard_markdown(document))
+    for failure in document["failures"]:
+        where = failure["scenario"] or "check"
+        print(f"FAILED {failure['policy']} ({where}): {failure['error']}", file=sys.stderr)
+    print(
+        f"{summary.episodes_run} episodes in {summary.wall_time:.1f} s ({summary.episodes_per_second:.1f} episodes/s, "
+        f"--jobs {args.jobs}); results in {out}/",
+        file=sys.stderr,
+    )
+    return 1 if document["failures"] else 0
+
+
+def _readme(argv: Sequence[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="sbw-leaderboard readme", description="Rewrite the README's leaderboard block from results.json."
+    )
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help=f"results folder ({DEFAULT_OUT})")
+    parser.add_argument("--readme", type=Path, default=Path("README.md"), metavar="PATH", help="README to update")
+    args = parser.parse_args(argv)
+    try:
+        document = read_results(args.out / RESULTS_NAME)
+    except (OSError, ValueError) as error:
+        print(f"sbw-leaderboard readme: cannot read {args.out / RESULTS_NAME}: {error}", file=sys.stderr)
+        return 2
+    block = readme_block(document, args.out, args.readme.parent)
+    try:
+        changed = update_readme(args.readme, block)
+    except ValueError as error:
+        print(f"sbw-leaderboard readme: {error}", file=sys.stderr)
+        return 2
+    print(f"{args.readme}: leaderboard block {'updated' if changed else 'already up to date'}", file=sys.stderr)
+    return 0
+
+
+def _list(argv: Sequence[str]) -> int:
+    parser = argparse.ArgumentParser(prog="sbw-leaderboard list", description="Policies and scenarios.")
+    parser.add_argument("--quick", action="store_true", help="the quick suite")
+    args = parser.parse_args(argv)
+    suite = QUICK_SUITE if args.quick else DEFAULT_SUITE
+    print("policies:")
+    for name, entry in registered_policies().items():
+        print(f"  {name:<20} {entry}")
+    print(f"suite {suite.name} v{suite.version} (fingerprint {suite.fingerprint()}), groups {', '.join(suite.groups)}:")
+    for s in suite.scenarios:
+        print(f"  {s.name:<40} {len(s.seeds):>3} seed(s)")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``sbw-leaderboard`` console script."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    commands = {"readme": _readme, "list": _list}
+    if argv and argv[0] in commands:
+        return commands[argv[0]](argv[1:])
+    if argv and argv[0] == "schema":
+        print(json.dumps(SCHEMA, indent=1))
+        return 0
+    return _run(argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

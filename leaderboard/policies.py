@@ -1,0 +1,148 @@
+"""Finding policies by name, building them for an env, and checking what they return.
+
+A policy enters the leaderboard as a *name* and an *entry*, a string a worker
+process can resolve on its own (the way ``gymnasium.register`` finds an env
+from its ``entry_point``):
+
+- ``"package.module:factory"``: ``factory(env)`` returns a fresh
+  ``PolicyPredictor`` designed for ``env`` (reading only
+  ``sbw_gym.nominal_model(env)``);
+- ``"agent:<name>"``: the shipped SB3 model ``agents.load(<name>)``.
+
+:func:`registered_policies` lists the shipped ones: every entry of
+``baselines.POLICIES`` under its own name and every model of
+``agents.available()`` as ``sb3-<name>``. Users add theirs on the command line
+(``--policy [NAME=]module:factory``, :func:`parse_policy_argument`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import re
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from sbw_gym.evaluation import PolicyPredictor, policy_actions
+
+__all__ = [
+    "AGENT_PREFIX",
+    "PolicyError",
+    "build_policy",
+    "check_policy",
+    "load_factory",
+    "parse_policy_argument",
+    "registered_policies",
+]
+
+AGENT_PREFIX = "agent:"
+_ENTRY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+_NAME = re.compile(r"^[\w.+-]+$")
+
+
+class PolicyError(Exception):
+    """A policy could not be imported, built or run; the message says why."""
+
+
+def registered_policies() -> dict[str, str]:
+    """Name -> entry of every shipped baseline and SB3 model, in a stable order."""
+    policies: dict[str, str] = {}
+    try:
+        baselines = importlib.import_module("baselines")
+    except ImportError:
+        baselines = None
+    for name, entry in dict(getattr(baselines, "POLICIES", {}) or {}).items():
+        policies[str(name)] = str(entry)
+    try:
+        agents = importlib.import_module("agents")
+    except ImportError:
+        agents = None
+    available = getattr(agents, "available", None)
+    if callable(available):
+        for name in available():
+            policies[f"sb3-{name}"] = f"{AGENT_PREFIX}{name}"
+    return policies
+
+
+def parse_policy_argument(text: str) -> tuple[str, str]:
+    """``"[NAME=]module:factory"`` -> (name, entry); the name defaults to the entry.
+
+    >>> parse_policy_argument("mine=my_pkg.controllers:make")
+    ('mine', 'my_pkg.controllers:make')
+    >>> parse_policy_argument("my_pkg.controllers:make")
+    ('my_pkg.controllers:make', 'my_pkg.controllers:make')
+    """
+    name, sep, entry = text.partition("=")
+    if not sep:
+        name, entry = text, text
+    if not _ENTRY.match(entry) and not entry.startswith(AGENT_PREFIX):
+        raise ValueError(f"--policy must look like [NAME=]package.module:factory, got {text!r}")
+    if not _NAME.match(name.replace(":", "")):
+        raise ValueError(f"--policy name must be letters, digits and . _ + - (or the entry itself), got {name!r}")
+    return name, entry
+
+
+def _agent_factory(model: str) -> Callable[[object], PolicyPredictor]:
+    try:
+        agents = importlib.import_module("agents")
+    except ImportError as error:
+        raise PolicyError(f"cannot import the agents package: {error}") from error
+    load = getattr(agents, "load", None)
+    if not callable(load):
+        raise PolicyError("the agents package has no load(name)")
+    takes_env = "env" in inspect.signature(load).parameters
+
+    def factory(env: object) -> PolicyPredictor:
+        return load(model, env=env) if takes_env else load(model)
+
+    return factory
+
+
+def load_factory(entry: str) -> Callable[[object], PolicyPredictor]:
+    """Import the factory an entry names; :class:`PolicyError` saying why if it cannot."""
+    if entry.startswith(AGENT_PREFIX):
+        return _agent_factory(entry[len(AGENT_PREFIX) :])
+    module_name, sep, attribute = entry.partition(":")
+    if not sep or not module_name or not attribute:
+        raise PolicyError(f"entry {entry!r} is not of the form package.module:factory")
+    try:
+        target: Any = importlib.import_module(module_name)
+    except Exception as error:
+        raise PolicyError(f"cannot import module {module_name!r}: {type(error).__name__}: {error}") from error
+    for part in attribute.split("."):
+        if not hasattr(target, part):
+            raise PolicyError(f"module {module_name!r} has no attribute {attribute!r}")
+        target = getattr(target, part)
+    if not callable(target):
+        raise PolicyError(f"{entry!r} is a {type(target).__name__}, not a callable factory(env)")
+    return target
+
+
+def build_policy(entry: str, env: object) -> PolicyPredictor:
+    """``factory(env)`` for the entry, checked to have a ``predict`` method."""
+    factory = load_factory(entry)
+    try:
+        policy = factory(env)
+    except Exception as error:
+        raise PolicyError(f"factory raised {type(error).__name__}: {error}") from error
+    if not callable(getattr(policy, "predict", None)):
+        raise PolicyError(f"factory returned a {type(policy).__name__} without a predict() method")
+    return policy
+
+
+def check_policy(policy: PolicyPredictor, observations: np.ndarray) -> np.ndarray:
+    """One ``predict`` on a batch of first observations; the actions, or :class:`PolicyError`."""
+    n = len(observations)
+    try:
+        output = policy.predict(observations, state=None, episode_start=np.ones(n, dtype=bool), deterministic=True)
+    except Exception as error:
+        raise PolicyError(f"predict raised {type(error).__name__}: {error}") from error
+    if not isinstance(output, tuple) or len(output) != 2:
+        raise PolicyError(f"predict must return (actions, state), got a {type(output).__name__}")
+    actions = output[0]
+    try:
+        return policy_actions(actions, n, argument="predict")
+    except ValueError as error:
+        raise PolicyError(str(error)) from error

@@ -1,0 +1,309 @@
+"""The benchmark suite: fixed, named, versioned scenarios built from ``sbw_gym``.
+
+A :class:`Scenario` is one environment configuration (plant, delay,
+reference) and the seeds its episodes reset with; all of a scenario's seeds
+run as one batch in the vector env. Scenarios belong to a *group*, the unit
+the leaderboard aggregates and ranks over.
+
+The default suite, ``sbw-suite`` version 1 (:data:`DEFAULT_SUITE`):
+
+============  =================================================================  =========
+group         scenarios                                                          seeds
+============  =================================================================  =========
+paper         the paper's simulation study (Table 1-2 plant): paper-ramp at       1 each
+              30, 60, 90, 120, 150 ms (Fig. 4) and bench-ramp, bench-sine,        (no
+              bench-chirp at 90 ms                                                randomness)
+delay-sweep   seeded random references at 30, 60, 90, 120, 150 ms                8 each
+random-delay  a base delay drawn per episode in 20-150 ms: paper-ramp, random     8, 16
+jitter        90 ms +- 30 ms per command: paper-ramp, random                      8, 16
+bench         the bench plant (45 ms transport + 35 ms sensor low-pass + noise):  4 each
+              bench-ramp, bench-sine, bench-chirp
+mismatch      90 ms, plant off the nominal model by +-20% (below): paper-ramp,    1, 8
+              random
+============  =================================================================  =========
+
+Seeds are ``0 .. n-1`` in every scenario, so the random references of seed
+``s`` are the same signals at every delay (common random numbers: the delay
+sweep compares delays, not draws).
+
+The mismatched plants (:data:`PLANTS`) keep the paper's parameters as the
+nominal model (``nominal_params``, what controllers are designed from) while
+the simulated plant has mass and aligning stiffness 20% higher and damping 20%
+lower ("mismatch-plus": a slower, less damped, stiffer plant) or the opposite
+("mismatch-minus").
+
+Changing any scenario changes the suite's content; :meth:`Suite.fingerprint`
+hashes it, and a test pins the fingerprint of each published version, so the
+suite cannot change without its version changing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from sbw_gym.params import PRESETS, SteerByWireParams
+from sbw_gym.references import PRESET_REFERENCES
+
+__all__ = ["DEFAULT_SUITE", "PLANTS", "QUICK_SUITE", "SUITES", "Plant", "Scenario", "Suite", "get_suite"]
+
+
+@dataclass(frozen=True)
+class Plant:
+    """A simulated plant and the nominal model its controllers are told about."""
+
+    params: SteerByWireParams
+    nominal_params: SteerByWireParams
+    description: str
+
+
+_PLUS = {"mass": 1.2, "damping": 0.8, "aligning_coefficient": 1.2}
+_MINUS = {"mass": 0.8, "damping": 1.2, "aligning_coefficient": 0.8}
+
+PLANTS: dict[str, Plant] = {
+    "sim": Plant(PRESETS["sim"], PRESETS["sim"], "the paper's simulation plant (Tables 1-2), exact sensor"),
+    "bench": Plant(PRESETS["bench"], PRESETS["bench"], "the bench: sensor noise behind a 35 ms low-pass (section 5)"),
+    "mismatch-plus": Plant(
+        PRESETS["sim"].scaled(**_PLUS),
+        PRESETS["sim"],
+        "sim plant with mass x1.2, damping x0.8, aligning coefficient x1.2; nominal model = sim",
+    ),
+    "mismatch-minus": Plant(
+        PRESETS["sim"].scaled(**_MINUS),
+        PRESETS["sim"],
+        "sim plant with mass x0.8, damping x1.2, aligning coefficient x0.8; nominal model = sim",
+    ),
+}
+
+
+def _delay_label(delay: float | tuple[float, float], jitter: float) -> str:
+    if isinstance(delay, tuple):
+        label = f"{round(delay[0] * 1000)}-{round(delay[1] * 1000)}ms"
+    else:
+        label = f"{round(delay * 1000)}ms"
+    if jitter:
+        label = label[:-2] + f"+-{round(jitter * 1000)}ms"
+    return label
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One environment configuration and the seeds of its episodes.
+
+    Attributes
+    ----------
+    name
+        Unique within a suite, ``group/reference/condition`` by convention.
+    group
+        The aggregation group.
+    plant
+        A key of :data:`PLANTS`.
+    reference
+        A key of :data:`sbw_gym.references.PRESET_REFERENCES`.
+    delay
+        Fixed base delay (s), or a ``(low, high)`` range drawn per episode.
+    delay_jitter
+        Per-command jitter (s, uniform +-).
+    seeds
+        The episodes' reset seeds.
+    episode_duration
+        Episode length (s); the suites use the env's 5 s, tests shorten it.
+    """
+
+    name: str
+    group: str
+    plant: str
+    reference: str
+    delay: float | tuple[float, float]
+    delay_jitter: float = 0.0
+    seeds: tuple[int, ...] = (0,)
+    episode_duration: float = 5.0
+
+    def __post_init__(self) -> None:
+        if not self.name or not self.group:
+            raise ValueError(f"scenario name and group must be non-empty, got {self.name!r}, {self.group!r}")
+        if self.plant not in PLANTS:
+            raise ValueError(f"scenario {self.name!r}: plant must be one of {sorted(PLANTS)}, got {self.plant!r}")
+        if self.reference not in PRESET_REFERENCES:
+            raise ValueError(
+                f"scenario {self.name!r}: reference must be one of {sorted(PRESET_REFERENCES)}, got {self.reference!r}"
+            )
+        if not self.seeds or len(set(self.seeds)) != len(self.seeds) or any(s < 0 for s in self.seeds):
+            raise ValueError(f"scenario {self.name!r}: seeds must be distinct integers >= 0, got {self.seeds!r}")
+        if isinstance(self.delay, list):
+            object.__setattr__(self, "delay", tuple(self.delay))
+
+    @property
+    def fixed_delay(self) -> float | None:
+        """The base delay (s) if it is the same every episode, else None."""
+        return None if isinstance(self.delay, tuple) else float(self.delay)
+
+    @property
+    def condition(self) -> str:
+        """A short label of the delay, e.g. ``90ms``, ``20-150ms``, ``90+-30ms``."""
+        return _delay_label(self.delay, self.delay_jitter)
+
+    def env_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`sbw_gym.SteerByWireVectorEnv` for this scenario."""
+        plant = PLANTS[self.plant]
+        return {
+            "params": plant.params,
+            "nominal_params": plant.nominal_params,
+            "delay": self.delay,
+            "delay_jitter": self.delay_jitter,
+            "reference": self.reference,
+            "episode_duration": self.episode_duration,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready description (the form results files record)."""
+        return {
+            "name": self.name,
+            "group": self.group,
+            "plant": self.plant,
+            "reference": self.reference,
+            "delay": list(self.delay) if isinstance(self.delay, tuple) else self.delay,
+            "delay_jitter": self.delay_jitter,
+            "seeds": list(self.seeds),
+            "episode_duration": self.episode_duration,
+        }
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A named, versioned, ordered set of scenarios."""
+
+    name: str
+    version: str
+    scenarios: tuple[Scenario, ...]
+
+    def __post_init__(self) -> None:
+        names = [s.name for s in self.scenarios]
+        if not names:
+            raise ValueError(f"suite {self.name!r} has no scenarios")
+        if len(set(names)) != len(names):
+            raise ValueError(f"suite {self.name!r}: scenario names must be unique, got {names}")
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        """The groups, in order of first appearance."""
+        return tuple(dict.fromkeys(s.group for s in self.scenarios))
+
+    @property
+    def episodes(self) -> int:
+        """Episodes per policy."""
+        return sum(len(s.seeds) for s in self.scenarios)
+
+    def scenario(self, name: str) -> Scenario:
+        """The scenario called ``name``."""
+        for s in self.scenarios:
+            if s.name == name:
+                return s
+        raise ValueError(f"suite {self.name!r} has no scenario {name!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready description, with the content fingerprint."""
+        return {
+            "name": self.name,
+            "version": self.version,
+            "fingerprint": self.fingerprint(),
+            "scenarios": [s.to_dict() for s in self.scenarios],
+        }
+
+    def fingerprint(self) -> str:
+        """A hash of the scenarios and plants: changes whenever the content does."""
+        plants = sorted({s.plant for s in self.scenarios})
+        content = {
+            "scenarios": [s.to_dict() for s in self.scenarios],
+            "plants": {p: [repr(PLANTS[p].params), repr(PLANTS[p].nominal_params)] for p in plants},
+            "references": {r: repr(PRESET_REFERENCES[r]) for r in sorted({s.reference for s in self.scenarios})},
+        }
+        return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Suite:
+        """Rebuild a suite from :meth:`to_dict` output."""
+        scenarios = []
+        for s in data["scenarios"]:
+            s = dict(s)
+            s["seeds"] = tuple(s["seeds"])
+            if isinstance(s["delay"], list):
+                s["delay"] = tuple(s["delay"])
+            scenarios.append(Scenario(**s))
+        return cls(data["name"], str(data["version"]), tuple(scenarios))
+
+
+_SWEEP_DELAYS = (0.03, 0.06, 0.09, 0.12, 0.15)
+_RANDOM_DELAY = (0.02, 0.15)
+
+
+def _scenario(
+    group: str,
+    plant: str,
+    reference: str,
+    delay: float | tuple[float, float],
+    seeds: int,
+    jitter: float = 0.0,
+    condition: str | None = None,
+) -> Scenario:
+    label = condition or _delay_label(delay, jitter)
+    return Scenario(f"{group}/{reference}/{label}", group, plant, reference, delay, jitter, tuple(range(seeds)))
+
+
+def _default_scenarios() -> tuple[Scenario, ...]:
+    scenarios = [_scenario("paper", "sim", "paper-ramp", d, 1) for d in _SWEEP_DELAYS]
+    scenarios += [_scenario("paper", "sim", r, 0.09, 1) for r in ("bench-ramp", "bench-sine", "bench-chirp")]
+    scenarios += [_scenario("delay-sweep", "sim", "random", d, 8) for d in _SWEEP_DELAYS]
+    scenarios += [
+        _scenario("random-delay", "sim", "paper-ramp", _RANDOM_DELAY, 8),
+        _scenario("random-delay", "sim", "random", _RANDOM_DELAY, 16),
+        _scenario("jitter", "sim", "paper-ramp", 0.09, 8, jitter=0.03),
+        _scenario("jitter", "sim", "random", 0.09, 16, jitter=0.03),
+    ]
+    scenarios += [_scenario("bench", "bench", r, 0.045, 4) for r in ("bench-ramp", "bench-sine", "bench-chirp")]
+    for plant in ("mismatch-plus", "mismatch-minus"):
+        scenarios += [
+            _scenario("mismatch", plant, "paper-ramp", 0.09, 1, condition=plant),
+            _scenario("mismatch", plant, "random", 0.09, 8, condition=plant),
+        ]
+    return tuple(scenarios)
+
+
+DEFAULT_SUITE = Suite("sbw-suite", "1", _default_scenarios())
+
+
+def _subset(suite: Suite, name: str, picks: Sequence[tuple[str, int]]) -> Suite:
+    chosen = []
+    for scenario_name, seeds in picks:
+        s = suite.scenario(scenario_name)
+        chosen.append(Scenario(**{**s.__dict__, "seeds": s.seeds[:seeds]}))
+    return Suite(name, suite.version, tuple(chosen))
+
+
+#: A first look and CI: one scenario of each group but the sweep, with the
+#: first seeds of the default suite's scenarios (so its numbers are a subset
+#: of a default run's).
+QUICK_SUITE = _subset(
+    DEFAULT_SUITE,
+    "sbw-suite-quick",
+    [
+        ("paper/paper-ramp/90ms", 1),
+        ("delay-sweep/random/150ms", 2),
+        ("random-delay/random/20-150ms", 4),
+        ("jitter/paper-ramp/90+-30ms", 2),
+        ("bench/bench-sine/45ms", 2),
+        ("mismatch/paper-ramp/mismatch-plus", 1),
+    ],
+)
+
+SUITES: dict[str, Suite] = {DEFAULT_SUITE.name: DEFAULT_SUITE, QUICK_SUITE.name: QUICK_SUITE}
+
+
+def get_suite(name: str) -> Suite:
+    """The published suite called ``name``."""
+    if name not in SUITES:
+        raise ValueError(f"suite must be one of {sorted(SUITES)}, got {name!r}")
+    return SUITES[name]

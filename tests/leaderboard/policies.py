@@ -1,0 +1,86 @@
+"""Policies for the leaderboard tests: two that work and several that fail in known ways."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sbw_gym import nominal_model
+
+
+class Proportional:
+    """current = gain * error (A/rad), the action clipped to [-1, 1]."""
+
+    def __init__(self, env, gain: float = 300.0) -> None:
+        model = nominal_model(env)
+        self._error = model.layout.index("error")
+        self._scale = gain / model.max_current
+
+    def reset(self) -> None:
+        pass
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.atleast_2d(observation)
+        return np.clip(obs[:, self._error : self._error + 1] * self._scale, -1.0, 1.0), state
+
+
+class Zero:
+    """Always 0 A."""
+
+    def reset(self) -> None:
+        pass
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(np.atleast_2d(observation)), 1)), state
+
+
+class WrongShape(Zero):
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(observation), 2)), state
+
+
+class NaNActions(Zero):
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.full((len(observation), 1), np.nan), state
+
+
+class LateNaN(Zero):
+    """Fine for its first 100 calls, then NaN: fails mid-episode, not at the check."""
+
+    def __init__(self) -> None:
+        self.calls = 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.calls += 1
+        value = np.nan if self.calls > 100 else 0.0
+        return np.full((len(observation), 1), value), state
+
+
+def proportional(env):
+    return Proportional(env)
+
+
+def soft_proportional(env):
+    return Proportional(env, gain=100.0)
+
+
+def zero(env):
+    return Zero()
+
+
+def wrong_shape(env):
+    return WrongShape()
+
+
+def nan_actions(env):
+    return NaNActions()
+
+
+def late_nan(env):
+    return LateNaN()
+
+
+def raises(env):
+    raise RuntimeError("this factory always fails")
+
+
+not_callable = 42

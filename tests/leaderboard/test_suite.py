@@ -1,0 +1,75 @@
+from __future__ import annotations
+
+import pytest
+
+from leaderboard.suite import DEFAULT_SUITE, PLANTS, QUICK_SUITE, Scenario, Suite, get_suite
+from sbw_gym import PRESETS, SteerByWireVectorEnv, nominal_model
+
+# Changing the default suite's content changes this fingerprint. Then bump
+# DEFAULT_SUITE's version (results record it) and update the pins here.
+PUBLISHED = {("sbw-suite", "1"): "c9f2b9cf2c842a93"}
+
+
+def test_published_suite_content_is_pinned_to_its_version():
+    assert PUBLISHED[(DEFAULT_SUITE.name, DEFAULT_SUITE.version)] == DEFAULT_SUITE.fingerprint()
+
+
+def test_fingerprint_changes_with_any_scenario_field():
+    base = DEFAULT_SUITE.scenarios[0]
+    changed = Scenario(**{**base.__dict__, "seeds": (0, 1)})
+    other = Suite(DEFAULT_SUITE.name, DEFAULT_SUITE.version, (changed, *DEFAULT_SUITE.scenarios[1:]))
+    assert other.fingerprint() != DEFAULT_SUITE.fingerprint()
+
+
+def test_default_suite_covers_the_issue():
+    s = DEFAULT_SUITE
+    assert set(s.groups) == {"paper", "delay-sweep", "random-delay", "jitter", "bench", "mismatch"}
+    assert {sc.reference for sc in s.scenarios} == {"paper-ramp", "bench-ramp", "bench-sine", "bench-chirp", "random"}
+    fixed = {round(sc.delay * 1000) for sc in s.scenarios if sc.group == "delay-sweep"}
+    assert fixed == {30, 60, 90, 120, 150}
+    assert any(sc.delay == (0.02, 0.15) for sc in s.scenarios)
+    assert any(sc.delay_jitter > 0 for sc in s.scenarios)
+    assert {sc.plant for sc in s.scenarios} == {"sim", "bench", "mismatch-plus", "mismatch-minus"}
+    # anything random has several seeds; deterministic scenarios need one
+    for sc in s.scenarios:
+        random = sc.reference == "random" or isinstance(sc.delay, tuple) or sc.delay_jitter or sc.plant == "bench"
+        assert (len(sc.seeds) > 1) == bool(random), sc.name
+
+
+def test_mismatched_plants_are_20_percent_off_and_controllers_see_the_paper_model():
+    sim = PRESETS["sim"]
+    plus, minus = PLANTS["mismatch-plus"], PLANTS["mismatch-minus"]
+    assert plus.params.mass == pytest.approx(12.0) and minus.params.mass == pytest.approx(8.0)
+    assert plus.params.damping == pytest.approx(0.8 * 297.4) and minus.params.damping == pytest.approx(1.2 * 297.4)
+    assert plus.params.stiffness == pytest.approx(1.2 * 5060) and minus.params.stiffness == pytest.approx(0.8 * 5060)
+    scenario = DEFAULT_SUITE.scenario("mismatch/random/mismatch-plus")
+    env = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs())
+    assert env.config.params == plus.params
+    assert nominal_model(env).params == sim
+
+
+def test_quick_suite_is_a_prefix_subset_of_the_default():
+    assert QUICK_SUITE.version == DEFAULT_SUITE.version
+    for sc in QUICK_SUITE.scenarios:
+        full = DEFAULT_SUITE.scenario(sc.name)
+        assert full.seeds[: len(sc.seeds)] == sc.seeds
+        assert {**full.__dict__, "seeds": sc.seeds} == sc.__dict__
+    assert len(set(sc.group for sc in QUICK_SUITE.scenarios)) == 6
+
+
+def test_suite_round_trips_through_its_dict():
+    assert Suite.from_dict(DEFAULT_SUITE.to_dict()) == DEFAULT_SUITE
+
+
+def test_bad_scenarios_and_names_are_refused():
+    with pytest.raises(ValueError, match="plant must be one of"):
+        Scenario("a", "g", "moon", "paper-ramp", 0.09)
+    with pytest.raises(ValueError, match="reference must be one of"):
+        Scenario("a", "g", "sim", "zigzag", 0.09)
+    with pytest.raises(ValueError, match="seeds must be distinct integers >= 0"):
+        Scenario("a", "g", "sim", "paper-ramp", 0.09, seeds=(1, 1))
+    sc = Scenario("a", "g", "sim", "paper-ramp", 0.09)
+    with pytest.raises(ValueError, match="scenario names must be unique"):
+        Suite("s", "1", (sc, sc))
+    with pytest.raises(ValueError, match="suite must be one of"):
+        get_suite("nope")
