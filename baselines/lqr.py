@@ -34,6 +34,7 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from baselines.policy import Controller, make_design, non_negative, positive
+from baselines.state_space import row_products
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -127,11 +128,11 @@ class PredictorLQR(Controller):
     def current(self, fields, state):
         r, y = fields["reference"], fields["angle"]
         prior = state["prior"]
-        estimate = prior + np.outer(y - prior @ self._c, self.observer_gain)
+        estimate = prior + np.outer(y - (prior * self._c).sum(axis=-1), self.observer_gain)
         state["estimate"][:] = estimate
         x, d = estimate[:, :2], estimate[:, 2]
         N = self._lag
-        p = x @ self._phi_n.T + (state["commands"][:, :N] + d[:, None]) @ self._spread.T
+        p = row_products(x, self._phi_n) + row_products(state["commands"][:, :N] + d[:, None], self._spread)
         previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)
         rate = (r - previous) / self.control_period if self.extrapolate else np.zeros_like(r)
         state["reference"][:, 0], state["started"][:, 0] = r, 1.0
@@ -142,13 +143,13 @@ class PredictorLQR(Controller):
             # The datasheet Coulomb friction, pushed along the reference's motion.
             feedforward = feedforward + params.friction_current * np.sign(rate)
         error = p - np.stack([target, rate], axis=1)
-        return feedforward - d - error @ self.gain
+        return feedforward - d - (error * self.gain).sum(axis=-1)
 
     def applied(self, current, state):
         commands = state["commands"]
         commands[:, 1:] = commands[:, :-1]
         commands[:, 0] = current
-        state["prior"][:] = state["estimate"] @ self._a.T + np.outer(commands[:, self._lag], self._b)
+        state["prior"][:] = row_products(state["estimate"], self._a) + np.outer(commands[:, self._lag], self._b)
 
     def __repr__(self) -> str:
         return f"PredictorLQR(q_angle={self.q_angle:g}, q_rate={self.q_rate:g}, delay={self.design.delay:g})"

@@ -16,7 +16,18 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-__all__ = ["DiscreteFilter"]
+__all__ = ["DiscreteFilter", "row_products"]
+
+
+def row_products(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """``x @ matrix.T`` row by row, with the same summation order whatever the batch size.
+
+    BLAS picks kernels by the batch size, so ``x @ M.T`` can differ in the
+    last bit between a batch of one and a batch of many; an elementwise
+    product summed along the last axis does not, so a batch is exactly the
+    envs run one by one.
+    """
+    return (x[:, None, :] * matrix[None, :, :]).sum(axis=-1)
 
 
 @dataclass(frozen=True)
@@ -59,11 +70,11 @@ class DiscreteFilter:
 
     def output(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """y_k for a batch: ``x`` (N, order), ``u`` (N,)."""
-        return x @ self.C + self.D * u
+        return (x * self.C).sum(axis=-1) + self.D * u
 
     def advance(self, x: np.ndarray, u: np.ndarray) -> None:
         """x_{k+1} = A x_k + B u_k, in place."""
-        x[...] = x @ self.A.T + u[:, None] * self.B
+        x[...] = row_products(x, self.A) + u[:, None] * self.B
 
     def step(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Output y_k and advance the state in place."""
