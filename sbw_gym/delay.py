@@ -78,11 +78,13 @@ class DelayModel:
         return np.maximum(base + rng.uniform(-self.jitter, self.jitter, size=n), 0.0)
 
 
-# The queue of row i lives in row i of ``values`` and ``arrivals`` (ring buffers),
-# with its head index and length in ``state[i, head]`` and ``state[i, head + 1]``.
-# Rows are indexed in place rather than sliced, and ring indices wrap by a
-# comparison: a slice is an object to build, and an integer division costs
-# more than the rest of a step.
+# The queue of row i lives in row i of ``values`` and ``arrivals`` (ring
+# buffers); the caller keeps its head index and length in local variables for
+# the whole control step and passes them in, so that they stay in registers
+# (the compiler cannot tell an integer state array from the queue's arrays, so
+# state kept in an array is reloaded after every store). Rows are indexed in
+# place rather than sliced, and ring indices wrap by a comparison: an integer
+# division costs more than the rest of a step.
 
 
 @njit(cache=True, inline="always")
@@ -91,35 +93,33 @@ def _wrap(index, capacity):
 
 
 @njit(cache=True, inline="always")
-def push_command(values, arrivals, state, head, i, value, arrival):
-    """Enqueue ``value`` for row ``i``, arriving at physics step ``arrival``."""
+def push_command(values, arrivals, i, head, length, value, arrival):
+    """Enqueue ``value`` for row ``i``, arriving at physics step ``arrival``; return the new length."""
     capacity = values.shape[1]
-    start = state[i, head]
-    length = state[i, head + 1]
-    while length > 0 and arrivals[i, _wrap(start + length - 1, capacity)] >= arrival:
+    while length > 0 and arrivals[i, _wrap(head + length - 1, capacity)] >= arrival:
         length -= 1
-    tail = _wrap(start + length, capacity)
+    tail = _wrap(head + length, capacity)
     values[i, tail] = value
     arrivals[i, tail] = arrival
-    state[i, head + 1] = length + 1
+    return length + 1
 
 
 @njit(cache=True, inline="always")
-def pop_arrived(values, arrivals, state, head, i, now, applied):
-    """The command row ``i`` applies at physics step ``now``, dequeuing what has arrived."""
+def pop_arrived(values, arrivals, i, head, length, now, applied):
+    """Dequeue what row ``i`` has received by physics step ``now``.
+
+    Returns the new head and length and the command the plant applies from
+    ``now`` on (``applied`` if nothing arrived).
+    """
     capacity = values.shape[1]
-    start = state[i, head]
-    length = state[i, head + 1]
-    while length > 0 and arrivals[i, start] <= now:
-        applied = values[i, start]
-        start = _wrap(start + 1, capacity)
+    while length > 0 and arrivals[i, head] <= now:
+        applied = values[i, head]
+        head = _wrap(head + 1, capacity)
         length -= 1
-    state[i, head] = start
-    state[i, head + 1] = length
-    return applied
+    return head, length, applied
 
 
 @njit(cache=True, inline="always")
-def next_arrival(arrivals, state, head, i, never):
+def next_arrival(arrivals, i, head, length, never):
     """The physics step at which row ``i``'s next pending command arrives, or ``never``."""
-    return arrivals[i, state[i, head]] if state[i, head + 1] > 0 else never
+    return arrivals[i, head] if length > 0 else never

@@ -8,15 +8,31 @@ next observation), so one step costs one call into compiled code.
 All randomness of an episode (base delay, reference, jitter and sensor noise)
 is drawn at reset from the row's generator, so a step is deterministic and a
 row's episode is the same whichever batch it runs in.
+
+The state lives in three buffers, one per dtype (float64, int64 and the
+float32 command history); the named arrays (``x``, ``ix``, ``ref``, ...) are
+views into them, and a header at the start of the int64 buffer tells the
+kernel where each one starts. A step is one call with four array arguments
+(the three buffers and the observation array), since the dispatch of a
+compiled function costs about 0.1 us per array argument.
+
+The kernels run without numba's reference counting (``_nrt=False``): they
+allocate nothing, and the counting would otherwise cost an atomic increment
+and decrement for every array handed to an inlined helper, in every row,
+which is more than the rest of a row's work.
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import math
 
 import numpy as np
 from numba import njit
 
+from sbw_gym import delay as _delay_module
+from sbw_gym import plant as _plant_module
 from sbw_gym.config import EnvConfig
 from sbw_gym.delay import DelayModel, next_arrival, pop_arrived, push_command
 from sbw_gym.metrics import EpisodeMetrics
@@ -25,96 +41,196 @@ from sbw_gym.references import RandomReference, make_reference, sample_reference
 
 __all__ = ["Simulator"]
 
-# Columns of the float state: true angle and rate, the current the plant
-# applies, the measured angle now and one control period earlier, the
-# episode's base delay, the last reward, then the running metrics.
-DELTA, RATE, APPLIED, MEASURED, PREVIOUS, BASE_DELAY, REWARD = range(7)
-SUM_ABS, MAX_ABS, SUM_SQ, SUM_CURRENT_SQ, SATURATED = range(7, 12)
-FLOAT_COLUMNS = 12
+# Columns of the float state. First what a step reports (true angle, applied
+# current, the delay of the last command, the reference now, the last reward
+# and the control step as a float), contiguous so that the single env reads
+# them with one call; then the true rate, the measured angle now and one
+# control period earlier, the episode's base delay and the running metrics.
+DELTA, APPLIED, COMMAND_DELAY, REFERENCE, REWARD, ELAPSED = range(6)
+OUTCOME = 6
+RATE, MEASURED, PREVIOUS, BASE_DELAY = range(6, 10)
+SUM_ABS, MAX_ABS, SUM_SQ, SUM_CURRENT_SQ, SATURATED = range(10, 15)
+FLOAT_COLUMNS = 15
 # Columns of the integer state: control step, the delay line's queue (head,
 # length), and the write position of the command history ring.
 STEP, QUEUE, HISTORY = 0, 1, 3
+INT_COLUMNS = 4
 # Entries of the settings vector, after the plant coefficients.
-PERIOD, MAX_CURRENT, FILTER_GAIN, ERROR_WEIGHT, EFFORT_WEIGHT = range(COEFFICIENTS, COEFFICIENTS + 5)
+PERIOD, MAX_CURRENT, FILTER_GAIN, ERROR_WEIGHT, EFFORT_WEIGHT, SUBSTEP_SECONDS = range(COEFFICIENTS, COEFFICIENTS + 6)
+PARAMETERS = COEFFICIENTS + 6
+# The header of the int64 buffer: sizes, then where each array starts in its
+# buffer (the settings vector starts the float64 buffer).
+ROWS, CAPACITY, HISTORY_LENGTH, PREVIEW, WITH_DELAY, SUBSTEPS = range(6)
+REF_ROWS, NOISE_ROWS, DELAY_ROWS = range(6, 9)
+ACTIONS_AT, X_AT, QV_AT, REF_AT, NOISE_AT, IX_AT, QA_AT, DELAYS_AT = range(9, 17)
+HEADER = 17
 _NEVER = np.iinfo(np.int64).max
 
 
-@njit(cache=True, inline="always")
-def _observe(i, x, ix, hist, history, ref, obs, preview, with_delay, period):
-    k = ix[i, STEP]
-    r = ref[k, i]
-    y = x[i, MEASURED]
+def _source_fingerprint() -> int:
+    """A hash of the modules whose compiled helpers the kernels inline.
+
+    Numba's cache checks only the kernel's own file, so a kernel cached before
+    an edit of ``plant.py`` or ``delay.py`` would be loaded stale. The kernels
+    close over this number, and numba keys its cache on closure values.
+    """
+    digest = hashlib.sha256()
+    for module in (_delay_module, _plant_module):
+        try:
+            digest.update(inspect.getsource(module).encode())
+        except OSError:  # installed without sources: nothing to edit, nothing to go stale
+            digest.update(module.__name__.encode())
+    return int.from_bytes(digest.digest()[:7], "little")
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _views(fa, ia):
+    """The named arrays, as views into the float64 and int64 buffers."""
+    n = ia[ROWS]
+    capacity = ia[CAPACITY]
+    p = fa[:PARAMETERS]
+    actions = fa[ia[ACTIONS_AT] : ia[ACTIONS_AT] + n]
+    x = fa[ia[X_AT] : ia[X_AT] + n * FLOAT_COLUMNS].reshape((n, FLOAT_COLUMNS))
+    qv = fa[ia[QV_AT] : ia[QV_AT] + n * capacity].reshape((n, capacity))
+    ref = fa[ia[REF_AT] : ia[REF_AT] + ia[REF_ROWS] * n].reshape((ia[REF_ROWS], n))
+    noise = fa[ia[NOISE_AT] : ia[NOISE_AT] + ia[NOISE_ROWS] * n].reshape((ia[NOISE_ROWS], n))
+    ix = ia[ia[IX_AT] : ia[IX_AT] + n * INT_COLUMNS].reshape((n, INT_COLUMNS))
+    qa = ia[ia[QA_AT] : ia[QA_AT] + n * capacity].reshape((n, capacity))
+    delays = ia[ia[DELAYS_AT] : ia[DELAYS_AT] + ia[DELAY_ROWS] * n].reshape((ia[DELAY_ROWS], n))
+    return p, actions, x, qv, ref, noise, ix, qa, delays
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period):
+    """Row ``i``'s observation at step ``k``, from its measured angle ``y`` now and ``previous``.
+
+    Its command history starts at ``pos`` in the ring. The scalars come in as
+    arguments rather than from the state array: the compiler cannot tell the
+    arrays apart, so it would reload every state entry after each store.
+    """
     obs[i, 0] = r
     obs[i, 1] = y
     obs[i, 2] = r - y
-    obs[i, 3] = (y - x[i, PREVIOUS]) / period
-    pos = ix[i, HISTORY]
+    obs[i, 3] = (y - previous) / period
+    # Through row slices, so that the indices are provably non-negative: the
+    # copy then vectorizes instead of gathering with wraparound checks.
+    commands = hist[i, pos : pos + history]
+    out = obs[i, 4 : 4 + history]
     for j in range(history):
-        obs[i, 4 + j] = hist[i, pos + j]
+        out[j] = commands[j]
     for j in range(preview):
         obs[i, 4 + history + j] = ref[k + 1 + j, i]
     if with_delay:
-        obs[i, 4 + history + preview] = x[i, BASE_DELAY]
+        obs[i, 4 + history + preview] = base_delay
 
 
-@njit(cache=True)
-def observe(i, x, ix, hist, ref, obs, preview, with_delay, period):
-    """Write row ``i``'s observation for its current step."""
-    _observe(i, x, ix, hist, hist.shape[1] // 2, ref, obs, preview, with_delay, period)
+def _compile_kernels(fingerprint: int) -> tuple:
+    """The step and reset kernels, cached under ``fingerprint`` (their only closure variable).
 
+    Each kernel reads ``fingerprint`` once, so that it is a closure variable
+    and hence part of numba's cache key; the test on it compiles away.
+    """
 
-@njit(cache=True)
-def advance(actions, x, ix, qv, qa, hist, ref, delays, noise, obs, p, substeps, preview, with_delay):
-    """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out."""
-    history = hist.shape[1] // 2
-    max_current = p[MAX_CURRENT]
-    gain = p[FILTER_GAIN]
-    period = p[PERIOD]
-    for i in range(actions.shape[0]):
+    @njit(cache=True, _nrt=False)
+    def observe(fa, ia, hist, obs, i):
+        """Write row ``i``'s observation for its current step."""
+        if fingerprint < 0:
+            return
+        p, _, x, _, ref, _, ix, _, _ = _views(fa, ia)
         k = ix[i, STEP]
-        a = min(1.0, max(-1.0, actions[i]))
-        current = a * max_current
-        pos = ix[i, HISTORY] - 1
-        if pos < 0:
-            pos += history
-        hist[i, pos] = a
-        hist[i, pos + history] = a
-        ix[i, HISTORY] = pos
-        start = k * substeps
-        lag = delays[k, i] if delays.shape[0] > 1 else delays[0, i]
-        push_command(qv, qa, ix, QUEUE, i, current, start + lag)
-        arrival = next_arrival(qa, ix, QUEUE, i, _NEVER)
-        delta = x[i, DELTA]
-        rate = x[i, RATE]
-        applied = x[i, APPLIED]
-        anchor = delta
-        remainder, slope = aligning_remainder(anchor, p)
-        for s in range(substeps):
-            if start + s >= arrival:
-                applied = pop_arrived(qv, qa, ix, QUEUE, i, start + s, applied)
-                arrival = next_arrival(qa, ix, QUEUE, i, _NEVER)
-            delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, p)
-        k += 1
-        # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
-        if start + substeps >= arrival:
-            applied = pop_arrived(qv, qa, ix, QUEUE, i, start + substeps, applied)
-        raw = delta + (noise[k, i] if noise.shape[0] > 1 else 0.0)
-        measured = x[i, MEASURED]
-        x[i, PREVIOUS] = measured
-        x[i, MEASURED] = measured + gain * (raw - measured) if gain > 0.0 else raw
-        x[i, DELTA] = delta
-        x[i, RATE] = rate
-        x[i, APPLIED] = applied
-        ix[i, STEP] = k
-        error = abs(ref[k, i] - delta)
-        x[i, SUM_ABS] += error
-        x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
-        x[i, SUM_SQ] += error * error
-        x[i, SUM_CURRENT_SQ] += current * current
-        if abs(a) >= 1.0:
-            x[i, SATURATED] += 1.0
-        x[i, REWARD] = -p[ERROR_WEIGHT] * error - p[EFFORT_WEIGHT] * a * a
-        _observe(i, x, ix, hist, history, ref, obs, preview, with_delay, period)
+        _write_observation(
+            i, k, ref[k, i], x[i, MEASURED], x[i, PREVIOUS], x[i, BASE_DELAY], hist, ia[HISTORY_LENGTH],
+            ix[i, HISTORY], ref, obs, ia[PREVIEW], ia[WITH_DELAY] != 0, p[PERIOD],
+        )  # fmt: skip
+
+    @njit(cache=True, _nrt=False)
+    def advance(fa, ia, hist, obs):
+        """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out."""
+        if fingerprint < 0:
+            return
+        p, actions, x, qv, ref, noise, ix, qa, delays = _views(fa, ia)
+        history = ia[HISTORY_LENGTH]
+        preview = ia[PREVIEW]
+        with_delay = ia[WITH_DELAY] != 0
+        substeps = ia[SUBSTEPS]
+        jitter = delays.shape[0] > 1
+        noisy = noise.shape[0] > 1
+        max_current = p[MAX_CURRENT]
+        gain = p[FILTER_GAIN]
+        period = p[PERIOD]
+        seconds = p[SUBSTEP_SECONDS]
+        error_weight = p[ERROR_WEIGHT]
+        effort_weight = p[EFFORT_WEIGHT]
+        # Each row's state is read into locals once and written back once.
+        for i in range(actions.shape[0]):
+            k = ix[i, STEP]
+            head = ix[i, QUEUE]
+            length = ix[i, QUEUE + 1]
+            pos = ix[i, HISTORY] - 1
+            delta = x[i, DELTA]
+            rate = x[i, RATE]
+            applied = x[i, APPLIED]
+            previous = x[i, MEASURED]
+            a = min(1.0, max(-1.0, actions[i]))
+            current = a * max_current
+            if pos < 0:
+                pos += history
+            hist[i, pos] = a
+            hist[i, pos + history] = a
+            start = k * substeps
+            lag = delays[k, i] if jitter else delays[0, i]
+            length = push_command(qv, qa, i, head, length, current, start + lag)
+            arrival = next_arrival(qa, i, head, length, _NEVER)
+            anchor = delta
+            remainder, slope = aligning_remainder(anchor, p)
+            for s in range(substeps):
+                if start + s >= arrival:
+                    head, length, applied = pop_arrived(qv, qa, i, head, length, start + s, applied)
+                    arrival = next_arrival(qa, i, head, length, _NEVER)
+                delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, p)
+            k += 1
+            # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
+            if start + substeps >= arrival:
+                head, length, applied = pop_arrived(qv, qa, i, head, length, start + substeps, applied)
+            raw = delta + (noise[k, i] if noisy else 0.0)
+            measured = previous + gain * (raw - previous) if gain > 0.0 else raw
+            r = ref[k, i]
+            error = abs(r - delta)
+            x[i, SUM_ABS] += error
+            x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
+            x[i, SUM_SQ] += error * error
+            x[i, SUM_CURRENT_SQ] += current * current
+            if abs(a) >= 1.0:
+                x[i, SATURATED] += 1.0
+            base_delay = x[i, BASE_DELAY]
+            x[i, PREVIOUS] = previous
+            x[i, MEASURED] = measured
+            x[i, DELTA] = delta
+            x[i, RATE] = rate
+            x[i, APPLIED] = applied
+            x[i, REWARD] = -error_weight * error - effort_weight * a * a
+            x[i, COMMAND_DELAY] = lag * seconds
+            x[i, REFERENCE] = r
+            x[i, ELAPSED] = k
+            ix[i, STEP] = k
+            ix[i, QUEUE] = head
+            ix[i, QUEUE + 1] = length
+            ix[i, HISTORY] = pos
+            _write_observation(
+                i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
+            )
+
+    return advance, observe
+
+
+advance, observe = _compile_kernels(_source_fingerprint())
+
+
+def _buffer(sizes: dict[str, int], dtype: type) -> tuple[np.ndarray, dict[str, slice]]:
+    """One zeroed buffer holding arrays of the given sizes back to back, and each one's slice of it."""
+    ends = np.cumsum(list(sizes.values())).tolist()
+    slices = {name: slice(end - size, end) for (name, size), end in zip(sizes.items(), ends, strict=True)}
+    return np.zeros(ends[-1], dtype=dtype), slices
 
 
 class Simulator:
@@ -124,6 +240,7 @@ class Simulator:
         self.config = config
         self.num_envs = num_envs
         c = config
+        n = num_envs
         steps = c.episode_steps
         coefficients = PlantCoefficients.discretize(c.params, c.physics_step, c.friction, c.aligning).vector
         tf = c.params.sensor_filter_time_constant
@@ -133,25 +250,47 @@ class Simulator:
             1.0 - math.exp(-c.control_period / tf) if tf > 0 else 0.0,
             c.error_weight,
             c.effort_weight,
+            c.physics_step,
         ]
-        self.params = np.concatenate([coefficients, settings])
+        capacity = c.queue_capacity
         history = c.layout.history_length
-        self.x = np.zeros((num_envs, FLOAT_COLUMNS))
-        self.ix = np.zeros((num_envs, 4), dtype=np.int64)
-        self.qv = np.zeros((num_envs, c.queue_capacity))
-        self.qa = np.zeros((num_envs, c.queue_capacity), dtype=np.int64)
-        self.hist = np.zeros((num_envs, 2 * history))
         # Per-episode signals are stored time-major (a row per step, a column
         # per env), so that one step reads them contiguously across envs. One
         # spare step each, so that a finished env that the vector env steps
         # once more before its autoreset stays inside its arrays.
-        self.ref = np.zeros((steps + c.layout.preview_steps + 2, num_envs))
-        self.delays = np.zeros((steps + 1 if c.delay.jitter > 0 else 1, num_envs), dtype=np.int64)
-        self.noise = np.zeros((steps + 2 if c.params.sensor_noise_std > 0 else 1, num_envs))
-        self.obs = np.zeros((num_envs, c.layout.size), dtype=np.float32)
-        self._times = np.arange(self.ref.shape[0]) * c.control_period
-        self._preview = c.layout.preview_steps
-        self._with_delay = c.layout.observe_delay
+        ref_rows = steps + c.layout.preview_steps + 2
+        noise_rows = steps + 2 if c.params.sensor_noise_std > 0 else 1
+        delay_rows = steps + 1 if c.delay.jitter > 0 else 1
+        floats = {"params": PARAMETERS, "actions": n, "x": n * FLOAT_COLUMNS, "qv": n * capacity,
+                  "ref": ref_rows * n, "noise": noise_rows * n}  # fmt: skip
+        ints = {"header": HEADER, "ix": n * INT_COLUMNS, "qa": n * capacity, "delays": delay_rows * n}
+        self._floats, float_views = _buffer(floats, np.float64)
+        self._ints, int_views = _buffer(ints, np.int64)
+        header = {
+            ROWS: n, CAPACITY: capacity, HISTORY_LENGTH: history, SUBSTEPS: c.substeps,
+            PREVIEW: c.layout.preview_steps, WITH_DELAY: int(c.layout.observe_delay),
+            REF_ROWS: ref_rows, NOISE_ROWS: noise_rows, DELAY_ROWS: delay_rows,
+            ACTIONS_AT: float_views["actions"].start, X_AT: float_views["x"].start, QV_AT: float_views["qv"].start,
+            REF_AT: float_views["ref"].start, NOISE_AT: float_views["noise"].start,
+            IX_AT: int_views["ix"].start, QA_AT: int_views["qa"].start, DELAYS_AT: int_views["delays"].start,
+        }  # fmt: skip
+        for index, value in header.items():
+            self._ints[index] = value
+        self.params = self._floats[float_views["params"]]
+        self.actions = self._floats[float_views["actions"]]
+        self.x = self._floats[float_views["x"]].reshape(n, FLOAT_COLUMNS)
+        self.qv = self._floats[float_views["qv"]].reshape(n, capacity)
+        self.ref = self._floats[float_views["ref"]].reshape(ref_rows, n)
+        self.noise = self._floats[float_views["noise"]].reshape(noise_rows, n)
+        self.ix = self._ints[int_views["ix"]].reshape(n, INT_COLUMNS)
+        self.qa = self._ints[int_views["qa"]].reshape(n, capacity)
+        self.delays = self._ints[int_views["delays"]].reshape(delay_rows, n)
+        self.params[:] = np.concatenate([coefficients, settings])
+        # The command history, a ring written twice so that the newest-first
+        # history is one contiguous slice; float32 like the observation.
+        self.hist = np.zeros((n, 2 * history), dtype=np.float32)
+        self.obs = np.zeros((n, c.layout.size), dtype=np.float32)
+        self._times = np.arange(ref_rows) * c.control_period
 
     def reset_row(self, i: int, rng: np.random.Generator, options: dict | None = None) -> None:
         """Start a new episode in row ``i``, drawing its randomness from ``rng``."""
@@ -190,16 +329,32 @@ class Simulator:
         error = abs(self.ref[0, i])
         x[SUM_ABS] = x[MAX_ABS] = error
         x[SUM_SQ] = error * error
+        x[COMMAND_DELAY] = float(self.delays[0, i]) * c.physics_step
+        x[REFERENCE] = self.ref[0, i]
         self.ix[i] = 0
         self.hist[i] = 0.0
-        observe(i, self.x, self.ix, self.hist, self.ref, self.obs, self._preview, self._with_delay, c.control_period)
+        observe(self._floats, self._ints, self.hist, self.obs, i)
 
     def step(self, actions: np.ndarray) -> None:
-        """Advance every row one control period; ``actions`` is float64 of shape (N,)."""
-        advance(
-            actions, self.x, self.ix, self.qv, self.qa, self.hist, self.ref, self.delays, self.noise,
-            self.obs, self.params, self.config.substeps, self._preview, self._with_delay,
-        )  # fmt: skip
+        """Advance every row one control period; ``actions`` is float64 of shape (N,).
+
+        Passing :attr:`actions` itself, after writing into it, saves a copy.
+        """
+        if actions is not self.actions:
+            self.actions[:] = actions
+        advance(self._floats, self._ints, self.hist, self.obs)
+
+    def renew_observations(self) -> None:
+        """Point :attr:`obs` at a fresh array, so that observations handed out before are never overwritten."""
+        self.obs = np.empty_like(self.obs)
+
+    def outcome_row(self, i: int) -> list[float]:
+        """Row ``i``'s angle, current, command delay, reference, reward and step, as Python floats."""
+        return self.x[i, :OUTCOME].tolist()
+
+    def outcomes(self) -> np.ndarray:
+        """A fresh (6, N) array: every row's angle, current, command delay, reference, reward and step."""
+        return self.x[:, :OUTCOME].T.copy()
 
     @property
     def rewards(self) -> np.ndarray:
@@ -223,26 +378,16 @@ class Simulator:
 
     def reference_now(self) -> np.ndarray:
         """The reference of every row at its current step (rad)."""
-        return self.ref[self.ix[:, STEP], np.arange(self.num_envs)]
+        return self.x[:, REFERENCE].copy()
 
     def command_delay(self) -> np.ndarray:
         """The delay of the command each row issued last step (s)."""
-        if self.delays.shape[0] == 1:
-            return self.delays[0] * self.config.physics_step
-        k = np.maximum(self.ix[:, STEP] - 1, 0)
-        return self.delays[k, np.arange(self.num_envs)] * self.config.physics_step
+        return self.x[:, COMMAND_DELAY].copy()
 
     def info_row(self, i: int) -> dict[str, float]:
         """Row ``i``'s per-step info, read without array temporaries (the single env's hot path)."""
-        k = int(self.ix[i, STEP])
-        lag = self.delays[max(k - 1, 0), i] if self.delays.shape[0] > 1 else self.delays[0, i]
-        x = self.x[i]
-        return {
-            "delay": float(lag) * self.config.physics_step,
-            "reference": float(self.ref[k, i]),
-            "angle": float(x[DELTA]),
-            "current": float(x[APPLIED]),
-        }
+        angle, current, delay, reference = self.x[i, :4].tolist()
+        return {"delay": delay, "reference": reference, "angle": angle, "current": current}
 
     def metrics(self, i: int) -> EpisodeMetrics:
         """The metrics of row ``i``'s episode so far."""
