@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from sbw_gym.config import EnvConfig
 from sbw_gym.nominal import NominalModel
-from sbw_gym.simulator import DELTA, REWARD, STEP, Simulator
+from sbw_gym.simulator import DELTA, OUTCOME, STEP, Simulator
 
 __all__ = ["SteerByWireEnv", "action_value"]
 
@@ -19,7 +19,7 @@ __all__ = ["SteerByWireEnv", "action_value"]
 def action_value(action: object) -> float:
     """The single action entry as a float; a clear error for a wrong shape or a non-finite value."""
     if type(action) is np.ndarray and action.shape == (1,):
-        value = float(action[0])
+        value = float(action.item())
     else:
         array = np.asarray(action, dtype=float) if not isinstance(action, str) else None
         if array is None or array.size != 1 or array.ndim > 1:
@@ -170,26 +170,29 @@ class SteerByWireEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        self._sim.reset_row(0, self.np_random, options)
+        sim = self._sim
+        sim.reset_row(0, self.np_random, options)
+        # What step() reports, as one view: angle, current, delay, reference, reward, step.
+        self._outcome = sim.x[0, :OUTCOME]
         self._running = True
         self._trace.clear()
-        info = self._sim.info_row(0)
+        info = sim.info_row(0)
         if self.render_mode is not None:
             self._record(0.0)
-        return self._sim.obs[0].copy(), info
+        return sim.obs[0].copy(), info
 
     def step(self, action: object) -> tuple[np.ndarray, float, bool, bool, dict]:
         if not self._running:
             raise RuntimeError("call reset() before step(), and again after an episode ends")
         a = action_value(action)
-        self._action[0] = a
         sim = self._sim
-        sim.step(self._action)
-        x = sim.x[0]
-        reward = float(x[REWARD])
-        terminated = abs(float(x[DELTA])) > self.config.max_angle
-        truncated = int(sim.ix[0, STEP]) >= self.config.episode_steps
-        info = sim.info_row(0)
+        sim.actions[0] = a
+        sim.step(sim.actions)
+        angle, current, delay, reference, reward, steps = self._outcome.tolist()
+        config = self.config
+        terminated = abs(angle) > config.max_angle
+        truncated = steps >= config.episode_steps
+        info = {"delay": delay, "reference": reference, "angle": angle, "current": current}
         if terminated or truncated:
             self._running = False
             info["episode_metrics"] = sim.metrics(0)._asdict()

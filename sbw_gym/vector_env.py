@@ -26,7 +26,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from sbw_gym.config import EnvConfig
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
-from sbw_gym.simulator import BASE_DELAY, Simulator
+from sbw_gym.simulator import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, REFERENCE, REWARD, Simulator
 
 __all__ = ["SteerByWireVectorEnv"]
 
@@ -89,57 +89,65 @@ class SteerByWireVectorEnv(VectorEnv):
             for i, s in enumerate(seeds):
                 if s is not None:
                     self._rngs[i] = seeding.np_random(s)[0]
+        sim = self._sim
+        sim.renew_observations()
         for i in range(self.num_envs):
-            self._sim.reset_row(i, self._rngs[i], options)
-        self._autoreset[:] = False
-        return self._sim.obs.copy(), self._infos()
+            sim.reset_row(i, self._rngs[i], options)
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        return sim.obs, self._infos(sim.outcomes())
 
     def step(self, actions: object) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         """Step every sub-env; ``actions`` has shape (num_envs, 1) or (num_envs,)."""
         if self._rngs is None:
             raise RuntimeError("call reset() before step()")
-        actions = self._validated(actions)
         sim = self._sim
-        restarting = self._autoreset.copy()
-        np.copyto(self._actions, actions)
-        sim.step(self._actions)
-        rewards = sim.rewards.copy()
-        terminated = np.abs(sim.angle) > self.config.max_angle
-        truncated = sim.steps >= self.episode_steps
+        self._write_actions(actions)
+        restarting = self._autoreset
+        # The kernel writes the observations into a fresh array, which is
+        # returned as is: no copy, and nothing handed out is written again.
+        sim.renew_observations()
+        sim.step(sim.actions)
         if restarting.any():
+            # Sub-envs that ended last step start over: their step above is
+            # discarded, and they report reward 0, not done, and the reset's info.
             for i in np.flatnonzero(restarting):
                 sim.reset_row(int(i), self._rngs[i])
-            rewards[restarting] = 0.0
-            terminated[restarting] = False
-            truncated[restarting] = False
+        outcomes = sim.outcomes()
+        rewards = outcomes[REWARD]
+        terminated = np.abs(outcomes[DELTA]) > self.config.max_angle
+        truncated = outcomes[ELAPSED] >= self.episode_steps
         done = terminated | truncated
-        infos = self._infos()
+        infos = self._infos(outcomes)
         if done.any():
             infos["episode_metrics"] = self._metrics(done)
             infos["_episode_metrics"] = done
         self._autoreset = done
-        return sim.obs.copy(), rewards, terminated, truncated, infos
+        return sim.obs, rewards, terminated, truncated, infos
 
-    def _validated(self, actions: object) -> np.ndarray:
-        array = np.asarray(actions, dtype=float)
-        if array.shape not in ((self.num_envs, 1), (self.num_envs,)):
-            raise ValueError(f"actions must have shape ({self.num_envs}, 1) or ({self.num_envs},), got {array.shape}")
-        array = array.reshape(self.num_envs)
-        bad = ~np.isfinite(array)
-        if bad.any():
+    def _write_actions(self, actions: object) -> None:
+        """Validate ``actions`` into the simulator's action buffer (float64, shape (num_envs,))."""
+        n = self.num_envs
+        target = self._sim.actions
+        if type(actions) is np.ndarray and actions.dtype.kind == "f" and actions.shape in ((n, 1), (n,)):
+            np.copyto(target, actions.reshape(n))
+        else:
+            array = np.asarray(actions, dtype=float)
+            if array.shape not in ((n, 1), (n,)):
+                raise ValueError(f"actions must have shape ({n}, 1) or ({n},), got {array.shape}")
+            np.copyto(target, array.reshape(n))
+        if not np.isfinite(target).all():
+            bad = ~np.isfinite(target)
             raise ValueError(
                 f"actions must be finite numbers in [-1, 1]; sub-env(s) {np.flatnonzero(bad).tolist()} got "
-                f"{array[bad].tolist()}"
+                f"{target[bad].tolist()}"
             )
-        return array
 
-    def _infos(self) -> dict:
-        sim = self._sim
+    def _infos(self, outcomes: np.ndarray) -> dict:
         infos = {
-            "delay": sim.command_delay(),
-            "reference": sim.reference_now(),
-            "angle": sim.angle.copy(),
-            "current": sim.applied_current.copy(),
+            "delay": outcomes[COMMAND_DELAY],
+            "reference": outcomes[REFERENCE],
+            "angle": outcomes[DELTA],
+            "current": outcomes[APPLIED],
         }
         for key in list(infos):
             infos["_" + key] = self._all
