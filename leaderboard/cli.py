@@ -96,7 +96,7 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
     return policies
 
 
-def write_outputs(document: dict, out: Path, plots: bool = True) -> list[str]:
+def write_outputs(document: dict, out: Path, plots: bool = True, trajectories: dict | None = None) -> list[str]:
     """results.csv, leaderboard.md and the figures for a finished run; returns warnings."""
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
@@ -106,7 +106,7 @@ def write_outputs(document: dict, out: Path, plots: bool = True) -> list[str]:
 
     order = [s.policy for s in standings(document) if s.rank is not None]
     order += [s.policy for s in standings(document) if s.rank is None and s.groups]
-    _, warnings = write_figures(document, out, order)
+    _, warnings = write_figures(document, out, order, trajectories=trajectories)
     return warnings
 
 
@@ -126,7 +126,15 @@ def _run(argv: Sequence[str]) -> int:
         file=sys.stderr,
     )
     try:
-        summary = run_suite(suite, policies, out, jobs=args.jobs, resume=args.resume, progress=not args.no_progress)
+        summary = run_suite(
+            suite,
+            policies,
+            out,
+            jobs=args.jobs,
+            resume=args.resume,
+            progress=not args.no_progress,
+            record=not args.no_plots,
+        )
     except ResumeError as error:
         print(f"sbw-leaderboard: {error}", file=sys.stderr)
         return 2
@@ -138,7 +146,7 @@ def _run(argv: Sequence[str]) -> int:
         )
         return 130
     document = summary.document
-    for warning in write_outputs(document, out, plots=not args.no_plots):
+    for warning in write_outputs(document, out, plots=not args.no_plots, trajectories=summary.trajectories):
         print(f"warning: {warning}", file=sys.stderr)
     print(leaderboard_markdown(document))
     for failure in document["failures"]:

@@ -5,8 +5,9 @@
   references (mean and 95% interval over seeds), from the fixed-delay
   scenarios on the simulation plant.
 - ``tracking-<reference>.png``: the angle and the tracking error of the top
-  policies on each named reference of the paper's 90 ms simulation setting,
-  re-simulated (seed 0) with trajectories recorded.
+  policies on each named reference (:meth:`leaderboard.suite.Suite.tracking_scenarios`:
+  the paper ramp on the sim plant at 90 ms, the bench references on the bench),
+  first seed, as the run recorded it (re-simulated when resumed).
 """
 
 from __future__ import annotations
@@ -21,7 +22,8 @@ import numpy as np
 
 from leaderboard.aggregate import mean_interval
 from leaderboard.runner import record_trajectories
-from leaderboard.suite import Scenario
+from leaderboard.suite import Suite
+from sbw_gym.evaluation import Trajectory
 
 __all__ = ["delay_figure", "tracking_figures", "write_figures"]
 
@@ -97,31 +99,32 @@ def delay_figure(document: Mapping[str, Any], path: str | os.PathLike, order: Se
     return True
 
 
-def _scenario(data: Mapping[str, Any]) -> Scenario:
-    data = dict(data)
-    data["seeds"] = (0,)
-    if isinstance(data["delay"], list):
-        data["delay"] = tuple(data["delay"])
-    return Scenario(**data)
-
-
 def tracking_figures(
-    document: Mapping[str, Any], out: str | os.PathLike, top: Sequence[str]
+    document: Mapping[str, Any],
+    out: str | os.PathLike,
+    top: Sequence[str],
+    trajectories: Mapping[tuple[str, str], tuple[int, Trajectory]] | None = None,
 ) -> tuple[list[Path], list[str]]:
-    """One figure per reference with the ``top`` policies; (paths written, warnings)."""
+    """One figure per named reference with the ``top`` policies; (paths written, warnings).
+
+    The scenarios are :meth:`Suite.tracking_scenarios`, at their first seed;
+    ``trajectories`` ((policy, scenario) -> (seed, trajectory), as the run
+    recorded them) are used where they hold that seed, the rest re-simulated.
+    """
     out = Path(out)
     plt = _pyplot()
     written, warnings = [], []
-    scenarios = [
-        _scenario(s)
-        for s in document["suite"]["scenarios"]
-        if s["group"] == "paper" and s["plant"] == "sim" and s["delay"] == 0.09 and s["delay_jitter"] == 0
-    ]
-    for scenario in scenarios:
+    trajectories = trajectories or {}
+    for scenario in Suite.from_dict(document["suite"]).tracking_scenarios():
+        seed = scenario.seeds[0]
         curves = {}
         for policy in top:
+            recorded = trajectories.get((policy, scenario.name))
+            if recorded is not None and recorded[0] == seed:
+                curves[policy] = recorded[1]
+                continue
             try:
-                curves[policy] = record_trajectories(document["policies"][policy], scenario)[0].trajectory
+                curves[policy] = record_trajectories(document["policies"][policy], scenario, (seed,))[0].trajectory
             except Exception as error:
                 warnings.append(f"tracking plot: {policy} on {scenario.name}: {type(error).__name__}: {error}")
         if not curves:
@@ -136,7 +139,8 @@ def tracking_figures(
             error_axis.plot(trajectory.time, (trajectory.reference - trajectory.angle) * 1e3, lw=1.0, label=policy)
         angle_axis.set_ylabel("front-wheel angle δ (rad)")
         angle_axis.set_title(
-            f"{scenario.reference}: top {len(curves)} policies, sim plant, τ = {scenario.delay * 1e3:.0f} ms",
+            f"{scenario.reference}: top {len(curves)} policies, {scenario.plant} plant, "
+            f"τ = {scenario.fixed_delay * 1e3:.0f} ms, seed {seed}",
             fontsize=10,
         )
         angle_axis.legend(fontsize=8)
@@ -153,7 +157,11 @@ def tracking_figures(
 
 
 def write_figures(
-    document: Mapping[str, Any], out: str | os.PathLike, order: Sequence[str], top: int = 3
+    document: Mapping[str, Any],
+    out: str | os.PathLike,
+    order: Sequence[str],
+    top: int = 3,
+    trajectories: Mapping[tuple[str, str], tuple[int, Trajectory]] | None = None,
 ) -> tuple[list[Path], list[str]]:
     """Every figure into ``out``; (paths written, warnings). ``order``: policies by rank."""
     out = Path(out)
@@ -161,5 +169,5 @@ def write_figures(
     written: list[Path] = []
     if delay_figure(document, out / "delay.png", order):
         written.append(out / "delay.png")
-    paths, warnings = tracking_figures(document, out, list(order)[:top])
+    paths, warnings = tracking_figures(document, out, list(order)[:top], trajectories)
     return written + paths, warnings

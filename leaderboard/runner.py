@@ -33,7 +33,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +41,7 @@ import sbw_gym
 from leaderboard.policies import PolicyError, build_policy, check_policy
 from leaderboard.results import read_results, write_results
 from leaderboard.suite import Scenario, Suite
-from sbw_gym.evaluation import EpisodeResult, evaluate
+from sbw_gym.evaluation import EpisodeResult, Trajectory, evaluate
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 __all__ = [
@@ -75,6 +75,7 @@ class Job:
     entry: str
     scenario: Scenario
     seeds: tuple[int, ...]
+    record: bool = False
 
 
 @dataclass(frozen=True)
@@ -87,6 +88,7 @@ class JobOutcome:
     error: str | None
     wall_time: float
     planned: int
+    trajectory: tuple[int, Trajectory] | None = None
 
 
 @dataclass(frozen=True)
@@ -97,6 +99,7 @@ class RunSummary:
     path: Path
     wall_time: float
     episodes_run: int
+    trajectories: dict[tuple[str, str], tuple[int, Trajectory]] = field(default_factory=dict)
 
     @property
     def episodes_per_second(self) -> float:
@@ -137,12 +140,14 @@ def run_job(job: Job) -> JobOutcome:
         env = SteerByWireVectorEnv(num_envs=len(job.seeds), **job.scenario.env_kwargs())
         policy = build_policy(job.entry, env)
         _limit_threads()
-        results = evaluate(policy, env=env, seeds=job.seeds)
+        results = evaluate(policy, env=env, seeds=job.seeds, record=job.record)
         episodes = tuple(_episode_record(job.policy, job.scenario, r) for r in results)
+        trajectory = (results[0].seed, results[0].trajectory) if job.record else None
         error = None
     except Exception as exception:
-        episodes, error = (), _describe(exception)
-    return JobOutcome(job.policy, job.scenario.name, episodes, error, time.perf_counter() - start, len(job.seeds))
+        episodes, error, trajectory = (), _describe(exception), None
+    wall = time.perf_counter() - start
+    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), trajectory)
 
 
 def check_entry(entry: str, scenario: Scenario, batch: int = 2) -> str | None:
@@ -158,14 +163,20 @@ def check_entry(entry: str, scenario: Scenario, batch: int = 2) -> str | None:
     return None
 
 
-def plan_jobs(suite: Suite, policies: Mapping[str, str], done: set[tuple[str, str, int]]) -> list[Job]:
-    """The jobs still to run: per scenario (suite order), per policy, the seeds not in ``done``."""
+def plan_jobs(
+    suite: Suite, policies: Mapping[str, str], done: set[tuple[str, str, int]], record: bool = False
+) -> list[Job]:
+    """The jobs still to run: per scenario (suite order), per policy, the seeds not in ``done``.
+
+    With ``record``, the jobs of :meth:`Suite.tracking_scenarios` keep their first episode's trajectory.
+    """
+    tracking = {s.name for s in suite.tracking_scenarios()} if record else set()
     jobs = []
     for scenario in suite.scenarios:
         for name, entry in policies.items():
             seeds = tuple(s for s in scenario.seeds if (name, scenario.name, s) not in done)
             if seeds:
-                jobs.append(Job(name, entry, scenario, seeds))
+                jobs.append(Job(name, entry, scenario, seeds, scenario.name in tracking))
     return jobs
 
 
@@ -247,6 +258,7 @@ def run_suite(
     resume: bool = False,
     progress: bool = True,
     on_outcome: Callable[[JobOutcome], None] | None = None,
+    record: bool = False,
 ) -> RunSummary:
     """Run ``policies`` (name -> entry) on ``suite``; write ``out/results.json``.
 
@@ -266,6 +278,8 @@ def run_suite(
         Show a progress bar over episodes (on stderr).
     on_outcome
         Called in the main process after each job (tests use it to interrupt a run).
+    record
+        Keep the trajectories of the tracking scenarios' first episodes (in the summary, not the file).
     """
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
@@ -285,7 +299,8 @@ def run_suite(
             if f["policy"] not in policies:
                 failures[(f["policy"], f["scenario"])] = f["error"]
     all_policies.update(policies)
-    planned = plan_jobs(suite, policies, set(episodes))
+    planned = plan_jobs(suite, policies, set(episodes), record)
+    trajectories: dict[tuple[str, str], tuple[int, Trajectory]] = {}
     pending_policies = list(dict.fromkeys(job.policy for job in planned))
     for name in pending_policies:
         first = next(job.scenario for job in planned if job.policy == name)
@@ -330,6 +345,8 @@ def run_suite(
             for e in outcome.episodes:
                 episodes[(e["policy"], e["scenario"], e["seed"])] = e
             episodes_run += len(outcome.episodes)
+            if outcome.trajectory is not None:
+                trajectories[(outcome.policy, outcome.scenario)] = outcome.trajectory
             failures.pop((outcome.policy, outcome.scenario), None)
         else:
             failures[(outcome.policy, outcome.scenario)] = outcome.error
@@ -358,7 +375,7 @@ def run_suite(
     write_results(out / RESULTS_NAME, final)
     if (out / PARTIAL_NAME).exists():
         (out / PARTIAL_NAME).unlink()
-    return RunSummary(final, out / RESULTS_NAME, time.perf_counter() - start_time, episodes_run)
+    return RunSummary(final, out / RESULTS_NAME, time.perf_counter() - start_time, episodes_run, trajectories)
 
 
 def record_trajectories(entry: str, scenario: Scenario, seeds: Sequence[int] = (0,)) -> list[EpisodeResult]:

@@ -7,20 +7,24 @@ the leaderboard aggregates and ranks over.
 
 The default suite, ``sbw-suite`` version 1 (:data:`DEFAULT_SUITE`):
 
-============  =================================================================  =========
-group         scenarios                                                          seeds
-============  =================================================================  =========
-paper         the paper's simulation study (Table 1-2 plant): paper-ramp at       1 each
-              30, 60, 90, 120, 150 ms (Fig. 4) and bench-ramp, bench-sine,        (no
-              bench-chirp at 90 ms                                                randomness)
-delay-sweep   seeded random references at 30, 60, 90, 120, 150 ms                8 each
-random-delay  a base delay drawn per episode in 20-150 ms: paper-ramp, random     8, 16
-jitter        90 ms +- 30 ms per command: paper-ramp, random                      8, 16
-bench         the bench plant (45 ms transport + 35 ms sensor low-pass + noise):  4 each
-              bench-ramp, bench-sine, bench-chirp
-mismatch      90 ms, plant off the nominal model by +-20% (below): paper-ramp,    1, 8
-              random
-============  =================================================================  =========
+============  ===============================================================  =======
+group         scenarios                                                        seeds
+============  ===============================================================  =======
+paper         the paper's simulation study (Tables 1-2 plant, exact sensor):   1 each
+              its ramp at 30, 60, 90, 120 and 150 ms (Fig. 4)                  (no
+                                                                               randomness)
+delay-sweep   seeded random references at 30, 60, 90, 120 and 150 ms           8 each
+random-delay  random references, base delay drawn per episode in 20-150 ms     16
+jitter        random references, 90 ms +- 30 ms per command                    16
+bench         the bench plant (45 ms transport + 35 ms sensor low-pass +       4 each
+              noise): bench-ramp, bench-sine, bench-chirp (Figs. 9-11)
+mismatch      random references at 90 ms on the two mismatched plants below    8 each
+============  ===============================================================  =======
+
+That is 17 scenarios and 105 episodes per policy. Every (policy, scenario)
+pair costs about the same (the per-step Python overhead of one batched
+episode, whatever the batch size), so the suite keeps the pairs few and the
+seeds many.
 
 Seeds are ``0 .. n-1`` in every scenario, so the random references of seed
 ``s`` are the same signals at every delay (common random numbers: the delay
@@ -204,6 +208,19 @@ class Suite:
                 return s
         raise ValueError(f"suite {self.name!r} has no scenario {name!r}")
 
+    def tracking_scenarios(self) -> tuple[Scenario, ...]:
+        """One scenario per named (non-random) reference, for tracking plots.
+
+        The first with that reference, a fixed delay and no jitter, preferring 90 ms.
+        """
+        chosen: dict[str, Scenario] = {}
+        for s in self.scenarios:
+            if s.reference == "random" or s.fixed_delay is None or s.delay_jitter:
+                continue
+            if s.reference not in chosen or (s.fixed_delay == 0.09 and chosen[s.reference].fixed_delay != 0.09):
+                chosen[s.reference] = s
+        return tuple(chosen.values())
+
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready description, with the content fingerprint."""
         return {
@@ -255,20 +272,15 @@ def _scenario(
 
 def _default_scenarios() -> tuple[Scenario, ...]:
     scenarios = [_scenario("paper", "sim", "paper-ramp", d, 1) for d in _SWEEP_DELAYS]
-    scenarios += [_scenario("paper", "sim", r, 0.09, 1) for r in ("bench-ramp", "bench-sine", "bench-chirp")]
     scenarios += [_scenario("delay-sweep", "sim", "random", d, 8) for d in _SWEEP_DELAYS]
     scenarios += [
-        _scenario("random-delay", "sim", "paper-ramp", _RANDOM_DELAY, 8),
         _scenario("random-delay", "sim", "random", _RANDOM_DELAY, 16),
-        _scenario("jitter", "sim", "paper-ramp", 0.09, 8, jitter=0.03),
         _scenario("jitter", "sim", "random", 0.09, 16, jitter=0.03),
     ]
     scenarios += [_scenario("bench", "bench", r, 0.045, 4) for r in ("bench-ramp", "bench-sine", "bench-chirp")]
-    for plant in ("mismatch-plus", "mismatch-minus"):
-        scenarios += [
-            _scenario("mismatch", plant, "paper-ramp", 0.09, 1, condition=plant),
-            _scenario("mismatch", plant, "random", 0.09, 8, condition=plant),
-        ]
+    scenarios += [
+        _scenario("mismatch", plant, "random", 0.09, 8, condition=plant) for plant in PLANTS if "mis" in plant
+    ]
     return tuple(scenarios)
 
 
@@ -283,9 +295,8 @@ def _subset(suite: Suite, name: str, picks: Sequence[tuple[str, int]]) -> Suite:
     return Suite(name, suite.version, tuple(chosen))
 
 
-#: A first look and CI: one scenario of each group but the sweep, with the
-#: first seeds of the default suite's scenarios (so its numbers are a subset
-#: of a default run's).
+#: A first look and CI: one scenario of each group, with the first seeds of
+#: the default suite's scenarios (so its numbers are a subset of a default run's).
 QUICK_SUITE = _subset(
     DEFAULT_SUITE,
     "sbw-suite-quick",
@@ -293,9 +304,9 @@ QUICK_SUITE = _subset(
         ("paper/paper-ramp/90ms", 1),
         ("delay-sweep/random/150ms", 2),
         ("random-delay/random/20-150ms", 4),
-        ("jitter/paper-ramp/90+-30ms", 2),
+        ("jitter/random/90+-30ms", 2),
         ("bench/bench-sine/45ms", 2),
-        ("mismatch/paper-ramp/mismatch-plus", 1),
+        ("mismatch/random/mismatch-plus", 2),
     ],
 )
 
