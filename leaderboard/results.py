@@ -19,7 +19,7 @@ printed by ``sbw-leaderboard schema``)::
       "failures": [                          # sorted by (policy, scenario)
         {"policy": "mine", "scenario": null, "error": "cannot import module 'mine': ..."}],
       "run": {"started_at": ..., "finished_at": ..., "wall_time_s": ..., "jobs": 2,
-              "episodes_run": ..., "episodes_per_s": ...}
+              "episodes_run": ..., "episodes_per_s": ..., "job_cpu_time_s": ...}
     }
 
 Units: errors in rad, current in A, ``delay`` is the episode's base delay in s
@@ -28,8 +28,9 @@ null when the policy failed before any scenario ran (import, build or first
 ``predict`` check).
 
 Everything but ``run`` is deterministic: the same command gives the same
-content. ``run`` holds the timestamps and wall times and is excluded from
-comparisons (:func:`deterministic_content`).
+content. ``run`` holds the timestamps, wall times and the CPU time the jobs
+took (summed over workers; on a busy machine a steadier measure of cost than
+the wall time) and is excluded from comparisons (:func:`deterministic_content`).
 
 Files are written atomically (a temporary file in the same folder, then
 ``os.replace``), so an interrupted write leaves the previous file whole.

@@ -89,6 +89,7 @@ class JobOutcome:
     wall_time: float
     planned: int
     trajectory: tuple[int, Trajectory] | None = None
+    cpu_time: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -135,7 +136,7 @@ def _describe(error: BaseException) -> str:
 
 def run_job(job: Job) -> JobOutcome:
     """Run one job; an exception becomes the outcome's ``error`` (never propagates)."""
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     try:
         env = SteerByWireVectorEnv(num_envs=len(job.seeds), **job.scenario.env_kwargs())
         policy = build_policy(job.entry, env)
@@ -146,8 +147,8 @@ def run_job(job: Job) -> JobOutcome:
         error = None
     except Exception as exception:
         episodes, error, trajectory = (), _describe(exception), None
-    wall = time.perf_counter() - start
-    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), trajectory)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), trajectory, cpu)
 
 
 def check_entry(entry: str, scenario: Scenario, batch: int = 2) -> str | None:
@@ -313,6 +314,7 @@ def run_suite(
     bar = _Progress(sum(len(job.seeds) for job in runnable), progress)
 
     episodes_run = 0
+    job_cpu_time = 0.0
     last_checkpoint = time.perf_counter()
 
     def document(complete: bool) -> dict[str, Any]:
@@ -336,11 +338,13 @@ def run_suite(
                 "jobs": jobs,
                 "episodes_run": episodes_run,
                 "episodes_per_s": round(episodes_run / wall, 3) if wall > 0 else 0.0,
+                "job_cpu_time_s": round(job_cpu_time, 3),
             },
         }
 
     def record(outcome: JobOutcome) -> None:
-        nonlocal episodes_run, last_checkpoint
+        nonlocal episodes_run, job_cpu_time, last_checkpoint
+        job_cpu_time += outcome.cpu_time
         if outcome.error is None:
             for e in outcome.episodes:
                 episodes[(e["policy"], e["scenario"], e["seed"])] = e
