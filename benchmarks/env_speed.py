@@ -34,10 +34,14 @@ What the speed rests on, roughly in the order it matters:
 - Few kernel arguments: dispatching a compiled call costs about 0.1 us per
   array argument, so the state lives in one float64 and one int64 buffer
   (the named arrays are views) and a step passes four arrays.
+- Memory at N = 4096 (several MB of state per step, more than a core's L2):
+  each delay line is a ring of (current, arrival) pairs, so a command and its
+  arrival time share a cache line; what a step reports (angle, current,
+  delay, reference, reward, step) is an outcome block with a row per field.
 - The vector env's kernel writes the observations into a fresh array that is
-  returned without a copy; rewards and infos come from one transposing copy
-  of the per-row outcome columns, and the actions are validated in one pass.
-  The single env reads what it reports with one ``tolist()``.
+  returned without a copy; rewards and infos are rows of one copy of the
+  outcome block, and the actions are validated in one pass. The single env
+  reads what it reports with one ``tolist()``.
 - Numba's cache checks only the kernel's own file, so the kernels are keyed
   on a hash of ``delay.py`` and ``plant.py`` (a closure value, which numba
   hashes into the cache key): editing the physics recompiles them.

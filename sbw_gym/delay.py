@@ -78,13 +78,15 @@ class DelayModel:
         return np.maximum(base + rng.uniform(-self.jitter, self.jitter, size=n), 0.0)
 
 
-# The queue of row i lives in row i of ``values`` and ``arrivals`` (ring
-# buffers); the caller keeps its head index and length in local variables for
-# the whole control step and passes them in, so that they stay in registers
-# (the compiler cannot tell an integer state array from the queue's arrays, so
-# state kept in an array is reloaded after every store). Rows are indexed in
-# place rather than sliced, and ring indices wrap by a comparison: an integer
+# The queue of row i lives in row i of ``queue``, a ring buffer of (value,
+# arrival) pairs, so that a command and its arrival time share a cache line;
+# arrival times are whole physics steps, exact in float64. The caller keeps
+# the queue's head index and length in local variables for the whole control
+# step and passes them in, so that they stay in registers (the compiler cannot
+# tell an integer state array from the queue, so state kept in an array is
+# reloaded after every store). Ring indices wrap by a comparison: an integer
 # division costs more than the rest of a step.
+VALUE, ARRIVAL = 0, 1
 
 
 @njit(cache=True, inline="always")
@@ -93,33 +95,33 @@ def _wrap(index, capacity):
 
 
 @njit(cache=True, inline="always")
-def push_command(values, arrivals, i, head, length, value, arrival):
+def push_command(queue, i, head, length, value, arrival):
     """Enqueue ``value`` for row ``i``, arriving at physics step ``arrival``; return the new length."""
-    capacity = values.shape[1]
-    while length > 0 and arrivals[i, _wrap(head + length - 1, capacity)] >= arrival:
+    capacity = queue.shape[1]
+    while length > 0 and queue[i, _wrap(head + length - 1, capacity), ARRIVAL] >= arrival:
         length -= 1
     tail = _wrap(head + length, capacity)
-    values[i, tail] = value
-    arrivals[i, tail] = arrival
+    queue[i, tail, VALUE] = value
+    queue[i, tail, ARRIVAL] = arrival
     return length + 1
 
 
 @njit(cache=True, inline="always")
-def pop_arrived(values, arrivals, i, head, length, now, applied):
+def pop_arrived(queue, i, head, length, now, applied):
     """Dequeue what row ``i`` has received by physics step ``now``.
 
     Returns the new head and length and the command the plant applies from
     ``now`` on (``applied`` if nothing arrived).
     """
-    capacity = values.shape[1]
-    while length > 0 and arrivals[i, head] <= now:
-        applied = values[i, head]
+    capacity = queue.shape[1]
+    while length > 0 and queue[i, head, ARRIVAL] <= now:
+        applied = queue[i, head, VALUE]
         head = _wrap(head + 1, capacity)
         length -= 1
     return head, length, applied
 
 
 @njit(cache=True, inline="always")
-def next_arrival(arrivals, i, head, length, never):
+def next_arrival(queue, i, head, length, never):
     """The physics step at which row ``i``'s next pending command arrives, or ``never``."""
-    return arrivals[i, head] if length > 0 else never
+    return queue[i, head, ARRIVAL] if length > 0 else never

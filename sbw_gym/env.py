@@ -11,7 +11,7 @@ from gymnasium import spaces
 
 from sbw_gym.config import EnvConfig
 from sbw_gym.nominal import NominalModel
-from sbw_gym.simulator import DELTA, OUTCOME, STEP, Simulator
+from sbw_gym.simulator import STEP, Simulator
 
 __all__ = ["SteerByWireEnv", "action_value"]
 
@@ -173,7 +173,7 @@ class SteerByWireEnv(gym.Env):
         sim = self._sim
         sim.reset_row(0, self.np_random, options)
         # What step() reports, as one view: angle, current, delay, reference, reward, step.
-        self._outcome = sim.x[0, :OUTCOME]
+        self._outcome = sim.outcome[:, 0]
         self._running = True
         self._trace.clear()
         info = sim.info_row(0)
@@ -205,7 +205,7 @@ class SteerByWireEnv(gym.Env):
     def _record(self, command: float) -> None:
         sim = self._sim
         self._trace.append((float(sim.ix[0, STEP]) * self.config.control_period, float(sim.ref[sim.ix[0, STEP], 0]),
-                            float(sim.x[0, DELTA]), command))  # fmt: skip
+                            float(sim.angle[0]), command))  # fmt: skip
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

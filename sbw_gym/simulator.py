@@ -41,16 +41,18 @@ from sbw_gym.references import RandomReference, make_reference, sample_reference
 
 __all__ = ["Simulator"]
 
-# Columns of the float state. First what a step reports (true angle, applied
-# current, the delay of the last command, the reference now, the last reward
-# and the control step as a float), contiguous so that the single env reads
-# them with one call; then the true rate, the measured angle now and one
-# control period earlier, the episode's base delay and the running metrics.
+# Rows of the outcome block, what a step reports, one entry per env in each:
+# true angle and applied current, the delay of the last command, the
+# reference now, the last reward and the control step as a float. Row-major
+# per field, so that the vector env reads each one contiguously and the
+# single env all of its own with one call.
 DELTA, APPLIED, COMMAND_DELAY, REFERENCE, REWARD, ELAPSED = range(6)
 OUTCOME = 6
-RATE, MEASURED, PREVIOUS, BASE_DELAY = range(6, 10)
-SUM_ABS, MAX_ABS, SUM_SQ, SUM_CURRENT_SQ, SATURATED = range(10, 15)
-FLOAT_COLUMNS = 15
+# Columns of the float state: the true rate, the measured angle now and one
+# control period earlier, the episode's base delay and the running metrics.
+RATE, MEASURED, PREVIOUS, BASE_DELAY = range(4)
+SUM_ABS, MAX_ABS, SUM_SQ, SUM_CURRENT_SQ, SATURATED = range(4, 9)
+FLOAT_COLUMNS = 9
 # Columns of the integer state: control step, the delay line's queue (head,
 # length), and the write position of the command history ring.
 STEP, QUEUE, HISTORY = 0, 1, 3
@@ -62,7 +64,7 @@ PARAMETERS = COEFFICIENTS + 6
 # buffer (the settings vector starts the float64 buffer).
 ROWS, CAPACITY, HISTORY_LENGTH, PREVIEW, WITH_DELAY, SUBSTEPS = range(6)
 REF_ROWS, NOISE_ROWS, DELAY_ROWS = range(6, 9)
-ACTIONS_AT, X_AT, QV_AT, REF_AT, NOISE_AT, IX_AT, QA_AT, DELAYS_AT = range(9, 17)
+ACTIONS_AT, OUT_AT, X_AT, QUEUE_AT, REF_AT, NOISE_AT, IX_AT, DELAYS_AT = range(9, 17)
 HEADER = 17
 _NEVER = np.iinfo(np.int64).max
 
@@ -90,14 +92,14 @@ def _views(fa, ia):
     capacity = ia[CAPACITY]
     p = fa[:PARAMETERS]
     actions = fa[ia[ACTIONS_AT] : ia[ACTIONS_AT] + n]
+    out = fa[ia[OUT_AT] : ia[OUT_AT] + OUTCOME * n].reshape((OUTCOME, n))
     x = fa[ia[X_AT] : ia[X_AT] + n * FLOAT_COLUMNS].reshape((n, FLOAT_COLUMNS))
-    qv = fa[ia[QV_AT] : ia[QV_AT] + n * capacity].reshape((n, capacity))
+    queue = fa[ia[QUEUE_AT] : ia[QUEUE_AT] + n * capacity * 2].reshape((n, capacity, 2))
     ref = fa[ia[REF_AT] : ia[REF_AT] + ia[REF_ROWS] * n].reshape((ia[REF_ROWS], n))
     noise = fa[ia[NOISE_AT] : ia[NOISE_AT] + ia[NOISE_ROWS] * n].reshape((ia[NOISE_ROWS], n))
     ix = ia[ia[IX_AT] : ia[IX_AT] + n * INT_COLUMNS].reshape((n, INT_COLUMNS))
-    qa = ia[ia[QA_AT] : ia[QA_AT] + n * capacity].reshape((n, capacity))
     delays = ia[ia[DELAYS_AT] : ia[DELAYS_AT] + ia[DELAY_ROWS] * n].reshape((ia[DELAY_ROWS], n))
-    return p, actions, x, qv, ref, noise, ix, qa, delays
+    return p, actions, out, x, queue, ref, noise, ix, delays
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -136,7 +138,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """Write row ``i``'s observation for its current step."""
         if fingerprint < 0:
             return
-        p, _, x, _, ref, _, ix, _, _ = _views(fa, ia)
+        p, _, _, x, _, ref, _, ix, _ = _views(fa, ia)
         k = ix[i, STEP]
         _write_observation(
             i, k, ref[k, i], x[i, MEASURED], x[i, PREVIOUS], x[i, BASE_DELAY], hist, ia[HISTORY_LENGTH],
@@ -148,7 +150,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out."""
         if fingerprint < 0:
             return
-        p, actions, x, qv, ref, noise, ix, qa, delays = _views(fa, ia)
+        p, actions, out, x, queue, ref, noise, ix, delays = _views(fa, ia)
         history = ia[HISTORY_LENGTH]
         preview = ia[PREVIEW]
         with_delay = ia[WITH_DELAY] != 0
@@ -167,9 +169,9 @@ def _compile_kernels(fingerprint: int) -> tuple:
             head = ix[i, QUEUE]
             length = ix[i, QUEUE + 1]
             pos = ix[i, HISTORY] - 1
-            delta = x[i, DELTA]
+            delta = out[DELTA, i]
             rate = x[i, RATE]
-            applied = x[i, APPLIED]
+            applied = out[APPLIED, i]
             previous = x[i, MEASURED]
             a = min(1.0, max(-1.0, actions[i]))
             current = a * max_current
@@ -179,19 +181,19 @@ def _compile_kernels(fingerprint: int) -> tuple:
             hist[i, pos + history] = a
             start = k * substeps
             lag = delays[k, i] if jitter else delays[0, i]
-            length = push_command(qv, qa, i, head, length, current, start + lag)
-            arrival = next_arrival(qa, i, head, length, _NEVER)
+            length = push_command(queue, i, head, length, current, start + lag)
+            arrival = next_arrival(queue, i, head, length, _NEVER)
             anchor = delta
             remainder, slope = aligning_remainder(anchor, p)
             for s in range(substeps):
                 if start + s >= arrival:
-                    head, length, applied = pop_arrived(qv, qa, i, head, length, start + s, applied)
-                    arrival = next_arrival(qa, i, head, length, _NEVER)
+                    head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
+                    arrival = next_arrival(queue, i, head, length, _NEVER)
                 delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, p)
             k += 1
             # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
             if start + substeps >= arrival:
-                head, length, applied = pop_arrived(qv, qa, i, head, length, start + substeps, applied)
+                head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
             raw = delta + (noise[k, i] if noisy else 0.0)
             measured = previous + gain * (raw - previous) if gain > 0.0 else raw
             r = ref[k, i]
@@ -205,13 +207,13 @@ def _compile_kernels(fingerprint: int) -> tuple:
             base_delay = x[i, BASE_DELAY]
             x[i, PREVIOUS] = previous
             x[i, MEASURED] = measured
-            x[i, DELTA] = delta
             x[i, RATE] = rate
-            x[i, APPLIED] = applied
-            x[i, REWARD] = -error_weight * error - effort_weight * a * a
-            x[i, COMMAND_DELAY] = lag * seconds
-            x[i, REFERENCE] = r
-            x[i, ELAPSED] = k
+            out[DELTA, i] = delta
+            out[APPLIED, i] = applied
+            out[COMMAND_DELAY, i] = lag * seconds
+            out[REFERENCE, i] = r
+            out[REWARD, i] = -error_weight * error - effort_weight * a * a
+            out[ELAPSED, i] = k
             ix[i, STEP] = k
             ix[i, QUEUE] = head
             ix[i, QUEUE + 1] = length
@@ -261,33 +263,35 @@ class Simulator:
         ref_rows = steps + c.layout.preview_steps + 2
         noise_rows = steps + 2 if c.params.sensor_noise_std > 0 else 1
         delay_rows = steps + 1 if c.delay.jitter > 0 else 1
-        floats = {"params": PARAMETERS, "actions": n, "x": n * FLOAT_COLUMNS, "qv": n * capacity,
-                  "ref": ref_rows * n, "noise": noise_rows * n}  # fmt: skip
-        ints = {"header": HEADER, "ix": n * INT_COLUMNS, "qa": n * capacity, "delays": delay_rows * n}
+        floats = {"params": PARAMETERS, "actions": n, "outcome": OUTCOME * n, "x": n * FLOAT_COLUMNS,
+                  "queue": n * capacity * 2, "ref": ref_rows * n, "noise": noise_rows * n}  # fmt: skip
+        ints = {"header": HEADER, "ix": n * INT_COLUMNS, "delays": delay_rows * n}
         self._floats, float_views = _buffer(floats, np.float64)
         self._ints, int_views = _buffer(ints, np.int64)
         header = {
             ROWS: n, CAPACITY: capacity, HISTORY_LENGTH: history, SUBSTEPS: c.substeps,
             PREVIEW: c.layout.preview_steps, WITH_DELAY: int(c.layout.observe_delay),
             REF_ROWS: ref_rows, NOISE_ROWS: noise_rows, DELAY_ROWS: delay_rows,
-            ACTIONS_AT: float_views["actions"].start, X_AT: float_views["x"].start, QV_AT: float_views["qv"].start,
-            REF_AT: float_views["ref"].start, NOISE_AT: float_views["noise"].start,
-            IX_AT: int_views["ix"].start, QA_AT: int_views["qa"].start, DELAYS_AT: int_views["delays"].start,
+            ACTIONS_AT: float_views["actions"].start, OUT_AT: float_views["outcome"].start,
+            X_AT: float_views["x"].start,
+            QUEUE_AT: float_views["queue"].start, REF_AT: float_views["ref"].start,
+            NOISE_AT: float_views["noise"].start, IX_AT: int_views["ix"].start, DELAYS_AT: int_views["delays"].start,
         }  # fmt: skip
         for index, value in header.items():
             self._ints[index] = value
         self.params = self._floats[float_views["params"]]
         self.actions = self._floats[float_views["actions"]]
+        self.outcome = self._floats[float_views["outcome"]].reshape(OUTCOME, n)
         self.x = self._floats[float_views["x"]].reshape(n, FLOAT_COLUMNS)
-        self.qv = self._floats[float_views["qv"]].reshape(n, capacity)
+        # The delay lines: ring buffers of (current, arrival physics step) pairs.
+        self.queue = self._floats[float_views["queue"]].reshape(n, capacity, 2)
         self.ref = self._floats[float_views["ref"]].reshape(ref_rows, n)
         self.noise = self._floats[float_views["noise"]].reshape(noise_rows, n)
         self.ix = self._ints[int_views["ix"]].reshape(n, INT_COLUMNS)
-        self.qa = self._ints[int_views["qa"]].reshape(n, capacity)
         self.delays = self._ints[int_views["delays"]].reshape(delay_rows, n)
         self.params[:] = np.concatenate([coefficients, settings])
-        # The command history, a ring written twice so that the newest-first
-        # history is one contiguous slice; float32 like the observation.
+        # The command history, a ring of each row's last actions (float32 like
+        # the observation), newest at ``ix[:, HISTORY]``.
         self.hist = np.zeros((n, 2 * history), dtype=np.float32)
         self.obs = np.zeros((n, c.layout.size), dtype=np.float32)
         self._times = np.arange(ref_rows) * c.control_period
@@ -329,8 +333,9 @@ class Simulator:
         error = abs(self.ref[0, i])
         x[SUM_ABS] = x[MAX_ABS] = error
         x[SUM_SQ] = error * error
-        x[COMMAND_DELAY] = float(self.delays[0, i]) * c.physics_step
-        x[REFERENCE] = self.ref[0, i]
+        self.outcome[:, i] = 0.0
+        self.outcome[COMMAND_DELAY, i] = float(self.delays[0, i]) * c.physics_step
+        self.outcome[REFERENCE, i] = self.ref[0, i]
         self.ix[i] = 0
         self.hist[i] = 0.0
         observe(self._floats, self._ints, self.hist, self.obs, i)
@@ -348,18 +353,14 @@ class Simulator:
         """Point :attr:`obs` at a fresh array, so that observations handed out before are never overwritten."""
         self.obs = np.empty_like(self.obs)
 
-    def outcome_row(self, i: int) -> list[float]:
-        """Row ``i``'s angle, current, command delay, reference, reward and step, as Python floats."""
-        return self.x[i, :OUTCOME].tolist()
-
     def outcomes(self) -> np.ndarray:
-        """A fresh (6, N) array: every row's angle, current, command delay, reference, reward and step."""
-        return self.x[:, :OUTCOME].T.copy()
+        """A fresh copy of :attr:`outcome`: every row's angle, current, command delay, reference, reward, step."""
+        return self.outcome.copy()
 
     @property
     def rewards(self) -> np.ndarray:
         """The reward of every row's last step (a view)."""
-        return self.x[:, REWARD]
+        return self.outcome[REWARD]
 
     @property
     def steps(self) -> np.ndarray:
@@ -369,24 +370,24 @@ class Simulator:
     @property
     def angle(self) -> np.ndarray:
         """The true front-wheel angle of every row (rad, a view)."""
-        return self.x[:, DELTA]
+        return self.outcome[DELTA]
 
     @property
     def applied_current(self) -> np.ndarray:
         """The current acting on every plant now (A, a view)."""
-        return self.x[:, APPLIED]
+        return self.outcome[APPLIED]
 
     def reference_now(self) -> np.ndarray:
         """The reference of every row at its current step (rad)."""
-        return self.x[:, REFERENCE].copy()
+        return self.outcome[REFERENCE].copy()
 
     def command_delay(self) -> np.ndarray:
         """The delay of the command each row issued last step (s)."""
-        return self.x[:, COMMAND_DELAY].copy()
+        return self.outcome[COMMAND_DELAY].copy()
 
     def info_row(self, i: int) -> dict[str, float]:
         """Row ``i``'s per-step info, read without array temporaries (the single env's hot path)."""
-        angle, current, delay, reference = self.x[i, :4].tolist()
+        angle, current, delay, reference = self.outcome[:4, i].tolist()
         return {"delay": delay, "reference": reference, "angle": angle, "current": current}
 
     def metrics(self, i: int) -> EpisodeMetrics:
