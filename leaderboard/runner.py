@@ -10,8 +10,9 @@ but job descriptions and plain results cross process boundaries.
 Reliability:
 
 - Before its jobs are queued, each policy is checked once in the main
-  process (import, build, one ``predict`` on a small batch); a policy that
-  fails is recorded as a failure with the reason and skipped.
+  process (import, build, one ``predict`` on a batch of two); a policy that
+  fails is recorded as a failure with the reason and skipped, unless it
+  passes on a batch of one: then its episodes run one per job.
 - A job that raises (a crash in one policy, NaN or wrongly shaped actions
   mid-episode) is recorded as a failure of that (policy, scenario) with the
   error text, and the run goes on.
@@ -30,6 +31,7 @@ from __future__ import annotations
 import datetime as dt
 import multiprocessing
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -165,19 +167,25 @@ def check_entry(entry: str, scenario: Scenario, batch: int = 2) -> str | None:
 
 
 def plan_jobs(
-    suite: Suite, policies: Mapping[str, str], done: set[tuple[str, str, int]], record: bool = False
+    suite: Suite,
+    policies: Mapping[str, str],
+    done: set[tuple[str, str, int]],
+    record: bool = False,
+    unbatched: frozenset[str] = frozenset(),
 ) -> list[Job]:
     """The jobs still to run: per scenario (suite order), per policy, the seeds not in ``done``.
 
-    With ``record``, the jobs of :meth:`Suite.tracking_scenarios` keep their first episode's trajectory.
+    A policy in ``unbatched`` (one that only takes one observation at a time)
+    gets one job per seed. With ``record``, the jobs of
+    :meth:`Suite.tracking_scenarios` keep their first episode's trajectory.
     """
     tracking = {s.name for s in suite.tracking_scenarios()} if record else set()
     jobs = []
     for scenario in suite.scenarios:
         for name, entry in policies.items():
             seeds = tuple(s for s in scenario.seeds if (name, scenario.name, s) not in done)
-            if seeds:
-                jobs.append(Job(name, entry, scenario, seeds, scenario.name in tracking))
+            batches = [(s,) for s in seeds] if name in unbatched else [seeds] if seeds else []
+            jobs += [Job(name, entry, scenario, b, scenario.name in tracking) for b in batches]
     return jobs
 
 
@@ -247,6 +255,9 @@ def _pool_context() -> multiprocessing.context.BaseContext:
 
 
 def _worker_init() -> None:
+    # Ctrl-C reaches the whole process group; the main process alone handles it
+    # (checkpoint, then terminate the pool), so workers die quietly.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MKL_NUM_THREADS", "1")
 
@@ -300,16 +311,21 @@ def run_suite(
             if f["policy"] not in policies:
                 failures[(f["policy"], f["scenario"])] = f["error"]
     all_policies.update(policies)
-    planned = plan_jobs(suite, policies, set(episodes), record)
+    planned = plan_jobs(suite, policies, set(episodes))
     trajectories: dict[tuple[str, str], tuple[int, Trajectory]] = {}
-    pending_policies = list(dict.fromkeys(job.policy for job in planned))
-    for name in pending_policies:
+    unbatched = set()
+    for name in dict.fromkeys(job.policy for job in planned):
         first = next(job.scenario for job in planned if job.policy == name)
         reason = check_entry(policies[name], first)
+        if reason is not None and check_entry(policies[name], first, batch=1) is None:
+            unbatched.add(name)
+            print(f"policy {name!r} does not take a batch ({reason}); its episodes run one at a time", file=sys.stderr)
+            reason = None
         failures.pop((name, None), None)
         if reason is not None:
             failures[(name, None)] = reason
             print(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}", file=sys.stderr)
+    planned = plan_jobs(suite, policies, set(episodes), record, frozenset(unbatched))
     runnable = [job for job in planned if (job.policy, None) not in failures]
     bar = _Progress(sum(len(job.seeds) for job in runnable), progress)
 

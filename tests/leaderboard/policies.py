@@ -84,3 +84,16 @@ def raises(env):
 
 
 not_callable = 42
+
+
+class SingleOnly(Zero):
+    """Takes one observation at a time, as a plain (non-vectorized) controller would."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if np.asarray(observation).ndim == 2 and len(observation) != 1:
+            raise ValueError("one observation at a time")
+        return np.zeros(1), state
+
+
+def single_only(env):
+    return SingleOnly()

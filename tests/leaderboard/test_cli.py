@@ -115,3 +115,13 @@ def test_readme_block_is_generated_between_the_markers(tmp_path, tiny):
 def test_schema_command_prints_the_json_schema(capsys):
     assert cli.main(["schema"]) == 0
     assert json.loads(capsys.readouterr().out) == SCHEMA
+
+
+def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path, capsys, monkeypatch, tiny):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "run_suite", interrupted)
+    assert cli.main(["--out", str(tmp_path), "--only", "pid", "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted: progress kept in" in err and "Continue with --resume" in err

@@ -148,3 +148,14 @@ def test_bad_arguments_are_refused(tmp_path, suite):
         run(suite, {"z": f"{P}:zero"}, tmp_path, jobs=0)
     with pytest.raises(ValueError, match="policies must not be empty"):
         run(suite, {}, tmp_path)
+
+
+def test_a_policy_without_batches_runs_one_episode_per_job(tmp_path, suite):
+    outcomes = []
+    summary = run(suite, {"single": f"{P}:single_only", "zero": f"{P}:zero"}, tmp_path, on_outcome=outcomes.append)
+    document = summary.document
+    assert document["failures"] == []
+    single = [o for o in outcomes if o.policy == "single"]
+    assert len(single) == suite.episodes and all(o.planned == 1 for o in single)
+    mean = {(e["policy"], e["scenario"], e["seed"]): e["metrics"]["mean_abs_error"] for e in document["episodes"]}
+    assert all(mean[("single", s, seed)] == mean[("zero", s, seed)] for _, s, seed in mean)
