@@ -155,7 +155,6 @@ class SteerByWireEnv(gym.Env):
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.render_mode = render_mode
         self._sim = Simulator(self.config, 1)
-        self._action = np.zeros(1)
         self._running = False
         self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         self.observation_space = spaces.Box(*self.config.observation_bounds(), dtype=np.float32)

@@ -85,8 +85,11 @@ class PlantCoefficients:
 
 @njit(cache=True, inline="always")
 def aligning_remainder(delta, c):
-    """k_nl (tanh(delta) - delta) and its slope in delta: the aligning torque's departure
-    from its linear design model, linearized at ``delta`` for one control period."""
+    """k_nl (tanh(delta) - delta) and its slope in delta, at ``delta``.
+
+    The aligning torque's departure from its linear design model, linearized
+    at the start of a control period and used through it.
+    """
     t = math.tanh(delta)
     return c[NONLINEAR_STIFFNESS] * (t - delta), -c[NONLINEAR_STIFFNESS] * t * t
 

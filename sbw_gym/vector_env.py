@@ -58,7 +58,6 @@ class SteerByWireVectorEnv(VectorEnv):
         self.observation_space = spaces.Box(np.tile(low, (num_envs, 1)), np.tile(high, (num_envs, 1)), dtype=np.float32)
         self._rngs: list[np.random.Generator] | None = None
         self._autoreset = np.zeros(num_envs, dtype=bool)
-        self._actions = np.zeros(num_envs)
         self._all = np.ones(num_envs, dtype=bool)
 
     @property

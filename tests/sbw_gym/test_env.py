@@ -156,3 +156,12 @@ def test_nominal_model_reports_the_design_knowledge():
     assert nominal_model(mismatched).params == sbw_gym.PRESETS["sim"]
     with pytest.raises(TypeError, match="sbw_gym environment"):
         nominal_model(gym.make("Pendulum-v1"))
+
+
+def test_returned_observations_are_not_overwritten_by_later_steps():
+    env = SteerByWireEnv(reference="paper-ramp")
+    first, _ = env.reset(seed=0)
+    kept = first.copy()
+    for _ in range(5):
+        env.step(np.array([0.5], dtype=np.float32))
+    np.testing.assert_array_equal(first, kept)

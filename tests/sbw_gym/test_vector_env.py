@@ -76,3 +76,16 @@ def test_vector_env_bad_input():
         vec.step(np.array([[0.0], [np.nan], [0.0]]))
     with pytest.raises(ValueError, match="seed must be an int or a list of 3 seeds"):
         vec.reset(seed=[1, 2])
+
+
+def test_returned_observations_are_not_overwritten_by_later_steps():
+    vec = SteerByWireVectorEnv(num_envs=2, reference="paper-ramp")
+    first, _ = vec.reset(seed=0)
+    kept = first.copy()
+    obs, rewards, *_ = vec.step(np.full((2, 1), 0.5))
+    obs_kept, rewards_kept = obs.copy(), rewards.copy()
+    for _ in range(5):
+        vec.step(np.full((2, 1), -0.5))
+    np.testing.assert_array_equal(first, kept)
+    np.testing.assert_array_equal(obs, obs_kept)
+    np.testing.assert_array_equal(rewards, rewards_kept)
