@@ -14,7 +14,8 @@ on ``sbw-suite`` (``--quick``: ``sbw-suite-quick``), then writes into
 with ``--quick``): ``results.json``, ``results.csv``, ``leaderboard.md`` and
 the PNG figures; it prints the Markdown table sorted by rank, the total time
 and episodes/s. The current folder is importable for ``--policy``, as with
-``python -m``. Exit status: 0, or 1 if any policy failed (the others are
+``python -m``. ``--jobs`` defaults to 2 (1 on a single CPU); results do not
+depend on it. Exit status: 0, or 1 if any policy failed (the others are
 still scored), 130 on Ctrl-C (progress kept for ``--resume``), 2 on bad usage.
 """
 
@@ -38,6 +39,7 @@ __all__ = ["DEFAULT_OUT", "QUICK_OUT", "main", "write_outputs"]
 DEFAULT_OUT = Path("results") / "leaderboard"
 QUICK_OUT = DEFAULT_OUT / "quick"
 TABLE_NAME = "leaderboard.md"
+DEFAULT_JOBS = min(2, os.cpu_count() or 1)
 CSV_NAME = "results.csv"
 
 
@@ -49,7 +51,13 @@ def _run_parser() -> argparse.ArgumentParser:
         "'sbw-leaderboard list' (policies and scenarios), 'sbw-leaderboard schema' (results.json's JSON Schema).",
     )
     parser.add_argument("--quick", action="store_true", help="the small sbw-suite-quick (CI, a first look)")
-    parser.add_argument("--jobs", type=int, default=1, metavar="N", help="parallel worker processes (default 1)")
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=DEFAULT_JOBS,
+        metavar="N",
+        help=f"worker processes (default {DEFAULT_JOBS}: 2, or 1 on a single CPU); results do not depend on it",
+    )
     parser.add_argument(
         "--out",
         type=Path,

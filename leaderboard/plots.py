@@ -64,17 +64,20 @@ def delay_figure(document: Mapping[str, Any], path: str | os.PathLike, order: Se
             if e["scenario"] in names:
                 values[(reference, e["policy"], names[e["scenario"]])].append(e["metrics"]["mean_abs_error"])
     plt = _pyplot()
-    figure, axes = plt.subplots(1, len(panels), figsize=(6.2 * len(panels), 4.6), squeeze=False)
+    figure, axes = plt.subplots(1, len(panels), figsize=(5.6 * len(panels) + 1.4, 4.6), squeeze=False)
     colors = plt.get_cmap("tab10")
     for axis, (reference, names) in zip(axes[0], panels.items(), strict=True):
         delays = sorted(set(names.values()))
+        seeds = max(len(v) for (r, _, _), v in values.items() if r == reference)
+        spread = 1.2 if seeds > 1 else 0.0
         for index, policy in enumerate(order):
             points = [
                 (d, mean_interval(values[(reference, policy, d)])) for d in delays if values[(reference, policy, d)]
             ]
             if not points:
                 continue
-            x = np.array([d for d, _ in points]) * 1e3
+            # offset the policies a little in delay so that their interval bars do not hide each other
+            x = np.array([d for d, _ in points]) * 1e3 + spread * (index - (len(order) - 1) / 2)
             mean = np.array([i.mean for _, i in points]) * 1e3
             color = colors(index % 10)
             style = "-" if index < 10 else "--"
@@ -82,15 +85,20 @@ def delay_figure(document: Mapping[str, Any], path: str | os.PathLike, order: Se
             low = np.array([i.low for _, i in points]) * 1e3
             high = np.array([i.high for _, i in points]) * 1e3
             if np.all(np.isfinite(low)):
-                axis.fill_between(x, np.maximum(low, 1e-3), high, color=color, alpha=0.12, lw=0)
+                below = mean - np.maximum(low, 1e-3)
+                axis.errorbar(
+                    x, mean, yerr=[below, high - mean], fmt="none", ecolor=color, elinewidth=0.8, capsize=2, alpha=0.7
+                )
         axis.set_yscale("log")
         axis.set_xlabel("delay τ (ms)")
         axis.set_ylabel("mean |r − δ| (mrad)")
-        axis.set_title(f"Mean tracking error vs delay: {_SWEEP_REFERENCES[reference]}", fontsize=10)
-        axis.grid(True, which="both", alpha=0.3)
-    axes[0][-1].legend(fontsize=8, loc="best")
+        interval = f", mean and 95% interval over {seeds} seeds" if seeds > 1 else ""
+        axis.set_title(f"{_SWEEP_REFERENCES[reference]}{interval}", fontsize=10)
+        axis.grid(True, which="major", alpha=0.3)
+    axes[0][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     figure.suptitle(
-        f"{document['suite']['name']} v{document['suite']['version']}: sim plant, design model told the true delay",
+        f"Mean tracking error against delay ({document['suite']['name']} v{document['suite']['version']}, "
+        "sim plant, controllers designed for the true delay)",
         fontsize=10,
     )
     figure.tight_layout()

@@ -103,7 +103,7 @@ def readme_block(document: Mapping[str, Any], out: str | os.PathLike, readme_dir
         parts += ["", "Tracking of the top policies: " + ", ".join(tracking) + "."]
     parts += [
         "",
-        f"Regenerate: `sbw-leaderboard --jobs 2` then `sbw-leaderboard readme` (files in `{relative}/`).",
+        f"Regenerate: `sbw-leaderboard` then `sbw-leaderboard readme` (files in `{relative}/`).",
         END_MARKER,
     ]
     return "\n".join(parts) + "\n"

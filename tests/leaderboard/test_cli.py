@@ -26,6 +26,8 @@ def test_quick_suite_end_to_end_validates_against_the_schema(tmp_path, capsys):
             "--out",
             str(out),
             "--no-progress",
+            "--jobs",
+            "1",
             "--policy",
             f"prop={P}:proportional",
         ]
@@ -48,6 +50,8 @@ def test_quick_suite_end_to_end_validates_against_the_schema(tmp_path, capsys):
 def test_a_bad_policy_is_reported_by_name_and_sets_the_exit_status(tmp_path, capsys, tiny):
     code = cli.main(
         [
+            "--jobs",
+            "1",
             "--only",
             "pid",
             "--out",
@@ -82,7 +86,7 @@ def test_usage_errors(tmp_path, capsys):
 
 
 def test_resume_of_another_suite_is_refused(tmp_path, capsys, tiny):
-    args = ["--out", str(tmp_path), "--no-progress", "--no-plots", "--only", "pid"]
+    args = ["--jobs", "1", "--out", str(tmp_path), "--no-progress", "--no-plots", "--only", "pid"]
     assert cli.main(args) == 0
     first = read_results(tmp_path / "results.json")
     assert cli.main([*args, "--resume"]) == 0
@@ -93,7 +97,7 @@ def test_resume_of_another_suite_is_refused(tmp_path, capsys, tiny):
 
 def test_readme_block_is_generated_between_the_markers(tmp_path, tiny):
     out = tmp_path / "results" / "leaderboard"
-    assert cli.main(["--out", str(out), "--no-progress", "--only", "pid", "--policy", f"{P}:zero"]) == 0
+    assert cli.main(["--jobs", "1", "--out", str(out), "--no-progress", "--only", "pid", "--policy", f"{P}:zero"]) == 0
     readme = tmp_path / "README.md"
     readme.write_text("# title\n\nintro\n")
     assert cli.main(["readme", "--out", str(out), "--readme", str(readme)]) == 0
@@ -122,6 +126,6 @@ def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path, capsys, monkeypatch
         raise KeyboardInterrupt
 
     monkeypatch.setattr(cli, "run_suite", interrupted)
-    assert cli.main(["--out", str(tmp_path), "--only", "pid", "--no-progress"]) == 130
+    assert cli.main(["--jobs", "1", "--out", str(tmp_path), "--only", "pid", "--no-progress"]) == 130
     err = capsys.readouterr().err
     assert "interrupted: progress kept in" in err and "Continue with --resume" in err
