@@ -50,6 +50,8 @@ class AgentState:
         self.held = np.zeros(num_envs)
         self.previous_reference = np.zeros(num_envs)
         self.previous_angle = np.zeros(num_envs)
+        self.integral = np.zeros(num_envs)
+        self._leak = 1.0 - design.control_period / design.integral_time
         self._fresh = np.ones(num_envs, dtype=bool)
         self._base_state = None
 
@@ -62,6 +64,7 @@ class AgentState:
         self.commands[mask] = 0.0
         self.clock[mask] = 0
         self.held[mask] = 0.0
+        self.integral[mask] = 0.0
         self.previous_reference[mask] = lead[mask, 0]
         self.previous_angle[mask] = lead[mask, 1]
         self._fresh |= mask
@@ -72,7 +75,7 @@ class AgentState:
 
     def features(self, raw: np.ndarray) -> np.ndarray:
         """The agent's features of every row, shape (num_envs, design.size)."""
-        return self.design.features(raw, self.commands, self.previous_reference, self.previous_angle)
+        return self.design.features(raw, self.commands, self.previous_reference, self.previous_angle, self.integral)
 
     def decide(self, raw: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
         """Hold the network's ``decisions`` (in [-1, 1], one per row of ``mask``) from now on."""
@@ -93,6 +96,9 @@ class AgentState:
             base = np.asarray(base, dtype=np.float64).reshape(self.num_envs)
             command = np.clip(base + self.residual_scale * self.held, -1.0, 1.0)
         self._fresh[:] = False
+        # The error integral counts the errors seen up to this control step, as the features read them next.
+        error = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS[2]]
+        self.integral = self._leak * self.integral + self.design.control_period * error
         self.commands[:, 1:] = self.commands[:, :-1]
         self.commands[:, 0] = command
         self.clock += 1

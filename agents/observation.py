@@ -16,6 +16,11 @@ Designs
     last decision period, and the command history averaged over blocks of
     ``action_repeat`` steps (exact for a plain policy, whose command is constant
     over a block; a low-pass summary for a residual one).
+``"integral"``
+    the subsampled features plus a leaky integral of the measured error
+    (time constant ``integral_time``): a memoryless network cannot otherwise
+    tell the current that holds a constant angle against the aligning torque
+    and friction, so a plain policy keeps a steady-state offset.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ from sbw_gym.observation import ObservationLayout
 
 __all__ = ["DESIGNS", "LEADING_FIELDS", "ObservationDesign"]
 
-DESIGNS = ("full", "subsampled")
+DESIGNS = ("full", "subsampled", "integral")
 
 _LAYOUT = ObservationLayout(history_length=1)
 LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
@@ -54,12 +59,15 @@ class ObservationDesign:
         Control periods between two decisions of the agent.
     control_period
         The env's control period (s).
+    integral_time
+        Time constant (s) of the leaky error integral of the ``"integral"`` design.
     """
 
     name: str = "subsampled"
     history: int = 150
     action_repeat: int = 10
     control_period: float = 1e-3
+    integral_time: float = 1.0
 
     def __post_init__(self) -> None:
         if self.name not in DESIGNS:
@@ -68,23 +76,30 @@ class ObservationDesign:
             raise ValueError(f"action_repeat must be an integer >= 1, got {self.action_repeat!r}")
         if not isinstance(self.history, int) or isinstance(self.history, bool) or self.history < 1:
             raise ValueError(f"history must be an integer >= 1, got {self.history!r}")
-        if self.name == "subsampled" and self.history % self.action_repeat:
+        if self.name != "full" and self.history % self.action_repeat:
             raise ValueError(
                 f"history must be a multiple of action_repeat for the subsampled design, "
                 f"got history={self.history}, action_repeat={self.action_repeat}"
             )
         if not self.control_period > 0:
             raise ValueError(f"control_period must be > 0 s, got {self.control_period!r}")
+        if not self.integral_time > 0:
+            raise ValueError(f"integral_time must be > 0 s, got {self.integral_time!r}")
 
     @property
     def size(self) -> int:
         """Number of features."""
         if self.name == "full":
             return 4 + self.history
-        return 6 + self.history // self.action_repeat
+        return 6 + self.history // self.action_repeat + (self.name == "integral")
 
     def features(
-        self, raw: np.ndarray, commands: np.ndarray, previous_reference: np.ndarray, previous_angle: np.ndarray
+        self,
+        raw: np.ndarray,
+        commands: np.ndarray,
+        previous_reference: np.ndarray,
+        previous_angle: np.ndarray,
+        integral: np.ndarray | None = None,
     ) -> np.ndarray:
         """Features of a batch.
 
@@ -97,6 +112,8 @@ class ObservationDesign:
         previous_reference, previous_angle
             Reference and measured angle at the previous decision, shape (N,)
             (equal to the current ones at the first decision of an episode).
+        integral
+            The leaky error integral (rad s), shape (N,); used by the ``"integral"`` design.
 
         Examples
         --------
@@ -116,4 +133,8 @@ class ObservationDesign:
             (angle - previous_angle) / period / _RATE_SCALE,
         ]
         blocks = commands.reshape(len(commands), -1, self.action_repeat).mean(axis=2)
+        if self.name == "integral":
+            if integral is None:
+                raise ValueError("integral must be given for the 'integral' design")
+            slopes.append(np.asarray(integral, dtype=np.float64) / (_ANGLE_SCALE * self.integral_time))
         return np.column_stack([*base, *slopes, blocks]).astype(np.float32)

@@ -17,6 +17,7 @@ the check episode that the tests replay).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shlex
 import shutil
@@ -199,8 +200,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         "env_id": args.env,
         "env_kwargs": hp.env_kwargs,
         "agent": {
-            "design": {"name": design.name, "history": design.history, "action_repeat": design.action_repeat,
-                       "control_period": design.control_period},
+            "design": dataclasses.asdict(design),
             "base": base,
             "residual_scale": residual_scale,
             "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),

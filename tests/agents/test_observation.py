@@ -46,3 +46,20 @@ def test_full_design_keeps_every_command():
 def test_bad_design_arguments_are_named(kwargs, message):
     with pytest.raises(ValueError, match=message):
         ObservationDesign(**kwargs)
+
+
+def test_integral_design_adds_the_leaky_error_integral_of_the_agent_state():
+    from agents.agent_state import AgentState
+
+    design = ObservationDesign("integral", history=20, action_repeat=10, integral_time=0.5)
+    state = AgentState(design, 1)
+    raw = np.array([[0.1, 0.0, 0.1, 0.0]])
+    state.start(raw, np.ones(1, bool))
+    for _ in range(100):
+        state.command(raw)
+    # 100 steps of a constant 0.1 rad error through x <- (1 - T/tau) x + T e
+    expected = 0.1 * 1e-3 * (1 - (1 - 1e-3 / 0.5) ** 100) / (1e-3 / 0.5)
+    np.testing.assert_allclose(state.integral, [expected], rtol=1e-12)
+    features = state.features(raw)
+    assert features.shape == (1, design.size) == (1, 9)
+    np.testing.assert_allclose(features[0, 6], expected / (0.3 * 0.5), rtol=1e-6)
