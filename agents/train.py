@@ -93,6 +93,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes (default: 50)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
     parser.add_argument("--keep", choices=("final", "best"), default="final", help="network to ship")
+    parser.add_argument("--time-limit", type=float, help="stop training after this many minutes (then save as usual)")
     parser.add_argument("--no-progress-bar", action="store_true")
     parser.add_argument("--device", default="cpu")
     return parser
@@ -179,8 +180,11 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         max(args.checkpoint_freq // n_envs, 1), str(log_dir / "checkpoints"), name_prefix="model",
         save_vecnormalize=True,
     )
+    callbacks = [validation, checkpoints]
+    if args.time_limit:
+        callbacks.append(_wall_clock_limit(60.0 * args.time_limit))
     started = time.time()
-    model.learn(timesteps, callback=CallbackList([validation, checkpoints]), progress_bar=not args.no_progress_bar)
+    model.learn(timesteps, callback=CallbackList(callbacks), progress_bar=not args.no_progress_bar)
     wall_time = time.time() - started
 
     final = validation.score()
@@ -208,6 +212,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         "command": " ".join(["sbw-train", *(shlex.quote(a) for a in argv)]),
         "seed": args.seed,
         "timesteps": int(model.num_timesteps),
+        "timesteps_requested": int(timesteps),
         "n_envs": n_envs,
         "wall_time_s": round(wall_time, 1),
         "kept": args.keep,
@@ -227,6 +232,31 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     meta["validation"]["shipped"] = summarize(evaluate(load(str(out)), seeds=seeds, env_kwargs=env_kwargs))
     (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
     return meta
+
+
+def _wall_clock_limit_class() -> type:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class WallClockLimit(BaseCallback):
+        """Stops training once ``seconds`` of wall time have passed since training started."""
+
+        def __init__(self, seconds: float) -> None:
+            super().__init__()
+            self.seconds = seconds
+            self.started = time.time()
+
+        def _on_training_start(self) -> None:
+            self.started = time.time()
+
+        def _on_step(self) -> bool:
+            return time.time() - self.started < self.seconds
+
+    return WallClockLimit
+
+
+def _wall_clock_limit(seconds: float) -> object:
+    """A callback that stops training after ``seconds`` (its class is made lazily, keeping SB3 out of import time)."""
+    return _wall_clock_limit_class()(seconds)
 
 
 def _design_env(env_id: str, env_kwargs: dict[str, Any]) -> Any:
