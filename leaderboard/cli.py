@@ -11,8 +11,9 @@ Usage::
 The run scores every shipped baseline and SB3 model (and each ``--policy``)
 on ``sbw-suite`` (``--quick``: ``sbw-suite-quick``), then writes into
 ``--out`` (default ``results/leaderboard``, or ``results/leaderboard/quick``
-with ``--quick``): ``results.json``, ``results.csv``, ``leaderboard.md`` and
-the PNG figures; it prints the Markdown table sorted by rank, the total time
+with ``--quick``): ``results.json``, ``results.csv`` (one row per episode),
+``summary.csv`` (per policy and group/scenario: means and 95% intervals),
+``leaderboard.md`` and the PNG figures; it prints the Markdown table sorted by rank, the total time
 and episodes/s. The current folder is importable for ``--policy``, as with
 ``python -m``. ``--jobs`` defaults to 2 (1 on a single CPU); results do not
 depend on it. Exit status: 0, or 1 if any policy failed (the others are
@@ -32,7 +33,7 @@ from leaderboard.policies import parse_policy_argument, registered_policies
 from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
 from leaderboard.runner import PARTIAL_NAME, RESULTS_NAME, ResumeError, run_suite
 from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
-from leaderboard.table import leaderboard_markdown, readme_block, standings, update_readme
+from leaderboard.table import leaderboard_markdown, readme_block, standings, summary_csv, update_readme
 
 __all__ = ["DEFAULT_OUT", "QUICK_OUT", "main", "write_outputs"]
 
@@ -41,6 +42,7 @@ QUICK_OUT = DEFAULT_OUT / "quick"
 TABLE_NAME = "leaderboard.md"
 DEFAULT_JOBS = min(2, os.cpu_count() or 1)
 CSV_NAME = "results.csv"
+SUMMARY_NAME = "summary.csv"
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -105,9 +107,10 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
 
 
 def write_outputs(document: dict, out: Path, plots: bool = True, trajectories: dict | None = None) -> list[str]:
-    """results.csv, leaderboard.md and the figures for a finished run; returns warnings."""
+    """results.csv, summary.csv, leaderboard.md and the figures for a finished run; returns warnings."""
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
+    atomic_write_text(out / SUMMARY_NAME, summary_csv(document))
     if not plots:
         return []
     from leaderboard.plots import write_figures

@@ -7,6 +7,8 @@ The README's leaderboard lives between ``<!-- leaderboard:start -->`` and
 
 from __future__ import annotations
 
+import csv
+import io
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -18,7 +20,15 @@ import numpy as np
 from leaderboard.aggregate import Interval, Standing, rank_policies
 from leaderboard.results import atomic_write_text
 
-__all__ = ["END_MARKER", "START_MARKER", "leaderboard_markdown", "readme_block", "standings", "update_readme"]
+__all__ = [
+    "END_MARKER",
+    "START_MARKER",
+    "leaderboard_markdown",
+    "readme_block",
+    "standings",
+    "summary_csv",
+    "update_readme",
+]
 
 START_MARKER = "<!-- leaderboard:start -->"
 END_MARKER = "<!-- leaderboard:end -->"
@@ -84,6 +94,30 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
     return "\n".join([*lines, "", legend, *(["", *notes] if notes else [])]) + "\n"
 
 
+def summary_csv(document: Mapping[str, Any]) -> str:
+    """Per (policy, group) and (policy, scenario): episodes, termination and each metric's mean, 95% low and high."""
+    from leaderboard.aggregate import summarize
+
+    metrics = ("mean_abs_error", "max_abs_error", "rms_error", "rms_current", "saturation_fraction")
+    header = ["level", "policy", "name", "episodes", "terminated_fraction"]
+    header += [f"{m}_{part}" for m in metrics for part in ("mean", "low", "high")]
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for level in ("group", "scenario"):
+        for (policy, name), summary in summarize(document["episodes"], by=level).items():
+            row = [level, policy, name, summary.episodes, summary.terminated_fraction]
+            for m in metrics:
+                interval = summary.metrics[m]
+                row += [
+                    interval.mean,
+                    "" if math.isnan(interval.low) else interval.low,
+                    "" if math.isnan(interval.high) else interval.high,
+                ]
+            writer.writerow(row)
+    return buffer.getvalue()
+
+
 def readme_block(document: Mapping[str, Any], out: str | os.PathLike, readme_dir: str | os.PathLike) -> str:
     """The README's leaderboard section (markers included) for results in ``out``."""
     out = Path(out)
@@ -102,6 +136,10 @@ def readme_block(document: Mapping[str, Any], out: str | os.PathLike, readme_dir
     if tracking:
         parts += ["", "Tracking of the top policies: " + ", ".join(tracking) + "."]
     parts += [
+        "",
+        "Add your controller with `sbw-leaderboard --policy NAME=package.module:factory` (`factory(env)` returns a "
+        "Stable-Baselines3 `PolicyPredictor`). Per-episode results: "
+        f"`{relative}/results.csv`; per-group and per-scenario means with 95% intervals: `{relative}/summary.csv`.",
         "",
         f"Regenerate: `sbw-leaderboard` then `sbw-leaderboard readme` (files in `{relative}/`).",
         END_MARKER,
