@@ -58,7 +58,7 @@ def _run_parser() -> argparse.ArgumentParser:
         type=int,
         default=DEFAULT_JOBS,
         metavar="N",
-        help=f"worker processes (default {DEFAULT_JOBS}: 2, or 1 on a single CPU); results do not depend on it",
+        help="worker processes (default: 2, or 1 on a single CPU); results do not depend on it",
     )
     parser.add_argument(
         "--out",

@@ -41,7 +41,7 @@ from typing import Any
 
 import sbw_gym
 from leaderboard.policies import PolicyError, build_policy, check_policy
-from leaderboard.results import read_results, write_results
+from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, read_results, write_results
 from leaderboard.suite import Scenario, Suite
 from sbw_gym.evaluation import EpisodeResult, Trajectory, evaluate
 from sbw_gym.vector_env import SteerByWireVectorEnv
@@ -336,8 +336,8 @@ def run_suite(
     def document(complete: bool) -> dict[str, Any]:
         wall = time.perf_counter() - start_time
         return {
-            "schema": "sbw-leaderboard/results",
-            "schema_version": 1,
+            "schema": SCHEMA_ID,
+            "schema_version": SCHEMA_VERSION,
             "suite": suite.to_dict(),
             "package_version": _package_version(),
             "complete": complete,
