@@ -73,3 +73,13 @@ def test_bad_scenarios_and_names_are_refused():
         Suite("s", "1", (sc, sc))
     with pytest.raises(ValueError, match="suite must be one of"):
         get_suite("nope")
+
+
+def test_tracking_plots_use_the_paper_ramp_at_90_ms_and_the_bench_references_on_the_bench():
+    names = [s.name for s in DEFAULT_SUITE.tracking_scenarios()]
+    assert names == [
+        "paper/paper-ramp/90ms",
+        "bench/bench-ramp/45ms",
+        "bench/bench-sine/45ms",
+        "bench/bench-chirp/45ms",
+    ]
