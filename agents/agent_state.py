@@ -45,7 +45,11 @@ class AgentState:
         self.num_envs = num_envs
         self.base = base
         self.residual_scale = float(residual_scale) if base is not None else 0.0
-        self.commands = np.zeros((num_envs, design.history))
+        # The command record is a ring (every row gets one command per control step):
+        # column ``_head - 1`` holds the newest command.
+        self._ring = np.zeros((num_envs, design.history))
+        self._head = 0
+        self._integrate = design.name == "integral"
         self.clock = np.zeros(num_envs, dtype=np.int64)
         self.held = np.zeros(num_envs)
         self.previous_reference = np.zeros(num_envs)
@@ -61,13 +65,19 @@ class AgentState:
         if not mask.any():
             return
         lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
-        self.commands[mask] = 0.0
+        self._ring[mask] = 0.0
         self.clock[mask] = 0
         self.held[mask] = 0.0
         self.integral[mask] = 0.0
         self.previous_reference[mask] = lead[mask, 0]
         self.previous_angle[mask] = lead[mask, 1]
         self._fresh |= mask
+
+    @property
+    def commands(self) -> np.ndarray:
+        """The commands sent, newest first, shape (num_envs, history) (a copy)."""
+        order = (self._head - 1 - np.arange(self.design.history)) % self.design.history
+        return self._ring[:, order]
 
     def due(self) -> np.ndarray:
         """Rows whose agent decides at this control step."""
@@ -96,10 +106,11 @@ class AgentState:
             base = np.asarray(base, dtype=np.float64).reshape(self.num_envs)
             command = np.clip(base + self.residual_scale * self.held, -1.0, 1.0)
         self._fresh[:] = False
-        # The error integral counts the errors seen up to this control step, as the features read them next.
-        error = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS[2]]
-        self.integral = self._leak * self.integral + self.design.control_period * error
-        self.commands[:, 1:] = self.commands[:, :-1]
-        self.commands[:, 0] = command
+        if self._integrate:
+            # The error integral counts the errors seen up to this control step, as the features read them next.
+            error = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS[2]]
+            self.integral = self._leak * self.integral + self.design.control_period * error
+        self._ring[:, self._head] = command
+        self._head = (self._head + 1) % self.design.history
         self.clock += 1
         return command.reshape(self.num_envs, 1)
