@@ -13,8 +13,9 @@ on ``sbw-suite`` (``--quick``: ``sbw-suite-quick``), then writes into
 ``--out`` (default ``results/leaderboard``, or ``results/leaderboard/quick``
 with ``--quick``): ``results.json``, ``results.csv`` (one row per episode),
 ``summary.csv`` (per policy and group/scenario: means and 95% intervals),
-``leaderboard.md`` and the PNG figures; it prints the Markdown table sorted by rank, the total time
-and episodes/s. The current folder is importable for ``--policy``, as with
+``leaderboard.md``, ``results.schema.json`` (the JSON Schema results.json
+follows) and the PNG figures; it prints the Markdown table sorted by rank,
+the total time and episodes/s. The current folder is importable for ``--policy``, as with
 ``python -m``. ``--jobs`` defaults to 2 (1 on a single CPU); results do not
 depend on it. Exit status: 0, or 1 if any policy failed (the others are
 still scored), 130 on Ctrl-C (progress kept for ``--resume``), 2 on bad usage.
@@ -43,6 +44,7 @@ TABLE_NAME = "leaderboard.md"
 DEFAULT_JOBS = min(2, os.cpu_count() or 1)
 CSV_NAME = "results.csv"
 SUMMARY_NAME = "summary.csv"
+SCHEMA_NAME = "results.schema.json"
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -107,10 +109,11 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
 
 
 def write_outputs(document: dict, out: Path, plots: bool = True, trajectories: dict | None = None) -> list[str]:
-    """results.csv, summary.csv, leaderboard.md and the figures for a finished run; returns warnings."""
+    """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings."""
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
     atomic_write_text(out / SUMMARY_NAME, summary_csv(document))
+    atomic_write_text(out / SCHEMA_NAME, json.dumps(SCHEMA, indent=1) + "\n")
     if not plots:
         return []
     from leaderboard.plots import write_figures

@@ -38,6 +38,7 @@ def test_quick_suite_end_to_end_validates_against_the_schema(tmp_path, capsys):
     assert document["suite"]["name"] == "sbw-suite-quick" and document["complete"]
     assert {e["policy"] for e in document["episodes"]} == {"imc-allpole", "prop"}
     assert (out / "results.csv").exists() and (out / "leaderboard.md").exists()
+    assert json.loads((out / "results.schema.json").read_text()) == SCHEMA
     assert (out / "tracking-paper-ramp.png").stat().st_size > 10_000
     printed = capsys.readouterr()
     assert printed.out == leaderboard_markdown(document) + "\n"
