@@ -25,6 +25,7 @@ __all__ = [
     "START_MARKER",
     "leaderboard_markdown",
     "readme_block",
+    "references_markdown",
     "standings",
     "summary_csv",
     "update_readme",
@@ -91,7 +92,44 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
     )
     if not document.get("complete", True):
         legend += " **Incomplete run.**"
-    return "\n".join([*lines, "", legend, *(["", *notes] if notes else [])]) + "\n"
+    parts = [*lines, "", legend, *(["", *notes] if notes else [])]
+    references = references_markdown(document, [s.policy for s in rows])
+    if references:
+        parts += ["", references.rstrip("\n")]
+    return "\n".join(parts) + "\n"
+
+
+def references_markdown(document: Mapping[str, Any], order: Sequence[str]) -> str:
+    """The paper's two metrics on each named reference (its Tables 5-6 layout), policies in ``order``.
+
+    The scenarios are :meth:`leaderboard.suite.Suite.tracking_scenarios`; each
+    cell is ``max / mean`` absolute tracking error in mrad, averaged over the
+    scenario's seeds. Empty when the suite has none of those scenarios.
+    """
+    from leaderboard.aggregate import summarize
+    from leaderboard.suite import Suite
+
+    scenarios = Suite.from_dict(document["suite"]).tracking_scenarios()
+    if not scenarios:
+        return ""
+    by_scenario = summarize(document["episodes"], by="scenario")
+    header = ["Policy", *(f"{s.reference} ({s.plant}, {s.condition})" for s in scenarios)]
+    lines = ["| " + " | ".join(header) + " |", "|:---|" + "---:|" * len(scenarios)]
+    for policy in order:
+        cells = [f"`{policy}`"]
+        for s in scenarios:
+            summary = by_scenario.get((policy, s.name))
+            if summary is None:
+                cells.append("–")
+            else:
+                m = summary.metrics
+                cells.append(f"{m['max_abs_error'].mean * 1e3:.1f} / {m['mean_abs_error'].mean * 1e3:.2f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    legend = (
+        "The paper's metrics on its references: maximum / average absolute tracking error (mrad), "
+        "mean over each scenario's seeds, in leaderboard order."
+    )
+    return "\n".join([*lines, "", legend]) + "\n"
 
 
 def summary_csv(document: Mapping[str, Any]) -> str:
