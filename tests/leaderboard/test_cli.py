@@ -44,8 +44,12 @@ def test_quick_suite_end_to_end_validates_against_the_schema(tmp_path, capsys):
     assert printed.out == leaderboard_markdown(document) + "\n"
     assert "episodes/s" in printed.err
     # the table is sorted by rank: the paper's IMC beats a bare proportional gain
-    rows = [line for line in printed.out.splitlines() if line.startswith("| ") and "Rank" not in line]
-    assert rows[0].startswith("| 1 | `imc-allpole`") and "`prop`" in rows[-1]
+    rows = [line for line in printed.out.splitlines() if line.startswith("| 1 ") or line.startswith("| 2 ")]
+    assert rows[0].startswith("| 1 | `imc-allpole`") and rows[1].startswith("| 2 | `prop`")
+    # the paper's two metrics on its ramp, in the references table
+    ramp = next(e for e in document["episodes"] if e["policy"] == "imc-allpole" and e["reference"] == "paper-ramp")
+    cell = f"{ramp['metrics']['max_abs_error'] * 1e3:.1f} / {ramp['metrics']['mean_abs_error'] * 1e3:.2f}"
+    assert f"| `imc-allpole` | {cell} |" in printed.out
 
 
 def test_a_bad_policy_is_reported_by_name_and_sets_the_exit_status(tmp_path, capsys, tiny):
