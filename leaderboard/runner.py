@@ -321,7 +321,6 @@ def run_suite(
             unbatched.add(name)
             print(f"policy {name!r} does not take a batch ({reason}); its episodes run one at a time", file=sys.stderr)
             reason = None
-        failures.pop((name, None), None)
         if reason is not None:
             failures[(name, None)] = reason
             print(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}", file=sys.stderr)
@@ -358,7 +357,7 @@ def run_suite(
             },
         }
 
-    def record(outcome: JobOutcome) -> None:
+    def collect(outcome: JobOutcome) -> None:
         nonlocal episodes_run, job_cpu_time, last_checkpoint
         job_cpu_time += outcome.cpu_time
         if outcome.error is None:
@@ -367,7 +366,6 @@ def run_suite(
             episodes_run += len(outcome.episodes)
             if outcome.trajectory is not None:
                 trajectories[(outcome.policy, outcome.scenario)] = outcome.trajectory
-            failures.pop((outcome.policy, outcome.scenario), None)
         else:
             failures[(outcome.policy, outcome.scenario)] = outcome.error
             bar.write(f"policy {outcome.policy!r} failed on {outcome.scenario}: {outcome.error}")
@@ -381,11 +379,11 @@ def run_suite(
     try:
         if jobs == 1 or len(runnable) <= 1:
             for job in runnable:
-                record(run_job(job))
+                collect(run_job(job))
         else:
             with _pool_context().Pool(min(jobs, len(runnable)), initializer=_worker_init) as pool:
                 for outcome in pool.imap_unordered(run_job, runnable):
-                    record(outcome)
+                    collect(outcome)
     except BaseException:
         bar.close()
         write_results(out / PARTIAL_NAME, document(complete=False))
