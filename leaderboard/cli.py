@@ -213,13 +213,23 @@ def _list(argv: Sequence[str]) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sbw-leaderboard`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    commands = {"readme": _readme, "list": _list}
-    if argv and argv[0] in commands:
-        return commands[argv[0]](argv[1:])
-    if argv and argv[0] == "schema":
-        print(json.dumps(SCHEMA, indent=1))
+    commands = {"readme": _readme, "list": _list, "schema": _schema}
+    try:
+        if argv and argv[0] in commands:
+            return commands[argv[0]](argv[1:])
+        return _run(argv)
+    except BrokenPipeError:
+        # the reader went away (``sbw-leaderboard list | head``): not an error of ours
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
-    return _run(argv)
+
+
+def _schema(argv: Sequence[str]) -> int:
+    argparse.ArgumentParser(prog="sbw-leaderboard schema", description="Print results.json's JSON Schema.").parse_args(
+        argv
+    )
+    print(json.dumps(SCHEMA, indent=1))
+    return 0
 
 
 if __name__ == "__main__":
