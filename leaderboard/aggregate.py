@@ -21,9 +21,9 @@ Rank
     A policy is ranked only if it has every episode of the suite and no
     failure; the others are listed after the ranked ones, without a rank.
     An episode ended early by ``|δ| > max_angle`` (terminated) counts with
-    the metrics of the samples it ran; its error is then at least
-    ``max_angle`` minus the reference, so it cannot rank well, and the table
-    shows the fraction of such episodes.
+    the metrics of the samples it ran (its maximum error is then at least
+    ``max_angle`` minus the largest reference); the table shows the fraction
+    of such episodes beside the rank.
 """
 
 from __future__ import annotations
