@@ -26,3 +26,16 @@ def test_python_examples_run(capsys):
         exec(compile(block, "README.md", "exec"), {})
     printed = capsys.readouterr().out
     assert "mean_abs_error" in printed  # the baseline example printed its metrics
+
+
+def test_baseline_tunings_in_the_readme_are_the_presets():
+    from baselines.presets import BENCH, SIM
+
+    rows = {m.group(1): m.group(0) for m in re.finditer(r"^\| `([\w-]+)` \|.*$", README, flags=re.M)}
+    for name, preset in SIM.items():
+        row = rows[name]
+        for table in (SIM, BENCH):
+            if name in table and name not in ("smith-pid", "lqr"):
+                for key, value in table[name].kwargs.items():
+                    if isinstance(value, float) and key != "N" and value != 0.0:
+                        assert f"{value:g}" in row, (name, key, value)
