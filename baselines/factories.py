@@ -5,8 +5,10 @@ Each builds a fresh controller designed from ``sbw_gym.nominal_model(env)``
 when the nominal model has a sensor filter
 (``params.sensor_filter_time_constant > 0``, the bench preset) and the
 simulation tuning otherwise. The paper tunes Pade and Taylor only in
-simulation; on the bench those two, and the Smith-PID, use the simulation
-tuning (designed for the bench's nominal delay).
+simulation; on the bench those two use the simulation tuning (designed for
+the bench's nominal delay). The Smith-PID and the LQR have bench tunings of
+their own (:mod:`baselines.tuning`), and on the bench both model the sensor
+filter from the nominal params themselves.
 """
 
 from __future__ import annotations

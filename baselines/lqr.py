@@ -21,6 +21,15 @@ input disturbance d standing for friction and model error::
    guess where the reference will be when its command arrives (the IMC_d
    design does the same through its (tau s + 1) lead).
 
+With a filtered sensor (the bench: ``params.sensor_filter_time_constant``
+T_f > 0) the observer also models the sensor: its state gains the measured
+angle y, sampled as the env's sensor samples it,
+y_{k+1} = y_k + g (delta_{k+1} + v_{k+1} - y_k), g = 1 - exp(-T/T_f), with
+the sensor's white noise v (std ``measurement_noise``) entering through the
+filter as process noise of std g * std(v); the prediction then covers only the
+transport delay, N = (tau_hat - T_f)/T (the nominal model counts the filter as
+a delay T_f), since what is tracked is the true angle, not the measured one.
+
 The disturbance state gives integral action on the measured angle (offset-free
 tracking under friction). Commands are clipped at the current limit before
 they enter the delay-line buffer, so the prediction stays exact in saturation
@@ -38,7 +47,10 @@ from baselines.state_space import row_products
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
-__all__ = ["PredictorLQR", "plant_state_space"]
+__all__ = ["EXACT_SENSOR_NOISE", "PredictorLQR", "plant_state_space"]
+
+#: The measurement noise (rad) the Kalman filter assumes when the nominal sensor is exact.
+EXACT_SENSOR_NOISE = 1e-4
 
 
 def plant_state_space(params: SteerByWireParams) -> ct.StateSpace:
@@ -46,6 +58,36 @@ def plant_state_space(params: SteerByWireParams) -> ct.StateSpace:
     a = np.array([[0.0, 1.0], [-params.stiffness / params.mass, -params.damping / params.mass]])
     b = np.array([[0.0], [params.input_gain / params.mass]])
     return ct.ss(a, b, np.array([[1.0, 0.0]]), np.array([[0.0]]))
+
+
+def _observer(
+    phi: np.ndarray, gamma: np.ndarray, filter_gain: float, process_noise: float, measurement_noise: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A, B, C, L) of the steady-state Kalman filter (current-estimator form) of z = (delta, delta', [y], d).
+
+    y, the filtered measurement, is a state only when ``filter_gain`` g > 0;
+    otherwise the angle is measured directly with noise ``measurement_noise``.
+    """
+    if filter_gain > 0:
+        # y_{k+1} = (1 - g) y_k + g (delta_{k+1} + v): delta_{k+1} is the first row of the plant update.
+        a = np.zeros((4, 4))
+        a[:2, :2], a[:2, 3] = phi, gamma
+        a[2, :2], a[2, 2], a[2, 3] = filter_gain * phi[0], 1.0 - filter_gain, filter_gain * gamma[0]
+        a[3, 3] = 1.0
+        b = np.r_[gamma, filter_gain * gamma[0], 0.0]
+        c = np.array([0.0, 0.0, 1.0, 0.0])
+        noise = np.diag([1e-12, 1e-12, (filter_gain * measurement_noise) ** 2, process_noise**2])
+        # y is measured exactly (the noise went in through the filter); a small R keeps the Riccati equation regular.
+        r = (0.1 * filter_gain * measurement_noise) ** 2
+    else:
+        a = np.zeros((3, 3))
+        a[:2, :2], a[:2, 2], a[2, 2] = phi, gamma, 1.0
+        b = np.r_[gamma, 0.0]
+        c = np.array([1.0, 0.0, 0.0])
+        noise = np.diag([1e-12, 1e-12, process_noise**2])
+        r = measurement_noise**2
+    cov = solve_discrete_are(a.T, c[:, None], noise, np.array([[r]]))
+    return a, b, c, cov @ c / (c @ cov @ c + r)
 
 
 class PredictorLQR(Controller):
@@ -60,7 +102,9 @@ class PredictorLQR(Controller):
     process_noise
         Kalman design: std of the disturbance's random walk per step (A).
     measurement_noise
-        Kalman design: std of the angle measurement (rad).
+        Kalman design: std of the angle sensor's white noise (rad); None
+        (default) takes the nominal ``params.sensor_noise_std``, or 1e-4 rad
+        for an exact sensor (a small value that keeps the filter well posed).
     extrapolate
         Aim at the reference extrapolated over the delay (default True).
     friction_compensation
@@ -77,7 +121,7 @@ class PredictorLQR(Controller):
         q_angle: float = 1e6,
         q_rate: float = 1e2,
         process_noise: float = 0.1,
-        measurement_noise: float = 1e-4,
+        measurement_noise: float | None = None,
         extrapolate: bool = True,
         friction_compensation: bool = True,
         *,
@@ -90,6 +134,8 @@ class PredictorLQR(Controller):
         design = make_design(params, delay, control_period, max_current, layout)
         self.q_angle, self.q_rate = positive("q_angle", q_angle), non_negative("q_rate", q_rate)
         self.process_noise = positive("process_noise", process_noise)
+        if measurement_noise is None:
+            measurement_noise = design.params.sensor_noise_std or EXACT_SENSOR_NOISE
         self.measurement_noise = positive("measurement_noise", measurement_noise)
         self.extrapolate = bool(extrapolate)
         self.friction_compensation = bool(friction_compensation)
@@ -100,14 +146,10 @@ class PredictorLQR(Controller):
         self._phi, self._gamma = phi, gamma
         gain, _, _ = ct.dlqr(phi, gamma[:, None], np.diag([self.q_angle, self.q_rate]), np.array([[1.0]]))
         self.gain = np.asarray(gain)[0]
-        # Observer of (delta, delta', d): the disturbance enters like the current.
-        a = np.zeros((3, 3))
-        a[:2, :2], a[:2, 2], a[2, 2] = phi, gamma, 1.0
-        self._a, self._b, self._c = a, np.r_[gamma, 0.0], np.array([1.0, 0.0, 0.0])
-        noise = np.diag([1e-12, 1e-12, self.process_noise**2])
-        cov = solve_discrete_are(a.T, self._c[:, None], noise, np.array([[self.measurement_noise**2]]))
-        self.observer_gain = cov @ self._c / (self._c @ cov @ self._c + self.measurement_noise**2)
-        self._lag = N = design.delay_steps
+        self._a, self._b, self._c, self.observer_gain = _observer(
+            phi, gamma, design.sensor_filter_gain, self.process_noise, self.measurement_noise
+        )
+        self._lag = N = design.transport_steps if design.sensor_filter_gain > 0 else design.delay_steps
         powers = [np.eye(2)]
         for _ in range(N):
             powers.append(phi @ powers[-1])
@@ -117,8 +159,8 @@ class PredictorLQR(Controller):
         super().__init__(
             design,
             {
-                "prior": np.zeros(3),  # predicted (delta, delta', d) at t_k before measuring y_k
-                "estimate": np.zeros(3),
+                "prior": np.zeros(len(self._c)),  # predicted (delta, delta', [y], d) at t_k before measuring y_k
+                "estimate": np.zeros(len(self._c)),
                 "commands": np.zeros(N + 1),  # u_{k-1}, ..., u_{k-1-N} (A); after applied(): u_k, ..., u_{k-N}
                 "reference": np.zeros(1),
                 "started": np.zeros(1),
@@ -130,7 +172,7 @@ class PredictorLQR(Controller):
         prior = state["prior"]
         estimate = prior + np.outer(y - (prior * self._c).sum(axis=-1), self.observer_gain)
         state["estimate"][:] = estimate
-        x, d = estimate[:, :2], estimate[:, 2]
+        x, d = estimate[:, :2], estimate[:, -1]
         N = self._lag
         p = row_products(x, self._phi_n) + row_products(state["commands"][:, :N] + d[:, None], self._spread)
         previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)

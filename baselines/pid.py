@@ -32,7 +32,7 @@ from sbw_gym.params import SteerByWireParams
 __all__ = ["PID", "pid_transfer_function"]
 
 
-def pid_transfer_function(P: float, I: float, D: float, N: float) -> ct.TransferFunction:
+def pid_transfer_function(P: float, I: float, D: float, N: float) -> ct.TransferFunction:  # noqa: E741 (Simulink names)
     """P + I/s + D N s/(s + N): the continuous parallel-form PID (A per rad)."""
     return ct.tf([P], [1]) + ct.tf([I], [1, 0]) + ct.tf([D * N, 0], [1, N])
 
@@ -66,7 +66,7 @@ class PID(Controller):
     def __init__(
         self,
         P: float = 42.48,
-        I: float = 507.4,
+        I: float = 507.4,  # noqa: E741 (the Simulink PID block's gain names)
         D: float = 0.0,
         N: float = 100.0,
         *,

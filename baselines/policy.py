@@ -98,6 +98,26 @@ class DesignInputs:
         """The design delay in control periods (rounded to the nearest period)."""
         return round(self.delay / self.control_period)
 
+    @property
+    def transport_steps(self) -> int:
+        """The design delay less the nominal sensor filter's time constant, in control periods.
+
+        The nominal model's delay counts a first-order sensor lag of time
+        constant T_f as a delay T_f; a controller that models the filter
+        itself predicts only over the rest, the transport delay.
+        """
+        transport = max(self.delay - self.params.sensor_filter_time_constant, 0.0)
+        return round(transport / self.control_period)
+
+    @property
+    def sensor_filter_gain(self) -> float:
+        """The gain g of the sampled sensor filter y_k = y_{k-1} + g (delta_k - y_{k-1}); 0 without a filter.
+
+        g = 1 - exp(-T / T_f), the first-order low-pass sampled at the control period.
+        """
+        tf = self.params.sensor_filter_time_constant
+        return 1.0 - math.exp(-self.control_period / tf) if tf > 0 else 0.0
+
 
 def design_inputs(
     env: object | None = None,

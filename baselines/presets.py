@@ -56,15 +56,40 @@ _PID = "baselines.pid:PID"
 _SMITH = "baselines.smith:SmithPID"
 _LQR = "baselines.lqr:PredictorLQR"
 
-# Beyond the paper. Tuned by the grid search of baselines.tuning on the nominal
-# simulation plant at 90 ms, scored on the randomized training references
-# (seeds 1000-1015), never on the paper's ramp. Score (mean over episodes of
-# the mean / max abs error, rad): Smith-PID 0.0348 / 0.095, LQR 0.0146 / 0.059.
-# Both optima lie on the edge of the grid searched (P = 400, I = 8000, D = 1 of
-# P <= 400, I <= 8000, D <= 1; q_angle = 3e6 of <= 3e6, q_rate = 10 of >= 10):
-# a wider grid may do a little better.
-_SMITH_TUNING = {"P": 400.0, "I": 8000.0, "D": 1.0, "N": 100.0}
-_LQR_TUNING = {"q_angle": 3e6, "q_rate": 10.0, "process_noise": 1e-3, "measurement_noise": 1e-4}
+# Beyond the paper: the Smith-PID and the predictor LQR, tuned by ``python -m baselines.tuning``
+# (coarse log-grid, then Nelder-Mead over log-gains from the two best grid points). The objective
+# is the mean over 24 seeded random-reference episodes (seeds 1000-1023, held out from the
+# leaderboard's seeds and fixed references) of the mean |r - delta| plus 0.1 rad x the fraction of
+# steps at the current limit; "validation" is the same on seeds 2000-2015. Values are the run's,
+# rounded to 4 digits. Objective values in rad (mean error, fraction of steps saturated).
+#
+# Simulation: the training distribution of SteerByWireRandom-v0 (sim plant, base delay drawn per
+# episode in 20-150 ms, designed for the nominal 85 ms), so the tunings must survive the delay's
+# spread. The earlier grid-search tunings (P 400, I 8000, D 1; q_angle 3e6, process noise 1e-3),
+# tuned at 90 ms only, score 0.170 and 0.214 there (saturated 54 % and 76 % of the steps: they
+# go unstable when the delay is off the design delay).
+# - Smith-PID: objective 0.0297 (mean 0.0297, 0.04 %), validation 0.0278. Interior, but next to an
+#   instability: I x 1.5 scores 0.099 and D / 1.5 scores 0.097 (the longest delays' episodes
+#   diverge); P / 1.5 0.0297, P x 1.5 0.0311.
+# - LQR (q_rate held at 10: flat): objective 0.0093 (mean 0.0088, 0.51 %), validation 0.0111.
+#   q_angle is flat (x or / 1.5: 0.0093); process noise x 1.5 scores 0.070: a faster disturbance
+#   observer destabilizes the loop for delays off the design delay. On the paper ramp at 90 ms it
+#   is at the current limit for 23 of 5000 steps (0.46 %), at the ramp's start and end, where its
+#   target, the reference extrapolated over the delay, jumps by slope x 91 ms.
+_SMITH_TUNING = {"P": 25.92, "I": 8523.0, "D": 6.832, "N": 100.0}
+_LQR_TUNING = {"q_angle": 2.616e8, "q_rate": 10.0, "process_noise": 1.86e-4}
+
+# Bench: the bench plant (35 ms sensor low-pass, 1 mrad noise) at its 45 ms transport delay, on
+# random references. Both controllers model the sensor filter themselves (from the nominal params;
+# the LQR's Kalman filter is also told the nominal sensor noise). The earlier grid-search tunings,
+# with the sensor now modelled, score 0.0207 (Smith-PID) and 0.0091 (LQR); before the sensor was
+# modelled the Smith-PID was the bench's worst controller (max error 0.23 rad, at the limit).
+# - Smith-PID: objective 0.0173 (mean 0.0170, 0.30 %), validation 0.0145 (start 0.0173). Interior:
+#   P x 1.5 scores 0.041 (noise-driven chatter), I x 1.5 0.029, D / 1.5 0.020.
+# - LQR: objective 0.0050 (mean 0.0045, 0.57 %), validation 0.0053 (start 0.0082). Interior and
+#   smooth (every neighbour 0.0050-0.0051).
+_SMITH_BENCH_TUNING = {"P": 7530.0, "I": 5.958e5, "D": 152.8, "N": 100.0}
+_LQR_BENCH_TUNING = {"q_angle": 2.453e9, "q_rate": 10.0, "process_noise": 0.0167}
 
 #: Simulation tunings (the paper's section 4.1, tau = 90 ms).
 SIM: dict[str, Preset] = {
@@ -100,8 +125,8 @@ SIM: dict[str, Preset] = {
             {"P": 42.48, "I": 507.4, "D": 0.0, "N": 100.0},
             "section 4.1, Simulink PID block (parallel form), simulation",
         ),
-        Preset("sim/smith-pid", _SMITH, _SMITH_TUNING, "ours: grid search in baselines.tuning (see above)"),
-        Preset("sim/lqr", _LQR, _LQR_TUNING, "ours: grid search in baselines.tuning (see above)"),
+        Preset("sim/smith-pid", _SMITH, _SMITH_TUNING, "ours: baselines.tuning, objective 'sim' (see above)"),
+        Preset("sim/lqr", _LQR, _LQR_TUNING, "ours: baselines.tuning, objective 'sim' (see above)"),
     )
 }
 
@@ -127,12 +152,8 @@ BENCH: dict[str, Preset] = {
             {"P": 28.6, "I": 143.2, "D": 0.0, "N": 100.0},
             "section 5, PID on the bench",
         ),
-        Preset(
-            "bench/lqr",
-            _LQR,
-            {**_LQR_TUNING, "measurement_noise": 1e-3},
-            "ours: the simulation tuning, its Kalman filter told the bench's 1 mrad sensor noise",
-        ),
+        Preset("bench/smith-pid", _SMITH, _SMITH_BENCH_TUNING, "ours: baselines.tuning, objective 'bench' (see above)"),
+        Preset("bench/lqr", _LQR, _LQR_BENCH_TUNING, "ours: baselines.tuning, objective 'bench' (see above)"),
     )
 }
 
@@ -141,7 +162,7 @@ PRESETS: dict[str, Preset] = {p.name: p for p in (*SIM.values(), *BENCH.values()
 
 
 def preset_for(name: str, bench: bool) -> Preset:
-    """The bench or simulation preset called ``name``; without a bench tuning (Pade, Taylor, Smith-PID) sim's."""
+    """The bench or simulation preset called ``name``; without a bench tuning (Pade, Taylor) sim's."""
     table = BENCH if bench else SIM
     if name in table:
         return table[name]

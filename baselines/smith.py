@@ -11,6 +11,16 @@ delay-free model output is the zero-order-hold discretization of G_i (exact
 for held commands); its delayed copy is the same output ``round(tau_hat/T)``
 samples earlier, kept in a buffer. The model is driven by the clipped
 commands, so the prediction stays exact when the PID saturates.
+
+With a filtered sensor (the bench: ``params.sensor_filter_time_constant``
+T_f > 0) the model of the measurement is the delayed model output passed
+through the same sampled first-order low-pass the sensor applies,
+y_k = y_{k-1} + g (x_k - y_{k-1}), g = 1 - exp(-T/T_f), and the buffer holds
+only the transport delay, the design delay less T_f (the nominal model
+counts the filter as a delay T_f). The PID then acts on the predicted error
+of the true, unfiltered angle::
+
+    e' = r - y - (G_i_hat u - F_hat e^{-(tau_hat - T_f) s} G_i_hat u)
 """
 
 from __future__ import annotations
@@ -38,7 +48,7 @@ class SmithPID(PID):
     def __init__(
         self,
         P: float = 42.48,
-        I: float = 507.4,
+        I: float = 507.4,  # noqa: E741 (the Simulink PID block's gain names)
         D: float = 0.0,
         N: float = 100.0,
         *,
@@ -53,7 +63,8 @@ class SmithPID(PID):
         self._model = DiscreteFilter.from_system(
             ct.sample_system(plant_model(design.params), design.control_period, method="zoh")
         )
-        self._lag = design.delay_steps
+        self._filter_gain = design.sensor_filter_gain
+        self._lag = design.transport_steps if self._filter_gain > 0 else design.delay_steps
         super().__init__(
             P,
             I,
@@ -68,15 +79,26 @@ class SmithPID(PID):
         )
 
     def initial_state(self) -> dict[str, np.ndarray]:
-        """The PID's state, the model's state and the buffer of model outputs (rad)."""
-        return {**super().initial_state(), "model": self._model.initial_state(), "outputs": np.zeros(self._lag + 1)}
+        """The PID's state, the model's state, the buffer of model outputs and the modelled measurement (rad)."""
+        return {
+            **super().initial_state(),
+            "model": self._model.initial_state(),
+            "outputs": np.zeros(self._lag + 1),
+            "measured": np.zeros(1),
+        }
 
     def error(self, fields, state) -> np.ndarray:
         outputs = state["outputs"]
         outputs[:, 1:] = outputs[:, :-1]
         outputs[:, 0] = self._model.output(state["model"], np.zeros(len(fields["angle"])))
-        # outputs[:, 0] is the delay-free prediction of y(t_k), outputs[:, lag] the delayed model of it.
-        return fields["reference"] - fields["angle"] - (outputs[:, 0] - outputs[:, self._lag])
+        # outputs[:, 0] is the delay-free prediction of delta(t_k), outputs[:, lag] the delayed model of it;
+        # through the sensor filter (if any) that is the model of the measurement y(t_k).
+        measured = state["measured"][:, 0]
+        if self._filter_gain > 0:
+            measured += self._filter_gain * (outputs[:, self._lag] - measured)
+        else:
+            measured[:] = outputs[:, self._lag]
+        return fields["reference"] - fields["angle"] - (outputs[:, 0] - measured)
 
     def applied(self, current, state):
         self._model.advance(state["model"], current)

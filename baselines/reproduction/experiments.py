@@ -18,9 +18,9 @@ from sbw_gym.vector_env import SteerByWireVectorEnv
 
 __all__ = [
     "BENCH_INPUTS",
-    "ControllerBank",
     "PAPER_CONTROLLERS",
     "VARIANTS",
+    "ControllerBank",
     "Run",
     "Study",
     "run_study",
@@ -46,6 +46,7 @@ class Run:
     mean_error: float
     peak_current: float  # the largest |commanded current| of any episode (A)
     saturation_fraction: float
+    final_error: float = float("nan")  # |r - delta| at the episode's last sample (rad), recorded runs only
     trajectory: Trajectory | None = None
 
 
@@ -94,11 +95,17 @@ def _runs(names, env_kwargs: dict, seeds=(0,), options=None, record=False) -> di
     for j, name in enumerate(names):
         mine = results[j * len(seeds) : (j + 1) * len(seeds)]
         peak = max(float(np.max(np.abs(r.trajectory.command))) for r in mine) if record else float("nan")
+        final = (
+            float(np.mean([abs(r.trajectory.reference[-1] - r.trajectory.angle[-1]) for r in mine]))
+            if record
+            else float("nan")
+        )
         runs[name] = Run(
             max_error=float(np.mean([r.metrics.max_abs_error for r in mine])),
             mean_error=float(np.mean([r.metrics.mean_abs_error for r in mine])),
             peak_current=peak,
             saturation_fraction=float(np.mean([r.metrics.saturation_fraction for r in mine])),
+            final_error=final,
             trajectory=mine[0].trajectory if record else None,
         )
     return runs
@@ -107,14 +114,14 @@ def _runs(names, env_kwargs: dict, seeds=(0,), options=None, record=False) -> di
 def run_study(quick: bool = False, log=print) -> Study:
     """Run the simulation study (90 ms and the delay sweep) and the bench study.
 
-    ``quick`` sweeps three delays and one bench seed, for tests.
+    ``quick`` sweeps three delays and one bench seed, in 1.5 s episodes, for tests.
     """
     extras = tuple(name for name in ("smith-pid", "lqr") if name in POLICIES)
     study = Study(controllers=PAPER_CONTROLLERS + extras)
     sim = dict(gym.spec(SIM_ID).kwargs)
     bench = dict(gym.spec(BENCH_ID).kwargs)
     if quick:
-        sim["episode_duration"] = bench["episode_duration"] = 2.5
+        sim["episode_duration"] = bench["episode_duration"] = 1.5
     study.delays = (
         np.array([0.03, 0.09, 0.15]) if quick else np.array([0.03, 0.04, 0.05, 0.06, 0.075, 0.09, 0.11, 0.13, 0.15])
     )

@@ -99,7 +99,7 @@ def _bench(study: Study, path: Path) -> None:
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
     x = np.arange(len(BENCH_INPUTS))
     width = 0.26
-    for index, (ax, metric) in enumerate(zip(axes, ("maximum", "mean"))):
+    for index, (ax, metric) in enumerate(zip(axes, ("maximum", "mean"), strict=True)):
         for j, name in enumerate(names):
             ours = [
                 (study.bench[ref][name].max_error, study.bench[ref][name].mean_error)[index] for ref in BENCH_INPUTS

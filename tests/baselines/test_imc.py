@@ -73,8 +73,8 @@ def test_all_pole_lead_beats_no_delay_model_on_the_ramp(linear_kwargs):
 @pytest.mark.parametrize("approximation", sorted(APPROXIMATIONS))
 @pytest.mark.parametrize("delay", [0.0, 0.03, 0.09, 0.15])
 def test_filters_proper_and_stable(approximation, delay):
-    for lam, q in [
-        (lam, q)
+    for q in [
+        q
         for lam in (1e-4, 0.0055, 0.4, 10.0)
         for q in imc_filters(SteerByWireParams(), delay, approximation, lam, 2 * lam)
     ]:
@@ -90,7 +90,7 @@ def test_default_orders_are_table_4():
     """n = m default to the relative degree of M_-: 3 for all-pole and Pade, 2 for Taylor and none."""
     params = SteerByWireParams()
     for approximation, order in (("all-pole", 3), ("pade", 3), ("taylor", 2), ("none", 2)):
-        for q, lam in zip(imc_filters(params, TAU, approximation, 0.01, 0.1), (0.01, 0.1)):
+        for q, lam in zip(imc_filters(params, TAU, approximation, 0.01, 0.1), (0.01, 0.1), strict=True):
             num = np.trim_zeros(np.atleast_1d(np.squeeze(q.num[0][0])), "f")
             den = np.trim_zeros(np.atleast_1d(np.squeeze(q.den[0][0])), "f")
             assert len(num) == len(den), f"{approximation}: Q biproper at the default order"

@@ -25,7 +25,7 @@ def delay_line(steps: int) -> ct.StateSpace:
     return ct.ss(a, b, c, 0.0, T)
 
 
-def discrete_loop(P, I, D, Nf):
+def discrete_loop(P, I, D, Nf):  # noqa: E741 (the Simulink gain names)
     """The discrete loop built independently: forward-Euler integrator, Tustin derivative, ZOH plant, z^-90."""
     z = ct.tf([1, 0], [1], T)
     pid = P + I * T / (z - 1) + (D * Nf * 2 / T * (z - 1) / (z + 1)) / (2 / T * (z - 1) / (z + 1) + Nf)
@@ -34,7 +34,7 @@ def discrete_loop(P, I, D, Nf):
 
 
 @pytest.mark.parametrize(("P", "I", "D"), [(42.48, 507.4, 0.0), (30.0, 300.0, 0.2)])
-def test_closed_loop_matches_discrete_feedback(P, I, D):
+def test_closed_loop_matches_discrete_feedback(P, I, D):  # noqa: E741
     pid = PID(P, I, D, 100.0, max_current=1e4)
     tr = evaluate(pid, seeds=[0], record=True, env_kwargs={**LINEAR, "max_current": 1e4})[0].trajectory
     expected = ct.forced_response(discrete_loop(P, I, D, 100.0), tr.time, tr.reference).outputs

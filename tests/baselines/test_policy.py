@@ -13,6 +13,7 @@ import sbw_gym
 from baselines import POLICIES, make_policy
 from baselines.imc import IMC2DOF
 from baselines.policy import design_inputs
+from baselines.presets import BENCH
 from sbw_gym.evaluation import evaluate
 
 SHORT = {"episode_duration": 0.5}  # 500 steps: the paper ramp's first half second
@@ -40,7 +41,7 @@ def test_batch_equals_single(name):
     kwargs = {"delay": (0.03, 0.15), "reference": "random", "params": "bench", **SHORT}
     venv = sbw_gym.SteerByWireVectorEnv(num_envs=3, **kwargs)
     batched = evaluate(make_policy(name, venv), env=venv, seeds=[5, 6, 7], record=True)
-    for seed, result in zip([5, 6, 7], batched):
+    for seed, result in zip([5, 6, 7], batched, strict=True):
         alone = evaluate(make_policy(name, venv), seeds=[seed], env_kwargs=kwargs, record=True)[0]
         np.testing.assert_array_equal(result.trajectory.command, alone.trajectory.command)
 
@@ -81,6 +82,11 @@ def test_from_env_reads_nominal_model_and_takes_overrides():
     assert imc.design.params == model.params and imc.design.layout == model.layout
     assert make_policy("imc-allpole", env).lambda_d == 0.22  # bench tuning chosen from the sensor filter
     assert make_policy("imc-allpole", gym.make("sbw_gym/SteerByWire-v0")).lambda_d == 0.4
+    # The extra baselines have bench tunings of their own, and the LQR's Kalman filter hears the bench's noise.
+    sim = gym.make("sbw_gym/SteerByWire-v0")
+    assert make_policy("smith-pid", env).P == BENCH["smith-pid"].kwargs["P"] != make_policy("smith-pid", sim).P
+    assert make_policy("lqr", env).q_angle == BENCH["lqr"].kwargs["q_angle"] != make_policy("lqr", sim).q_angle
+    assert make_policy("lqr", env).measurement_noise == model.params.sensor_noise_std == 1e-3
 
 
 def test_shapes_and_bad_input():
