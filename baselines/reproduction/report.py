@@ -86,7 +86,8 @@ def _sim_table(study: Study) -> list[str]:
         pmax, pmean = (f"{paper[0]:.4g}", f"{paper[1]:.4g}") if paper else ("-", "-")
         lines.append(
             f"| {NAMES[name]} | {pmax} | {run.max_error:.4f} | {pmean} | {run.mean_error:.5f} | "
-            f"{lin.max_error:.4f} | {lin.mean_error:.5f} | {run.peak_current:.1f} | {run.saturation_fraction:.2%} |"
+            f"{lin.max_error:.4f} | {lin.mean_error:.5f} | {run.peak_current:.1f} | "
+            f"{_percent(run.saturation_fraction)} |"
         )
     return lines
 
@@ -103,7 +104,7 @@ def _bench_table(study: Study) -> list[str]:
             pmax, pmean = (f"{paper[0]:.4g}", f"{paper[1]:.4g}") if paper else ("-", "-")
             lines.append(
                 f"| {ref} | {NAMES[name]} | {pmax} | {run.max_error:.4f} | {pmean} | {run.mean_error:.5f} "
-                f"| {run.peak_current:.1f} | {run.saturation_fraction:.2%} |"
+                f"| {run.peak_current:.1f} | {_percent(run.saturation_fraction)} |"
             )
     return lines
 
@@ -122,7 +123,16 @@ def _friction_note(study: Study) -> str:
 
 
 def _saturated(runs) -> list[str]:
-    return [f"{NAMES[name]} {run.saturation_fraction:.2%}" for name, run in runs.items() if run.saturation_fraction > 0]
+    return [
+        f"{NAMES[name]} {_percent(run.saturation_fraction)}"
+        for name, run in runs.items()
+        if run.saturation_fraction > 0
+    ]
+
+
+def _percent(fraction: float) -> str:
+    """A fraction as a percentage with two significant digits, so one saturated step in 25000 still shows."""
+    return f"{100 * fraction:.2g}%"
 
 
 def _current_note(study: Study, max_current: float) -> str:
@@ -139,7 +149,7 @@ def _current_note(study: Study, max_current: float) -> str:
             else "no controller reaches the limit."
         ),
     ]
-    binding = [f"{NAMES[n]} {f:.2%} (at worst)" for n, f in sweep.items() if f > 0]
+    binding = [f"{NAMES[n]} {_percent(f)} (at worst)" for n, f in sweep.items() if f > 0]
     lines.append(
         f"Delay sweep {study.delays[0] * 1e3:.0f}-{study.delays[-1] * 1e3:.0f} ms: "
         + (f"time saturated {', '.join(binding)}." if binding else "no controller is ever at the limit.")
