@@ -57,6 +57,30 @@ def score(make: Callable[[Any], Any], env_kwargs: dict[str, Any], seeds: Sequenc
     return summarize(evaluate(make(env), env=env, seeds=seeds))
 
 
+def delay_floor(env_kwargs: dict[str, Any], seeds: Sequence[int]) -> dict[str, float]:
+    """Error of an output that is the reference delayed by the episode's delay, ``y(t) = r(t - tau)``.
+
+    What perfect tracking of the delayed reference leaves: a controller beats
+    it only by anticipating the reference (no preview is observed).
+    """
+    from sbw_gym.evaluation import evaluate
+
+    results = evaluate(_Zero(), seeds=seeds, env_kwargs=env_kwargs, record=True)
+    means, maxima = [], []
+    for result in results:
+        reference = result.trajectory.reference
+        lag = round(result.delay / 1e-3)
+        delayed = np.concatenate([np.zeros(lag), reference[: len(reference) - lag]])
+        means.append(np.mean(np.abs(reference - delayed)))
+        maxima.append(np.max(np.abs(reference - delayed)))
+    return {"mean_abs_error": float(np.mean(means)), "max_abs_error": float(np.mean(maxima))}
+
+
+class _Zero:
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(observation), 1)), None
+
+
 def _policies(models: Sequence[str]) -> dict[str, Callable[[Any], Any]]:
     import agents
     from baselines import POLICIES, make_policy
@@ -89,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         env_kwargs = kwargs()
         varied = env_kwargs["reference"] == "random" or isinstance(env_kwargs["delay"], tuple)
         scenario_seeds = seeds if varied else seeds[:1]
+        rows.setdefault("(delay floor: y = r(t - tau))", {})[scenario] = delay_floor(env_kwargs, scenario_seeds)
         for name, make in policies.items():
             started = time.perf_counter()
             try:
