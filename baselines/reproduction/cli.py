@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -14,20 +12,9 @@ import gymnasium as gym
 from baselines.reproduction.experiments import SIM_ID, run_study
 from baselines.reproduction.figures import make_figures
 from baselines.reproduction.report import render_report
+from sbw_gym.files import write_text_atomic
 
-__all__ = ["main", "write_text_atomic"]
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and ``os.replace``."""
-    fd, tmp = tempfile.mkstemp(suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+__all__ = ["main"]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from baselines.reproduction.experiments import BENCH_INPUTS, Study
 from baselines.reproduction.paper import BENCH_RESULTS, SIM_RESULTS
+from sbw_gym.files import atomic_path
 
 __all__ = ["LABELS", "make_figures"]
 
@@ -34,14 +33,8 @@ COLORS = {
 
 
 def _save(fig, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
+    with atomic_path(path) as temporary:
+        fig.savefig(temporary, dpi=110, bbox_inches="tight", format="png")
 
 
 def _tracking(study: Study, names, title: str, path: Path) -> None:
