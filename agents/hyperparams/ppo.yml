@@ -1,6 +1,6 @@
 # PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
 sbw_gym/SteerByWireRandom-v0:
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   n_envs: 16
   normalize: "{'norm_obs': True, 'norm_reward': True}"
