@@ -120,7 +120,7 @@ class ObservationDesign:
         >>> design = ObservationDesign("subsampled", history=4, action_repeat=2)
         >>> raw = np.array([[0.3, 0.0, 0.3, 0.0]])
         >>> design.features(raw, np.array([[1.0, 1.0, 0.5, 0.0]]), np.array([0.3]), np.array([0.0])).round(3)
-        array([[ 1.  ,  0.  ,  1.  ,  0.  ,  0.  ,  0.  ,  1.  ,  0.25]], dtype=float32)
+        array([[1.  , 0.  , 1.  , 0.  , 0.  , 0.  , 1.  , 0.25]], dtype=float32)
         """
         lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
         reference, angle, error, rate = lead.T
