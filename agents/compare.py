@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from sbw_gym.files import write_text_atomic
+
 __all__ = ["SCENARIOS", "main", "score"]
 
 TEST_SEED = 200_000
@@ -127,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     text = _table(rows, list(SCENARIOS), args.episodes)
     print(text)
     if args.out:
-        args.out.write_text(text)
+        write_text_atomic(args.out, text)
     return 0
 
 
