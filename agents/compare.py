@@ -41,10 +41,18 @@ def _mismatched(scale: dict[str, float]) -> Any:
 SCENARIOS: dict[str, Callable[[], dict[str, Any]]] = {
     "random-delay/random": lambda: {"delay": (0.02, 0.15), "reference": "random"},
     "random-delay/paper-ramp": lambda: {"delay": (0.02, 0.15), "reference": "paper-ramp"},
-    "mismatch-plus/random": lambda: {"params": _mismatched(_PLUS), "nominal_params": "sim", "delay": 0.09,
-                                     "reference": "random"},
-    "mismatch-minus/random": lambda: {"params": _mismatched(_MINUS), "nominal_params": "sim", "delay": 0.09,
-                                      "reference": "random"},
+    "mismatch-plus/random": lambda: {
+        "params": _mismatched(_PLUS),
+        "nominal_params": "sim",
+        "delay": 0.09,
+        "reference": "random",
+    },
+    "mismatch-minus/random": lambda: {
+        "params": _mismatched(_MINUS),
+        "nominal_params": "sim",
+        "delay": 0.09,
+        "reference": "random",
+    },
 }
 """Scenario name -> env kwargs (built lazily)."""
 
@@ -123,9 +131,11 @@ def main(argv: list[str] | None = None) -> int:
             except Exception as error:  # a baseline that cannot be built for a scenario is reported, not fatal
                 print(f"{name} on {scenario}: {error}", file=sys.stderr)
                 continue
-            print(f"{scenario:26s} {name:28s} mean |e| {rows[name][scenario]['mean_abs_error']:.5f} "
-                  f"max |e| {rows[name][scenario]['max_abs_error']:.5f} ({time.perf_counter() - started:.1f} s)",
-                  file=sys.stderr)
+            print(
+                f"{scenario:26s} {name:28s} mean |e| {rows[name][scenario]['mean_abs_error']:.5f} "
+                f"max |e| {rows[name][scenario]['max_abs_error']:.5f} ({time.perf_counter() - started:.1f} s)",
+                file=sys.stderr,
+            )
     text = _table(rows, list(SCENARIOS), args.episodes)
     print(text)
     if args.out:

@@ -75,8 +75,12 @@ def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
         with path.open("rb") as handle:
             stats = pickle.load(handle)
         rms = stats.obs_rms
-        return (np.asarray(rms.mean, np.float64), np.asarray(rms.var, np.float64), float(stats.clip_obs),
-                float(stats.epsilon))
+        return (
+            np.asarray(rms.mean, np.float64),
+            np.asarray(rms.var, np.float64),
+            float(stats.clip_obs),
+            float(stats.epsilon),
+        )
     except Exception as error:
         raise ModelFileError(f"model file {path} is corrupt: {error}") from error
 

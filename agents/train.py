@@ -177,7 +177,9 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         make_policy, env_kwargs, eval_freq=args.eval_freq, seeds=seeds, best_path=log_dir / "best", reference=reference
     )
     checkpoints = CheckpointCallback(
-        max(args.checkpoint_freq // n_envs, 1), str(log_dir / "checkpoints"), name_prefix="model",
+        max(args.checkpoint_freq // n_envs, 1),
+        str(log_dir / "checkpoints"),
+        name_prefix="model",
         save_vecnormalize=True,
     )
     callbacks = [validation, checkpoints]
@@ -217,10 +219,17 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         "wall_time_s": round(wall_time, 1),
         "kept": args.keep,
         "versions": package_versions(),
-        "hyperparams": {"policy": hp.policy, "policy_kwargs": hp.policy_kwargs, "normalize": hp.normalize,
-                        **{k: v for k, v in hp.algo_kwargs.items()}},
-        "validation": {"seeds": [seeds[0], seeds[-1]], "imc_mean_abs_error": reference,
-                       "history": [{"timesteps": t, **s} for t, s in validation.history]},
+        "hyperparams": {
+            "policy": hp.policy,
+            "policy_kwargs": hp.policy_kwargs,
+            "normalize": hp.normalize,
+            **{k: v for k, v in hp.algo_kwargs.items()},
+        },
+        "validation": {
+            "seeds": [seeds[0], seeds[-1]],
+            "imc_mean_abs_error": reference,
+            "history": [{"timesteps": t, **s} for t, s in validation.history],
+        },
     }
     (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
 
@@ -271,8 +280,10 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     meta = train(args, argv)
     shipped = meta["validation"]["shipped"]
-    print(f"saved {meta['name']}: {meta['timesteps']} timesteps in {meta['wall_time_s']:.0f} s; validation mean "
-          f"|e| {shipped['mean_abs_error']:.5f} rad, max |e| {shipped['max_abs_error']:.5f} rad")
+    print(
+        f"saved {meta['name']}: {meta['timesteps']} timesteps in {meta['wall_time_s']:.0f} s; validation mean "
+        f"|e| {shipped['mean_abs_error']:.5f} rad, max |e| {shipped['max_abs_error']:.5f} rad"
+    )
     return 0
 
 

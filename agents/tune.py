@@ -63,8 +63,9 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     params = sample_params(trial, algo)
     action_repeat = params.pop("action_repeat")
     history = int(hp.agent_kwargs.get("history", 150))
-    design = ObservationDesign(hp.agent_kwargs.get("design", "subsampled"), history - history % action_repeat,
-                               action_repeat)
+    design = ObservationDesign(
+        hp.agent_kwargs.get("design", "subsampled"), history - history % action_repeat, action_repeat
+    )
     env = build_env(env_id, hp.n_envs, design, hp.env_kwargs, seed=seed)
     if hp.normalize:
         env = VecNormalize(env, gamma=params["gamma"], **hp.normalize)
@@ -74,8 +75,9 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     if "n_steps" in kwargs:
         kwargs["n_steps"] = min(int(kwargs["n_steps"]), max(timesteps // hp.n_envs, 8))
         kwargs["batch_size"] = min(int(kwargs.get("batch_size", 64)), kwargs["n_steps"] * hp.n_envs)
-    model = algorithm_class(algo)(hp.policy, env, seed=seed, policy_kwargs=hp.policy_kwargs, verbose=0,
-                                  device="cpu", **kwargs)
+    model = algorithm_class(algo)(
+        hp.policy, env, seed=seed, policy_kwargs=hp.policy_kwargs, verbose=0, device="cpu", **kwargs
+    )
     model.learn(timesteps)
     normalize = None
     if isinstance(env, VecNormalize):

@@ -53,15 +53,17 @@ class TimedVecEnv(VecEnvWrapper):
 def env_share(algo: str, timesteps: int) -> tuple[float, float, float]:
     """(env seconds, total seconds, timesteps/s) of training ``algo`` with the shipped settings."""
     hp = load_hyperparams(algo, ENV_ID)
-    design = ObservationDesign(**{k: hp.agent_kwargs[k] for k in ("history", "action_repeat")},
-                               name=hp.agent_kwargs["design"])
+    design = ObservationDesign(
+        **{k: hp.agent_kwargs[k] for k in ("history", "action_repeat")}, name=hp.agent_kwargs["design"]
+    )
     timed = TimedVecEnv(build_env(ENV_ID, hp.n_envs, design, hp.env_kwargs, seed=0))
     env = VecNormalize(timed, **hp.normalize) if hp.normalize else timed
     kwargs = _algo_kwargs(hp)
     if "learning_starts" in kwargs:
         kwargs["learning_starts"] = min(kwargs["learning_starts"], timesteps // 5)
-    model = {"ppo": PPO, "sac": SAC}[algo](hp.policy, env, policy_kwargs=hp.policy_kwargs, device="cpu", seed=0,
-                                           **kwargs)
+    model = {"ppo": PPO, "sac": SAC}[algo](
+        hp.policy, env, policy_kwargs=hp.policy_kwargs, device="cpu", seed=0, **kwargs
+    )
     start = time.perf_counter()
     model.learn(timesteps)
     total = time.perf_counter() - start
@@ -70,8 +72,16 @@ def env_share(algo: str, timesteps: int) -> tuple[float, float, float]:
 
 def ppo_fps(venv, timesteps: int) -> float:
     """SB3 PPO's timesteps per second on ``venv`` (small nets, so the env's cost shows)."""
-    model = PPO("MlpPolicy", venv, n_steps=256, batch_size=512, n_epochs=1, device="cpu", seed=0,
-                policy_kwargs={"net_arch": [32]})
+    model = PPO(
+        "MlpPolicy",
+        venv,
+        n_steps=256,
+        batch_size=512,
+        n_epochs=1,
+        device="cpu",
+        seed=0,
+        policy_kwargs={"net_arch": [32]},
+    )
     start = time.perf_counter()
     model.learn(timesteps)
     return model.num_timesteps / (time.perf_counter() - start)
@@ -88,18 +98,24 @@ def main() -> None:
 
     for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
         env_seconds, total, rate = env_share(algo, steps)
-        print(f"{algo.upper()}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
-              f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time")
+        print(
+            f"{algo.upper()}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
+            f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time"
+        )
 
     from agents.vec_env import SB3VecEnv
 
     n = args.n_envs
-    ours = SB3VecEnv(gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point"),
-                     ObservationDesign("full", history=150, action_repeat=1))
+    ours = SB3VecEnv(
+        gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point"),
+        ObservationDesign("full", history=150, action_repeat=1),
+    )
     dummy = DummyVecEnv([lambda: gym.make(ENV_ID) for _ in range(n)])
     ours_fps, dummy_fps = ppo_fps(ours, args.fps_steps), ppo_fps(dummy, args.fps_steps)
-    print(f"SB3 PPO fps, {n} envs, 1 ms steps: project vector env {ours_fps:.0f}, DummyVecEnv of gym.make envs "
-          f"{dummy_fps:.0f} ({ours_fps / dummy_fps:.2f}x)")
+    print(
+        f"SB3 PPO fps, {n} envs, 1 ms steps: project vector env {ours_fps:.0f}, DummyVecEnv of gym.make envs "
+        f"{dummy_fps:.0f} ({ours_fps / dummy_fps:.2f}x)"
+    )
     for label, venv in (("project vector env", ours), ("DummyVecEnv", dummy)):
         venv.reset()
         actions = np.zeros((n, 1), np.float32)

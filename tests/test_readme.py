@@ -32,7 +32,7 @@ def test_baseline_tunings_in_the_readme_are_the_presets():
     from baselines.presets import BENCH, SIM
 
     rows = {m.group(1): m.group(0) for m in re.finditer(r"^\| `([\w-]+)` \|.*$", README, flags=re.M)}
-    for name, preset in SIM.items():
+    for name in SIM:
         row = rows[name]
         for table in (SIM, BENCH):
             if name in table and name not in ("smith-pid", "lqr"):

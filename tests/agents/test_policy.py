@@ -54,8 +54,9 @@ def test_residual_agent_with_a_zero_network_is_its_base_controller():
             return np.zeros((len(features), 1)), None
 
     design_env = gym.make_vec("sbw_gym/SteerByWireRandom-v0", num_envs=1, vectorization_mode="vector_entry_point")
-    policy = AgentPolicy(Zero(), ObservationDesign(), base_factory=lambda n: make_policy("imc-allpole", design_env),
-                         residual_scale=0.2)
+    policy = AgentPolicy(
+        Zero(), ObservationDesign(), base_factory=lambda n: make_policy("imc-allpole", design_env), residual_scale=0.2
+    )
     seeds = (3, 4, 5)
     imc = evaluate(make_policy("imc-allpole", design_env), seeds=seeds, env_kwargs=KWARGS)
     agent = evaluate(policy, seeds=seeds, env_kwargs=KWARGS)

@@ -28,9 +28,17 @@ def model_dir(tmp_path_factory):
     env = VecNormalize(SB3VecEnv(SteerByWireVectorEnv(num_envs=2, delay=0.05), ObservationDesign()), norm_reward=False)
     SAC("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, device="cpu", seed=0).save(folder / "model.zip")
     env.save(folder / "vecnormalize.pkl")
-    meta = {"algo": "sac", "env_id": "sbw_gym/SteerByWireRandom-v0", "env_kwargs": {},
-            "agent": {"design": {"name": "subsampled", "history": 150, "action_repeat": 10},
-                      "base": None, "residual_scale": 0.0, "normalize_obs": True}}
+    meta = {
+        "algo": "sac",
+        "env_id": "sbw_gym/SteerByWireRandom-v0",
+        "env_kwargs": {},
+        "agent": {
+            "design": {"name": "subsampled", "history": 150, "action_repeat": 10},
+            "base": None,
+            "residual_scale": 0.0,
+            "normalize_obs": True,
+        },
+    }
     (folder / "metadata.json").write_text(json.dumps(meta))
     return root
 

@@ -25,7 +25,7 @@ def write_yaml(tmp_path, algo, extra=""):
         f"  policy: {POLICY.get(algo, 'MlpPolicy')}\n"
         "  n_envs: 4\n"
         "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n"
-        "  policy_kwargs: \"dict(net_arch=[16])\"\n"
+        '  policy_kwargs: "dict(net_arch=[16])"\n'
         "  env_kwargs: {episode_duration: 0.2}\n"
         "  agent_kwargs: {design: subsampled, history: 150, action_repeat: 10}\n"
         f"  {TINY[algo]}\n{extra}"
@@ -36,8 +36,21 @@ def write_yaml(tmp_path, algo, extra=""):
 @pytest.mark.parametrize("algo", ["sac", "td3", "tqc", "ppo", "recurrentppo"])
 def test_training_smoke_writes_a_loadable_model_whose_check_replays(tmp_path, algo):
     out = tmp_path / "model"
-    args = ["--algo", algo, "--hyperparams", str(write_yaml(tmp_path, algo)), "--out", str(out),
-            "--log-dir", str(tmp_path / "logs"), "--eval-freq", "300", "--eval-episodes", "2", "--no-progress-bar"]
+    args = [
+        "--algo",
+        algo,
+        "--hyperparams",
+        str(write_yaml(tmp_path, algo)),
+        "--out",
+        str(out),
+        "--log-dir",
+        str(tmp_path / "logs"),
+        "--eval-freq",
+        "300",
+        "--eval-episodes",
+        "2",
+        "--no-progress-bar",
+    ]
     assert main(args) == 0
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["algo"] == algo and meta["timesteps"] >= 600 and meta["command"].startswith("sbw-train --algo")
@@ -49,16 +62,31 @@ def test_training_smoke_writes_a_loadable_model_whose_check_replays(tmp_path, al
     from sbw_gym.evaluation import evaluate
 
     policy = agents.load(str(out))
-    result = evaluate(policy, seeds=(CHECK_SEED,), env_kwargs={"delay": (0.02, 0.15), "reference": "random",
-                                                                "episode_duration": 0.2})[0]
+    result = evaluate(
+        policy, seeds=(CHECK_SEED,), env_kwargs={"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2}
+    )[0]
     assert result.metrics._asdict() == pytest.approx(meta["check"]["metrics"], rel=1e-9)
 
 
 def test_residual_training_smoke(tmp_path):
     pytest.importorskip("baselines")
     out = tmp_path / "model"
-    args = ["--algo", "sac", "--hyperparams", str(write_yaml(tmp_path, "sac")), "--out", str(out), "--residual",
-            "--log-dir", str(tmp_path / "logs"), "--eval-freq", "10000", "--eval-episodes", "2", "--no-progress-bar"]
+    args = [
+        "--algo",
+        "sac",
+        "--hyperparams",
+        str(write_yaml(tmp_path, "sac")),
+        "--out",
+        str(out),
+        "--residual",
+        "--log-dir",
+        str(tmp_path / "logs"),
+        "--eval-freq",
+        "10000",
+        "--eval-episodes",
+        "2",
+        "--no-progress-bar",
+    ]
     assert main(args) == 0
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["agent"]["base"] == "imc-allpole" and meta["agent"]["residual_scale"] == 0.2
@@ -68,5 +96,15 @@ def test_residual_training_smoke(tmp_path):
 
 def test_unknown_env_id_in_the_yaml_is_named(tmp_path):
     with pytest.raises(ValueError, match="has no entry in"):
-        main(["--algo", "sac", "--env", "sbw_gym/SteerByWire-v0", "--hyperparams", str(write_yaml(tmp_path, "sac")),
-              "--out", str(tmp_path / "m")])
+        main(
+            [
+                "--algo",
+                "sac",
+                "--env",
+                "sbw_gym/SteerByWire-v0",
+                "--hyperparams",
+                str(write_yaml(tmp_path, "sac")),
+                "--out",
+                str(tmp_path / "m"),
+            ]
+        )
