@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sbw_gym.config import non_negative, positive
 from sbw_gym.nominal import NominalModel, nominal_model
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
@@ -38,26 +39,6 @@ __all__ = ["DESIGN_KEYS", "Controller", "DesignInputs", "design_inputs", "make_d
 
 #: The design inputs every controller takes as keyword arguments.
 DESIGN_KEYS = ("params", "delay", "control_period", "max_current", "layout")
-
-
-def positive(name: str, value: object) -> float:
-    """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and > 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return value
-
-
-def non_negative(name: str, value: object) -> float:
-    """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and >= 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value) or value < 0:
-        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return value
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
 from sbw_gym.references import RandomReference, Reference, make_reference
 
-__all__ = ["DEFAULT_MAX_CURRENT", "EnvConfig"]
+__all__ = ["DEFAULT_MAX_CURRENT", "EnvConfig", "non_negative", "positive"]
 
 # The paper gives no current limit. Holding 0.5 rad takes about 37 A and the
 # paper's IMC tunings peak near 40 A on its references; 60 A leaves them
@@ -26,20 +26,28 @@ __all__ = ["DEFAULT_MAX_CURRENT", "EnvConfig"]
 DEFAULT_MAX_CURRENT = 60.0
 
 
-def _positive(name: str, value: object) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value <= 0:
+def positive(name: str, value: object) -> float:
+    """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-    return float(value)
+    value = float(value)
+    if not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return value
 
 
-def _non_negative(name: str, value: object) -> float:
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value) or value < 0:
+def non_negative(name: str, value: object) -> float:
+    """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and >= 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-    return float(value)
+    value = float(value)
+    if not math.isfinite(value) or value < 0:
+        raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
+    return value
 
 
 def _max_angle(value: object) -> float:
-    value = _positive("max_angle", value)
+    value = positive("max_angle", value)
     if value > math.pi:
         raise ValueError(f"max_angle must be in (0, pi] rad, got {value!r}")
     return value
@@ -96,15 +104,15 @@ class EnvConfig:
         resolved = get_params(params, "params")
         nominal = resolved if nominal_params is None else get_params(nominal_params, "nominal_params")
         delay_model = DelayModel.from_arguments(delay, delay_jitter)
-        control_period = _positive("control_period", control_period)
-        physics_step = _positive("physics_step", physics_step)
+        control_period = positive("control_period", control_period)
+        physics_step = positive("physics_step", physics_step)
         substeps = _whole_ratio(control_period, physics_step)
         if substeps is None:
             raise ValueError(
                 f"physics_step must divide control_period a whole number of times, "
                 f"got physics_step={physics_step!r}, control_period={control_period!r}"
             )
-        episode_steps = _whole_ratio(_positive("episode_duration", episode_duration), control_period)
+        episode_steps = _whole_ratio(positive("episode_duration", episode_duration), control_period)
         if episode_steps is None:
             raise ValueError(
                 f"episode_duration must be a whole number (>= 1) of control periods, "
@@ -132,13 +140,13 @@ class EnvConfig:
             physics_step=physics_step,
             substeps=substeps,
             episode_steps=episode_steps,
-            max_current=_positive("max_current", max_current),
+            max_current=positive("max_current", max_current),
             max_angle=_max_angle(max_angle),
             friction=friction,
             aligning=aligning,
             layout=ObservationLayout(history_length, preview_steps, observe_delay),
-            error_weight=_non_negative("error_weight", error_weight),
-            effort_weight=_non_negative("effort_weight", effort_weight),
+            error_weight=non_negative("error_weight", error_weight),
+            effort_weight=non_negative("effort_weight", effort_weight),
         )
 
     @property

@@ -358,11 +358,6 @@ class Simulator:
         return self.outcome.copy()
 
     @property
-    def rewards(self) -> np.ndarray:
-        """The reward of every row's last step (a view)."""
-        return self.outcome[REWARD]
-
-    @property
     def steps(self) -> np.ndarray:
         """The control step index of every row (a view)."""
         return self.ix[:, STEP]
@@ -371,19 +366,6 @@ class Simulator:
     def angle(self) -> np.ndarray:
         """The true front-wheel angle of every row (rad, a view)."""
         return self.outcome[DELTA]
-
-    @property
-    def applied_current(self) -> np.ndarray:
-        """The current acting on every plant now (A, a view)."""
-        return self.outcome[APPLIED]
-
-    def reference_now(self) -> np.ndarray:
-        """The reference of every row at its current step (rad)."""
-        return self.outcome[REFERENCE].copy()
-
-    def command_delay(self) -> np.ndarray:
-        """The delay of the command each row issued last step (s)."""
-        return self.outcome[COMMAND_DELAY].copy()
 
     def info_row(self, i: int) -> dict[str, float]:
         """Row ``i``'s per-step info, read without array temporaries (the single env's hot path)."""
