@@ -18,7 +18,7 @@ from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
 from sbw_gym.references import RandomReference, Reference, make_reference
 
-__all__ = ["DEFAULT_MAX_CURRENT", "EnvConfig", "non_negative", "positive"]
+__all__ = ["DEFAULT_MAX_CURRENT", "RANDOMIZABLE_PARAMS", "EnvConfig", "non_negative", "positive"]
 
 # The paper gives no current limit. Holding 0.5 rad takes about 37 A and the
 # paper's IMC tunings peak near 40 A on its references; 60 A leaves them
@@ -53,6 +53,34 @@ def _max_angle(value: object) -> float:
     return value
 
 
+# The parameters of the plant's equation, which ``randomize_params`` may scale
+# per episode (the sensor's are fixed by the preset).
+RANDOMIZABLE_PARAMS = (
+    "mass", "damping", "current_gain", "wheel_ratio", "lever_arm", "friction_torque", "aligning_coefficient",
+)  # fmt: skip
+
+
+def _randomization(value: object) -> tuple[tuple[str, float, float], ...]:
+    """``randomize_params`` as sorted (name, low, high) factor ranges, or a ``ValueError`` naming the problem."""
+    if value is None:
+        return ()
+    if not isinstance(value, dict):
+        raise ValueError(f"randomize_params must be a dict {{name: (low, high)}} or None, got {value!r}")
+    ranges = []
+    for name in sorted(value):
+        if name not in RANDOMIZABLE_PARAMS:
+            raise ValueError(f"randomize_params: {name!r} is not one of {', '.join(RANDOMIZABLE_PARAMS)}")
+        bounds = value[name]
+        if not isinstance(bounds, (tuple, list)) or len(bounds) != 2:
+            raise ValueError(f"randomize_params[{name!r}] must be a (low, high) pair of factors, got {bounds!r}")
+        low = positive(f"randomize_params[{name!r}] low", bounds[0])
+        high = positive(f"randomize_params[{name!r}] high", bounds[1])
+        if low > high:
+            raise ValueError(f"randomize_params[{name!r}] must have low <= high, got {bounds!r}")
+        ranges.append((name, low, high))
+    return tuple(ranges)
+
+
 def _whole_ratio(numerator: float, denominator: float) -> int | None:
     ratio = numerator / denominator
     whole = round(ratio)
@@ -78,6 +106,7 @@ class EnvConfig:
     layout: ObservationLayout
     error_weight: float
     effort_weight: float
+    randomize_params: tuple[tuple[str, float, float], ...] = ()
 
     @classmethod
     def from_kwargs(
@@ -99,6 +128,7 @@ class EnvConfig:
         observe_delay: bool = False,
         error_weight: float = 10.0,
         effort_weight: float = 0.0,
+        randomize_params: dict[str, tuple[float, float]] | None = None,
     ) -> EnvConfig:
         """Validate the env's keyword arguments (see :class:`sbw_gym.env.SteerByWireEnv`)."""
         resolved = get_params(params, "params")
@@ -147,6 +177,7 @@ class EnvConfig:
             layout=ObservationLayout(history_length, preview_steps, observe_delay),
             error_weight=non_negative("error_weight", error_weight),
             effort_weight=non_negative("effort_weight", effort_weight),
+            randomize_params=_randomization(randomize_params),
         )
 
     @property
@@ -162,6 +193,11 @@ class EnvConfig:
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Low and high bounds of the observation."""
         return self.layout.bounds(self.control_period, self.delay.max_delay)
+
+    def draw_params(self, rng: np.random.Generator) -> SteerByWireParams:
+        """One episode's plant: ``params`` with each ``randomize_params`` factor drawn uniformly."""
+        factors = {name: rng.uniform(low, high) for name, low, high in self.randomize_params}
+        return self.params.scaled(**factors)
 
     def nominal_model(self) -> NominalModel:
         """The documented nominal model of this configuration."""

@@ -100,7 +100,8 @@ class SteerByWireEnv(gym.Env):
     all zeros and the delay line empty (as if 0 A had been commanded for all
     t < 0). Per episode the base delay (for a range) and the reference (for a
     random reference) are drawn from ``np_random``, and so are the jitter and
-    the sensor noise of the whole episode.
+    the sensor noise of the whole episode, and with ``randomize_params`` the
+    plant's parameters (the drawn plant is ``info["params"]`` at reset).
 
     ## Episode End
 
@@ -137,6 +138,7 @@ class SteerByWireEnv(gym.Env):
     | `observe_delay` | bool | `False` | append the episode's base delay to the observation |
     | `error_weight` | float | `10.0` | reward per rad of absolute error |
     | `effort_weight` | float | `0.0` | reward penalty per squared action |
+    | `randomize_params` | dict or None | `None` | `{name: (low, high)}`: per episode, multiply each named plant parameter (`sbw_gym.config.RANDOMIZABLE_PARAMS`) of `params` by a factor drawn uniformly from [low, high]; the nominal model stays `nominal_params` |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"` |
 
     ``reset(options=...)`` accepts ``{"delay": s, "reference": ...}`` to fix
@@ -176,6 +178,8 @@ class SteerByWireEnv(gym.Env):
         self._running = True
         self._trace.clear()
         info = sim.info_row(0)
+        if self.config.randomize_params:
+            info["params"] = sim.row_params[0]
         if self.render_mode is not None:
             self._record(0.0)
         return sim.obs[0].copy(), info

@@ -7,6 +7,8 @@ the package and finds the id in one string.
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 
 __all__ = ["ENV_IDS", "ENV_KWARGS", "register_envs"]
@@ -18,6 +20,22 @@ ENV_KWARGS: dict[str, dict] = {
     "SteerByWire-v0": {"params": "sim", "delay": 0.09, "reference": "paper-ramp"},
     # Training: any delay from 20 to 150 ms (the range of Fig. 4), random references.
     "SteerByWireRandom-v0": {"params": "sim", "delay": (0.02, 0.15), "reference": "random"},
+    # Training for robustness: as SteerByWireRandom-v0 with the plant drawn per episode (domain
+    # randomization). Mass and damping +-25% (load and temperature of the rack), aligning
+    # coefficient and friction +-30% (road grip, speed, wear), motor current gain +-10%; the
+    # nominal model stays the paper's, so controllers are designed on it as on a real car.
+    "SteerByWireRandomPlant-v0": {
+        "params": "sim",
+        "delay": (0.02, 0.15),
+        "reference": "random",
+        "randomize_params": {
+            "mass": (0.75, 1.25),
+            "damping": (0.75, 1.25),
+            "aligning_coefficient": (0.7, 1.3),
+            "friction_torque": (0.7, 1.3),
+            "current_gain": (0.9, 1.1),
+        },
+    },
     # The bench (section 5): 45 ms transport delay, a noisy sensor behind a 35 ms low-pass.
     "SteerByWireBench-v0": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
     # Network-like time-varying delay: 90 ms +- 30 ms per command.
@@ -38,5 +56,5 @@ def register_envs() -> None:
                 entry_point="sbw_gym.env:SteerByWireEnv",
                 vector_entry_point="sbw_gym.vector_env:SteerByWireVectorEnv",
                 max_episode_steps=_EPISODE_STEPS,
-                kwargs=dict(kwargs),
+                kwargs=copy.deepcopy(kwargs),
             )

@@ -5,9 +5,10 @@ env as the batch of one. The compiled :func:`advance` kernel runs the whole
 control step for every row (delay line, plant, sensor, reward, metrics and the
 next observation), so one step costs one call into compiled code.
 
-All randomness of an episode (base delay, reference, jitter and sensor noise)
-is drawn at reset from the row's generator, so a step is deterministic and a
-row's episode is the same whichever batch it runs in.
+All randomness of an episode (base delay, reference, jitter, sensor noise
+and, with ``randomize_params``, the plant's parameters) is drawn at reset
+from the row's generator, so a step is deterministic and a row's episode is
+the same whichever batch it runs in.
 
 The state lives in three buffers, one per dtype (float64, int64 and the
 float32 command history); the named arrays (``x``, ``ix``, ``ref``, ...) are
@@ -63,9 +64,9 @@ PARAMETERS = COEFFICIENTS + 6
 # The header of the int64 buffer: sizes, then where each array starts in its
 # buffer (the settings vector starts the float64 buffer).
 ROWS, CAPACITY, HISTORY_LENGTH, PREVIEW, WITH_DELAY, SUBSTEPS = range(6)
-REF_ROWS, NOISE_ROWS, DELAY_ROWS = range(6, 9)
-ACTIONS_AT, OUT_AT, X_AT, QUEUE_AT, REF_AT, NOISE_AT, IX_AT, DELAYS_AT = range(9, 17)
-HEADER = 17
+REF_ROWS, NOISE_ROWS, DELAY_ROWS, PLANT_ROWS = range(6, 10)
+ACTIONS_AT, OUT_AT, X_AT, QUEUE_AT, REF_AT, NOISE_AT, PLANTS_AT, IX_AT, DELAYS_AT = range(10, 19)
+HEADER = 19
 _NEVER = np.iinfo(np.int64).max
 
 
@@ -97,9 +98,10 @@ def _views(fa, ia):
     queue = fa[ia[QUEUE_AT] : ia[QUEUE_AT] + n * capacity * 2].reshape((n, capacity, 2))
     ref = fa[ia[REF_AT] : ia[REF_AT] + ia[REF_ROWS] * n].reshape((ia[REF_ROWS], n))
     noise = fa[ia[NOISE_AT] : ia[NOISE_AT] + ia[NOISE_ROWS] * n].reshape((ia[NOISE_ROWS], n))
+    plants = fa[ia[PLANTS_AT] : ia[PLANTS_AT] + ia[PLANT_ROWS] * COEFFICIENTS].reshape((ia[PLANT_ROWS], COEFFICIENTS))
     ix = ia[ia[IX_AT] : ia[IX_AT] + n * INT_COLUMNS].reshape((n, INT_COLUMNS))
     delays = ia[ia[DELAYS_AT] : ia[DELAYS_AT] + ia[DELAY_ROWS] * n].reshape((ia[DELAY_ROWS], n))
-    return p, actions, out, x, queue, ref, noise, ix, delays
+    return p, actions, out, x, queue, ref, noise, plants, ix, delays
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -138,7 +140,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """Write row ``i``'s observation for its current step."""
         if fingerprint < 0:
             return
-        p, _, _, x, _, ref, _, ix, _ = _views(fa, ia)
+        p, _, _, x, _, ref, _, _, ix, _ = _views(fa, ia)
         k = ix[i, STEP]
         _write_observation(
             i, k, ref[k, i], x[i, MEASURED], x[i, PREVIOUS], x[i, BASE_DELAY], hist, ia[HISTORY_LENGTH],
@@ -150,13 +152,14 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out."""
         if fingerprint < 0:
             return
-        p, actions, out, x, queue, ref, noise, ix, delays = _views(fa, ia)
+        p, actions, out, x, queue, ref, noise, plants, ix, delays = _views(fa, ia)
         history = ia[HISTORY_LENGTH]
         preview = ia[PREVIEW]
         with_delay = ia[WITH_DELAY] != 0
         substeps = ia[SUBSTEPS]
         jitter = delays.shape[0] > 1
         noisy = noise.shape[0] > 1
+        randomized = plants.shape[0] > 0
         max_current = p[MAX_CURRENT]
         gain = p[FILTER_GAIN]
         period = p[PERIOD]
@@ -183,13 +186,14 @@ def _compile_kernels(fingerprint: int) -> tuple:
             lag = delays[k, i] if jitter else delays[0, i]
             length = push_command(queue, i, head, length, current, start + lag)
             arrival = next_arrival(queue, i, head, length, _NEVER)
+            c = plants[i] if randomized else p
             anchor = delta
-            remainder, slope = aligning_remainder(anchor, p)
+            remainder, slope = aligning_remainder(anchor, c)
             for s in range(substeps):
                 if start + s >= arrival:
                     head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
                     arrival = next_arrival(queue, i, head, length, _NEVER)
-                delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, p)
+                delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, c)
             k += 1
             # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
             if start + substeps >= arrival:
@@ -222,10 +226,31 @@ def _compile_kernels(fingerprint: int) -> tuple:
                 i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
             )
 
-    return advance, observe
+    @njit(cache=True, _nrt=False)
+    def advance_held(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards):
+        """Up to ``repeats`` control steps under the same actions, each row's rewards summed into ``rewards``.
+
+        Stops after the first step in which a row ends (its true angle beyond
+        ``max_angle`` or its step count at ``episode_steps``); returns the steps taken.
+        """
+        if fingerprint < 0:
+            return 0
+        _, actions, out, _, _, _, _, _, ix, _ = _views(fa, ia)
+        for step in range(repeats):
+            advance(fa, ia, hist, obs)
+            ended = False
+            for i in range(actions.shape[0]):
+                rewards[i] += out[REWARD, i]
+                if abs(out[DELTA, i]) > max_angle or ix[i, STEP] >= episode_steps:
+                    ended = True
+            if ended:
+                return step + 1
+        return repeats
+
+    return advance, observe, advance_held
 
 
-advance, observe = _compile_kernels(_source_fingerprint())
+advance, observe, advance_held = _compile_kernels(_source_fingerprint())
 
 
 def _buffer(sizes: dict[str, int], dtype: type) -> tuple[np.ndarray, dict[str, slice]]:
@@ -263,19 +288,23 @@ class Simulator:
         ref_rows = steps + c.layout.preview_steps + 2
         noise_rows = steps + 2 if c.params.sensor_noise_std > 0 else 1
         delay_rows = steps + 1 if c.delay.jitter > 0 else 1
+        # Each row's own plant coefficients only when the plant is drawn per episode.
+        plant_rows = n if c.randomize_params else 0
         floats = {"params": PARAMETERS, "actions": n, "outcome": OUTCOME * n, "x": n * FLOAT_COLUMNS,
-                  "queue": n * capacity * 2, "ref": ref_rows * n, "noise": noise_rows * n}  # fmt: skip
+                  "queue": n * capacity * 2, "ref": ref_rows * n, "noise": noise_rows * n,
+                  "plants": plant_rows * COEFFICIENTS}  # fmt: skip
         ints = {"header": HEADER, "ix": n * INT_COLUMNS, "delays": delay_rows * n}
         self._floats, float_views = _buffer(floats, np.float64)
         self._ints, int_views = _buffer(ints, np.int64)
         header = {
             ROWS: n, CAPACITY: capacity, HISTORY_LENGTH: history, SUBSTEPS: c.substeps,
             PREVIEW: c.layout.preview_steps, WITH_DELAY: int(c.layout.observe_delay),
-            REF_ROWS: ref_rows, NOISE_ROWS: noise_rows, DELAY_ROWS: delay_rows,
+            REF_ROWS: ref_rows, NOISE_ROWS: noise_rows, DELAY_ROWS: delay_rows, PLANT_ROWS: plant_rows,
             ACTIONS_AT: float_views["actions"].start, OUT_AT: float_views["outcome"].start,
             X_AT: float_views["x"].start,
             QUEUE_AT: float_views["queue"].start, REF_AT: float_views["ref"].start,
-            NOISE_AT: float_views["noise"].start, IX_AT: int_views["ix"].start, DELAYS_AT: int_views["delays"].start,
+            NOISE_AT: float_views["noise"].start, PLANTS_AT: float_views["plants"].start,
+            IX_AT: int_views["ix"].start, DELAYS_AT: int_views["delays"].start,
         }  # fmt: skip
         for index, value in header.items():
             self._ints[index] = value
@@ -287,6 +316,9 @@ class Simulator:
         self.queue = self._floats[float_views["queue"]].reshape(n, capacity, 2)
         self.ref = self._floats[float_views["ref"]].reshape(ref_rows, n)
         self.noise = self._floats[float_views["noise"]].reshape(noise_rows, n)
+        self.plants = self._floats[float_views["plants"]].reshape(plant_rows, COEFFICIENTS)
+        # The plant each row's episode simulates (drawn at reset with ``randomize_params``).
+        self.row_params = [c.params] * n
         self.ix = self._ints[int_views["ix"]].reshape(n, INT_COLUMNS)
         self.delays = self._ints[int_views["delays"]].reshape(delay_rows, n)
         self.params[:] = np.concatenate([coefficients, settings])
@@ -326,6 +358,12 @@ class Simulator:
             self.delays[:, i] = np.round(jittered / c.physics_step).astype(np.int64)
         if self.noise.shape[0] > 1:
             self.noise[:, i] = rng.normal(0.0, c.params.sensor_noise_std, size=self.noise.shape[0])
+        if c.randomize_params:
+            # Drawn last, so that the other draws of a seed do not depend on whether the plant is randomized.
+            self.row_params[i] = c.draw_params(rng)
+            self.plants[i] = PlantCoefficients.discretize(
+                self.row_params[i], c.physics_step, c.friction, c.aligning
+            ).vector
         x = self.x[i]
         x[:] = 0.0
         x[BASE_DELAY] = base
@@ -348,6 +386,15 @@ class Simulator:
         if actions is not self.actions:
             self.actions[:] = actions
         advance(self._floats, self._ints, self.hist, self.obs)
+
+    def step_held(self, repeats: int, max_angle: float, episode_steps: int, rewards: np.ndarray) -> int:
+        """Up to ``repeats`` steps under :attr:`actions`, stopping after one in which a row ends.
+
+        Each row's rewards are added to ``rewards`` (float64, shape (N,)); returns the steps taken.
+        """
+        return int(
+            advance_held(self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards)
+        )
 
     def renew_observations(self) -> None:
         """Point :attr:`obs` at a fresh array, so that observations handed out before are never overwritten."""

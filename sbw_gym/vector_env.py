@@ -12,6 +12,11 @@ first observation with reward 0. Per-step ``infos`` hold arrays ``delay``,
 ``reference``, ``angle`` and ``current`` (each with its ``_``-prefixed mask);
 sub-envs that end a step carry ``infos["episode_metrics"]`` (a dict of
 arrays, masked by ``infos["_episode_metrics"]``).
+
+Beyond Gymnasium's interface, :meth:`SteerByWireVectorEnv.step_held` holds
+the actions for several steps in one compiled call (action repeat), and
+:attr:`~SteerByWireVectorEnv.base_delays` and
+:attr:`~SteerByWireVectorEnv.plant_params` tell each sub-env's draws.
 """
 
 from __future__ import annotations
@@ -70,6 +75,11 @@ class SteerByWireVectorEnv(VectorEnv):
         """Each sub-env's base delay this episode (s, a view)."""
         return self._sim.x[:, BASE_DELAY]
 
+    @property
+    def plant_params(self) -> list:
+        """Each sub-env's plant this episode (``SteerByWireParams``; drawn per episode with ``randomize_params``)."""
+        return list(self._sim.row_params)
+
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict | None = None
     ) -> tuple[np.ndarray, dict]:
@@ -111,8 +121,37 @@ class SteerByWireVectorEnv(VectorEnv):
             # discarded, and they report reward 0, not done, and the reset's info.
             for i in np.flatnonzero(restarting):
                 sim.reset_row(int(i), self._rngs[i])
-        outcomes = sim.outcomes()
-        rewards = outcomes[REWARD]
+        outcomes, terminated, truncated, infos = self._conclude()
+        return sim.obs, outcomes[REWARD], terminated, truncated, infos
+
+    def step_held(
+        self, actions: object, repeats: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
+        """Hold ``actions`` for up to ``repeats`` steps in one compiled call (action repeat, frame skip).
+
+        The same as calling :meth:`step` with ``actions`` ``repeats`` times,
+        stopping at the first step in which a sub-env ends, at a fraction of
+        the per-step cost. Returns that last step's observations, terminated,
+        truncated and infos, each sub-env's rewards summed over the steps, and
+        the number of steps taken.
+        """
+        if not isinstance(repeats, (int, np.integer)) or isinstance(repeats, bool) or repeats < 1:
+            raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
+        # The first step as usual: it validates the actions and restarts the sub-envs that ended last step.
+        obs, rewards, terminated, truncated, infos = self.step(actions)
+        done = terminated | truncated
+        if repeats == 1 or done.any():
+            return obs, rewards, terminated, truncated, infos, 1
+        sim = self._sim
+        rewards = rewards.copy()
+        sim.renew_observations()
+        steps = 1 + sim.step_held(int(repeats) - 1, self.config.max_angle, self.episode_steps, rewards)
+        _, terminated, truncated, infos = self._conclude()
+        return sim.obs, rewards, terminated, truncated, infos, steps
+
+    def _conclude(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
+        """After a step: the outcomes, which sub-envs ended and how, the infos; marks the ended for autoreset."""
+        outcomes = self._sim.outcomes()
         terminated = np.abs(outcomes[DELTA]) > self.config.max_angle
         truncated = outcomes[ELAPSED] >= self.episode_steps
         done = terminated | truncated
@@ -121,7 +160,7 @@ class SteerByWireVectorEnv(VectorEnv):
             infos["episode_metrics"] = self._metrics(done)
             infos["_episode_metrics"] = done
         self._autoreset = done
-        return sim.obs, rewards, terminated, truncated, infos
+        return outcomes, terminated, truncated, infos
 
     def _write_actions(self, actions: object) -> None:
         """Validate ``actions`` into the simulator's action buffer (float64, shape (num_envs,))."""

@@ -89,3 +89,41 @@ def test_returned_observations_are_not_overwritten_by_later_steps():
     np.testing.assert_array_equal(first, kept)
     np.testing.assert_array_equal(obs, obs_kept)
     np.testing.assert_array_equal(rewards, rewards_kept)
+
+
+@pytest.mark.parametrize("repeats", [1, 7, 10])
+def test_step_held_equals_repeated_steps_across_episode_ends(repeats):
+    """Holding the actions in one call is stepping them one at a time, stopping where an episode ends."""
+    kwargs = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.055}  # 55 steps: ends mid-hold
+    held = SteerByWireVectorEnv(num_envs=3, **kwargs)
+    stepped = SteerByWireVectorEnv(num_envs=3, **kwargs)
+    held.reset(seed=2)
+    stepped.reset(seed=2)
+    rng = np.random.default_rng(3)
+    total = 0
+    while total < 130:
+        actions = rng.uniform(-1, 1, (3, 1))
+        obs, rewards, terminated, truncated, infos, steps = held.step_held(actions, repeats)
+        expected = np.zeros(3)
+        for _ in range(steps):
+            obs_s, r, term_s, trunc_s, infos_s = stepped.step(actions)
+            expected += r
+        total += steps
+        assert 1 <= steps <= repeats
+        assert steps == repeats or (term_s | trunc_s).any()
+        np.testing.assert_array_equal(obs, obs_s)
+        np.testing.assert_allclose(rewards, expected, rtol=1e-12)
+        np.testing.assert_array_equal(terminated, term_s)
+        np.testing.assert_array_equal(truncated, trunc_s)
+        assert set(infos) == set(infos_s)
+        if "episode_metrics" in infos:
+            for name, values in infos["episode_metrics"].items():
+                np.testing.assert_array_equal(values, infos_s["episode_metrics"][name])
+
+
+def test_step_held_rejects_a_bad_repeat_count():
+    venv = SteerByWireVectorEnv(num_envs=2)
+    venv.reset(seed=0)
+    for bad in (0, -1, 2.5, True):
+        with pytest.raises(ValueError, match="repeats must be an integer >= 1"):
+            venv.step_held(np.zeros((2, 1)), bad)
