@@ -95,6 +95,24 @@ class AgentState:
         self.previous_reference[mask] = lead[mask, 0]
         self.previous_angle[mask] = lead[mask, 1]
 
+    @property
+    def holds(self) -> bool:
+        """Whether the command is the held decision itself (a plain agent without an error integral).
+
+        Then a whole hold can be stepped at once and recorded with :meth:`record_held`.
+        """
+        return self.base is None and not self._integrate
+
+    def record_held(self, steps: int) -> None:
+        """Record the held decisions as the commands of the next ``steps`` control steps (see :attr:`holds`)."""
+        if not self.holds:
+            raise RuntimeError("only a plain agent without an error integral sends its held decision unchanged")
+        history = self.design.history
+        self._ring[:, (self._head + np.arange(steps)) % history] = self.held[:, None]
+        self._head = (self._head + steps) % history
+        self.clock += steps
+        self._fresh[:] = False
+
     def command(self, raw: np.ndarray) -> np.ndarray:
         """The command of every row at this control step, shape (num_envs, 1), in [-1, 1]; advances the clock."""
         if self.base is None:

@@ -114,8 +114,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--models", nargs="*", help="shipped model names (default: all)")
     parser.add_argument("--episodes", type=int, default=50)
     parser.add_argument("--out", type=Path)
+    parser.add_argument(
+        "--target",
+        nargs="*",
+        default=[],
+        help="training seeds of one agent configuration (names or folders): scored against issue 5's targets",
+    )
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     models = agents.available() if args.models is None else args.models
+    models = [*models, *(m for m in args.target if m not in models)]
     seeds = tuple(range(TEST_SEED, TEST_SEED + args.episodes))
     policies = _policies(models)
     rows: dict[str, dict[str, dict[str, float]]] = {}
@@ -136,21 +143,44 @@ def main(argv: list[str] | None = None) -> int:
                 f"max |e| {rows[name][scenario]['max_abs_error']:.5f} ({time.perf_counter() - started:.1f} s)",
                 file=sys.stderr,
             )
-    text = _table(rows, list(SCENARIOS), args.episodes)
+    command = "python -m agents.compare " + " ".join(sys.argv[1:] if argv is None else argv)
+    text = _INTRO.format(command=command.strip(), episodes=args.episodes, first=seeds[0], last=seeds[-1])
+    text += _table(rows, list(SCENARIOS))
+    if args.target:
+        text += "\n" + _against_target(rows, list(SCENARIOS), args.target)
     print(text)
     if args.out:
         write_text_atomic(args.out, text)
     return 0
 
 
-def _table(rows: dict[str, dict[str, dict[str, float]]], scenarios: list[str], episodes: int) -> str:
+_INTRO = """# Agents against the classical baselines
+
+Written by `{command}`.
+
+Every policy is scored with `sbw_gym.evaluation.evaluate` at the 1 ms control
+period on {episodes} held-out episodes per scenario (seeds {first}..{last}:
+disjoint from the training seeds, 1000000 on, the validation seeds
+100000-100049 and the leaderboard's 0..n-1; the paper-ramp scenario's
+reference is fixed and its delay drawn per seed). Scenarios: the randomized
+delay (20-150 ms per episode) with random references and with the paper's
+ramp; the leaderboard's mismatched plants (90 ms; mass and aligning
+coefficient x1.2 and damping x0.8, or the reverse; every controller told the
+nominal plant). The delay-floor row is an output equal to the reference
+delayed by the episode's delay: perfect tracking of the delayed reference,
+beaten only by anticipating the reference (no preview is observed).
+
+Each cell: mean |e| (mrad) / mean over episodes of the max |e| (mrad), and in
+brackets both as ratios to imc-allpole. Last column: the means of those ratios
+over the four scenarios. Rows `runs/...` are further training seeds of a
+shipped configuration (its metadata's command with another `--seed`).
+
+"""
+
+
+def _table(rows: dict[str, dict[str, dict[str, float]]], scenarios: list[str]) -> str:
     imc = rows.get("imc-allpole", {})
     lines = [
-        f"Held-out episodes: seeds {TEST_SEED}..{TEST_SEED + episodes - 1} per scenario "
-        "(the paper-ramp scenario: its references are fixed, the delay is drawn per seed).",
-        "Each cell: mean |e| (mrad) / mean of per-episode max |e| (mrad), and in brackets both as a ratio to "
-        "imc-allpole.",
-        "",
         "| policy | " + " | ".join(scenarios) + " | mean ratio to IMC (mean, max) |",
         "|---|" + "---|" * (len(scenarios) + 1),
     ]
@@ -172,6 +202,59 @@ def _table(rows: dict[str, dict[str, dict[str, float]]], scenarios: list[str], e
             parts.append(text)
         summary = f"{np.mean(mean_ratios):.2f}, {np.mean(max_ratios):.2f}" if mean_ratios else "n/a"
         lines.append(f"| {name} | " + " | ".join(parts) + f" | {summary} |")
+    return "\n".join(lines) + "\n"
+
+
+TARGETS = {"mean": 0.5, "max": 0.9, "best": 0.8}
+"""Issue 5's targets: mean |e| at most 0.5x the IMC's and 0.8x the best classical baseline's, max |e| 0.9x the IMC's."""
+
+
+def _ratios(cells: dict[str, dict[str, float]], imc: dict[str, dict[str, float]], scenarios: list[str]) -> dict:
+    """Per-scenario ratios of mean |e| to the IMC's, and the means over the scenarios of the mean and max ratios."""
+    per = {s: cells[s]["mean_abs_error"] / imc[s]["mean_abs_error"] for s in scenarios}
+    maxima = [cells[s]["max_abs_error"] / imc[s]["max_abs_error"] for s in scenarios]
+    return {"per": per, "mean": float(np.mean(list(per.values()))), "max": float(np.mean(maxima))}
+
+
+def _against_target(rows: dict[str, dict[str, dict[str, float]]], scenarios: list[str], target: list[str]) -> str:
+    """The target table: each training seed's ratios, their mean, the targets and the computed verdicts."""
+    from baselines import POLICIES
+
+    imc = rows["imc-allpole"]
+    classical = {name: _ratios(rows[name], imc, scenarios) for name in POLICIES if name in rows}
+    best = min(classical, key=lambda name: classical[name]["mean"])
+    seeds = {name: _ratios(rows[name], imc, scenarios) for name in target}
+    for ratios in seeds.values():
+        ratios["best"] = ratios["mean"] / classical[best]["mean"]
+    lines = [
+        f"## Against the target (issue 5): {', '.join(f'`{name}`' for name in target)}",
+        "",
+        f"The best classical baseline over these scenarios is `{best}` (mean ratio to the IMC "
+        f"{classical[best]['mean']:.3f}); the ratio to it is the agent's mean ratio divided by that one.",
+        "",
+        "| | " + " | ".join(f"`{name}`" for name in target) + " | mean over seeds | target | verdict (mean) |",
+        "|---|" + "---|" * (len(target) + 3),
+    ]
+
+    def line(label: str, values: list[float], key: str | None) -> str:
+        mean = float(np.mean(values))
+        if key is None:
+            tail = " | | "
+        else:
+            met = sum(v <= TARGETS[key] for v in values)
+            verdict = "met" if mean <= TARGETS[key] else "not met"
+            tail = f" | <= {TARGETS[key]} | {verdict} ({met} of {len(values)} seeds) "
+        return f"| {label} | " + " | ".join(f"{v:.3f}" for v in values) + f" | {mean:.3f}{tail}|"
+
+    lines.append(
+        line("mean-error ratio to the IMC, mean over the scenarios", [r["mean"] for r in seeds.values()], "mean")
+    )
+    for scenario in scenarios:
+        lines.append(line(f"... {scenario}", [r["per"][scenario] for r in seeds.values()], None))
+    lines.append(line("max-error ratio to the IMC, mean over the scenarios", [r["max"] for r in seeds.values()], "max"))
+    lines.append(
+        line(f"mean-error ratio to the best classical baseline ({best})", [r["best"] for r in seeds.values()], "best")
+    )
     return "\n".join(lines) + "\n"
 
 

@@ -31,11 +31,16 @@ import numpy as np
 
 from agents.hyperparams import ALGOS, Hyperparams, load_hyperparams
 from agents.observation import DESIGNS, ObservationDesign
+from sbw_gym.files import atomic_path, write_text_atomic
 
-__all__ = ["CHECK_SEED", "build_env", "main", "package_versions", "train"]
+__all__ = ["CHECK_SEED", "TRAINING_SEEDS", "build_env", "main", "package_versions", "seed_training_env", "train"]
 
 CHECK_SEED = 7
 """The fixed seed whose episode metrics the metadata records and the tests replay."""
+
+TRAINING_SEEDS = 1_000_000
+"""Sub-env i of a training run with ``--seed S`` starts from env seed TRAINING_SEEDS + 1000 S + i:
+away from the leaderboard's seeds (0, 1, ...), the validation and the comparison seeds."""
 
 _PACKAGES = ("sbw-gym", "torch", "stable-baselines3", "sb3-contrib", "gymnasium", "numpy", "numba", "control")
 
@@ -74,6 +79,14 @@ def build_env(
     return env
 
 
+def seed_training_env(model: Any, seed: int) -> None:
+    """Seed ``model``'s env with the training seeds of run ``seed`` (:data:`TRAINING_SEEDS`).
+
+    Called after the model is built, since SB3's set-up seeds the env with the model's own seed.
+    """
+    model.get_env().seed(TRAINING_SEEDS + 1000 * seed)
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sbw-train", description=__doc__.split("\n\n")[0])
     parser.add_argument("--algo", required=True, choices=ALGOS)
@@ -99,8 +112,21 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def linear_schedule(initial: float) -> Any:
+    """The zoo's ``lin_<value>``: ``value`` at the start of training, falling linearly to 0 at the end."""
+
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+
+    return schedule
+
+
 def _algo_kwargs(hp: Hyperparams, n_actions: int = 1) -> dict[str, Any]:
     kwargs = dict(hp.algo_kwargs)
+    for key in ("learning_rate", "clip_range"):
+        value = kwargs.get(key)
+        if isinstance(value, str) and value.startswith("lin_"):
+            kwargs[key] = linear_schedule(float(value[len("lin_") :]))
     noise_type = kwargs.pop("noise_type", None)
     noise_std = float(kwargs.pop("noise_std", 0.1))
     if noise_type is not None:
@@ -143,7 +169,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     out = args.out or log_dir / "model"
     log_dir.mkdir(parents=True, exist_ok=True)
 
-    env = build_env(args.env, n_envs, design, hp.env_kwargs, residual_scale, base, seed=args.seed)
+    env = build_env(args.env, n_envs, design, hp.env_kwargs, residual_scale, base)
     if hp.normalize:
         env = VecNormalize(env, gamma=float(hp.algo_kwargs.get("gamma", 0.99)), **hp.normalize)
     algo_class = algorithm_class(args.algo)
@@ -156,6 +182,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         verbose=0,
         **_algo_kwargs(hp),
     )
+    seed_training_env(model, args.seed)
     model.set_logger(configure(str(log_dir), ["csv", "tensorboard", "log"]))
 
     import gymnasium as gym
@@ -193,13 +220,17 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     validation.history.append((model.num_timesteps, final))
     out.mkdir(parents=True, exist_ok=True)
     if args.keep == "best" and (log_dir / "best" / "model.zip").is_file():
-        shutil.copy(log_dir / "best" / "model.zip", out / "model.zip")
+        with atomic_path(out / "model.zip") as tmp:
+            shutil.copy(log_dir / "best" / "model.zip", tmp)
         if (log_dir / "best" / "vecnormalize.pkl").is_file():
-            shutil.copy(log_dir / "best" / "vecnormalize.pkl", out / "vecnormalize.pkl")
+            with atomic_path(out / "vecnormalize.pkl") as tmp:
+                shutil.copy(log_dir / "best" / "vecnormalize.pkl", tmp)
     else:
-        model.save(out / "model.zip")
+        with atomic_path(out / "model.zip") as tmp:
+            model.save(tmp)
         if isinstance(env, VecNormalize):
-            env.save(out / "vecnormalize.pkl")
+            with atomic_path(out / "vecnormalize.pkl") as tmp:
+                env.save(tmp)
     meta: dict[str, Any] = {
         "name": out.name,
         "algo": args.algo,
@@ -231,7 +262,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
             "history": [{"timesteps": t, **s} for t, s in validation.history],
         },
     }
-    (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
+    write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
 
     from agents.registry import load
 
@@ -239,7 +270,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     result = evaluate(shipped, seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
     meta["check"] = {"seed": CHECK_SEED, "env_id": args.env, "metrics": result.metrics._asdict()}
     meta["validation"]["shipped"] = summarize(evaluate(load(str(out)), seeds=seeds, env_kwargs=env_kwargs))
-    (out / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
+    write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
     return meta
 
 

@@ -54,7 +54,7 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     from agents.hyperparams import load_hyperparams
     from agents.observation import ObservationDesign
     from agents.policy import AgentPolicy
-    from agents.train import _algo_kwargs, build_env
+    from agents.train import _algo_kwargs, build_env, seed_training_env
     from agents.validation import VALIDATION_SEEDS, summarize
     from sbw_gym.evaluation import evaluate
 
@@ -66,7 +66,7 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     design = ObservationDesign(
         hp.agent_kwargs.get("design", "subsampled"), history - history % action_repeat, action_repeat
     )
-    env = build_env(env_id, hp.n_envs, design, hp.env_kwargs, seed=seed)
+    env = build_env(env_id, hp.n_envs, design, hp.env_kwargs)
     if hp.normalize:
         env = VecNormalize(env, gamma=params["gamma"], **hp.normalize)
     kwargs = {**_algo_kwargs(hp), **params}
@@ -78,6 +78,7 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     model = algorithm_class(algo)(
         hp.policy, env, seed=seed, policy_kwargs=hp.policy_kwargs, verbose=0, device="cpu", **kwargs
     )
+    seed_training_env(model, seed)
     model.learn(timesteps)
     normalize = None
     if isinstance(env, VecNormalize):

@@ -9,7 +9,9 @@ adapter provides that, plus what the agents need on top:
 
 * action repeat: one SB3 step holds the agent's decision for
   ``design.action_repeat`` control periods (rewards summed), the plant and its
-  1 ms samples unchanged;
+  1 ms samples unchanged; for a plain agent, whose command is its decision
+  all through the hold, in one compiled call (``step_held`` of the project's
+  vector env), otherwise one control step at a time;
 * a residual mode: the decision corrects a base controller's command at every
   control period (:class:`agents.agent_state.AgentState`);
 * the agent's features (:class:`agents.observation.ObservationDesign`) as observations.
@@ -100,15 +102,27 @@ class SB3VecEnv(VecEnv):
         dones = np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         raw = self._raw
-        for _ in range(self.design.action_repeat):
-            raw, reward, terminated, truncated, vinfos = self.venv.step(state.command(raw))
+        if state.holds and hasattr(self.venv, "step_held"):
+            # The command is the decision all through the hold: one compiled call steps it.
+            raw, reward, terminated, truncated, vinfos, steps = self.venv.step_held(
+                state.held.reshape(n, 1), self.design.action_repeat
+            )
+            state.record_held(steps)
             rewards += reward
-            self._lengths += 1
-            ended = terminated | truncated
-            if ended.any():
+            self._lengths += steps
+            dones = terminated | truncated
+            if dones.any():
                 self._finish(raw, terminated, truncated, vinfos, infos)
-                dones = ended
-                break
+        else:
+            for _ in range(self.design.action_repeat):
+                raw, reward, terminated, truncated, vinfos = self.venv.step(state.command(raw))
+                rewards += reward
+                self._lengths += 1
+                ended = terminated | truncated
+                if ended.any():
+                    self._finish(raw, terminated, truncated, vinfos, infos)
+                    dones = ended
+                    break
         if dones.any():
             # One more step resets the ended sub-envs (their action is ignored); the others keep holding.
             raw_next, reward, _, _, _ = self.venv.step(state.command(raw))

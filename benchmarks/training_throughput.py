@@ -1,9 +1,11 @@
 """Training throughput: the environment's share of SB3 training time, and SB3 fps per env backend.
 
 Prints, for PPO and SAC with the shipped settings (``agents/hyperparams``,
-action repeat 10, the subsampled observation design), the fraction of the
-training wall time spent stepping the environment (the project's vector env
-behind :class:`agents.vec_env.SB3VecEnv`; target under 10%), and SB3's fps
+action repeat 10, the subsampled observation design), plain and residual, the
+fraction of the training wall time spent stepping the environment (the
+project's vector env behind :class:`agents.vec_env.SB3VecEnv`; target under
+10%; for a residual agent that includes its IMC base controller, whose share
+is printed apart), and SB3's fps
 (1 ms control steps per second, action repeat 1, raw observations) with the
 project's vector env against SB3's ``DummyVecEnv`` of single envs made with
 ``gym.make``.
@@ -25,6 +27,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNorm
 import sbw_gym  # noqa: F401  (registers the ids)
 from agents.hyperparams import load_hyperparams
 from agents.observation import ObservationDesign
+from agents.residual import DEFAULT_BASE
 from agents.train import _algo_kwargs, build_env
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v0"
@@ -50,13 +53,34 @@ class TimedVecEnv(VecEnvWrapper):
         return out
 
 
-def env_share(algo: str, timesteps: int) -> tuple[float, float, float]:
-    """(env seconds, total seconds, timesteps/s) of training ``algo`` with the shipped settings."""
+class TimedController:
+    """A base controller that accumulates the wall time of its ``predict``."""
+
+    def __init__(self, controller):
+        self.controller = controller
+        self.seconds = 0.0
+
+    def predict(self, *args, **kwargs):
+        start = time.perf_counter()
+        out = self.controller.predict(*args, **kwargs)
+        self.seconds += time.perf_counter() - start
+        return out
+
+
+def env_share(algo: str, timesteps: int, residual: bool = False) -> tuple[float, float, float, float]:
+    """(env seconds, base controller seconds, total seconds, timesteps/s) of training ``algo``.
+
+    With the shipped settings; ``residual`` corrects the paper's IMC, whose
+    time (inside the env's) is reported apart.
+    """
     hp = load_hyperparams(algo, ENV_ID)
     design = ObservationDesign(
         **{k: hp.agent_kwargs[k] for k in ("history", "action_repeat")}, name=hp.agent_kwargs["design"]
     )
-    timed = TimedVecEnv(build_env(ENV_ID, hp.n_envs, design, hp.env_kwargs, seed=0))
+    adapter = build_env(ENV_ID, hp.n_envs, design, hp.env_kwargs, 0.2 if residual else 0.0,
+                        DEFAULT_BASE if residual else None, seed=0)  # fmt: skip
+    base = adapter.state.base = TimedController(adapter.state.base) if residual else None
+    timed = TimedVecEnv(adapter)
     env = VecNormalize(timed, **hp.normalize) if hp.normalize else timed
     kwargs = _algo_kwargs(hp)
     if "learning_starts" in kwargs:
@@ -67,7 +91,7 @@ def env_share(algo: str, timesteps: int) -> tuple[float, float, float]:
     start = time.perf_counter()
     model.learn(timesteps)
     total = time.perf_counter() - start
-    return timed.seconds, total, model.num_timesteps / total
+    return timed.seconds, base.seconds if base else 0.0, total, model.num_timesteps / total
 
 
 def ppo_fps(venv, timesteps: int) -> float:
@@ -96,11 +120,18 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
 
-    for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
-        env_seconds, total, rate = env_share(algo, steps)
+    for algo, steps, residual in (
+        ("ppo", args.ppo_steps, False),
+        ("ppo", args.ppo_steps, True),
+        ("sac", args.sac_steps, False),
+        ("sac", args.sac_steps, True),
+    ):
+        env_seconds, base_seconds, total, rate = env_share(algo, steps, residual)
+        kind = "residual" if residual else "plain"
+        base = f", of which the IMC base controller {100 * base_seconds / total:.1f}%" if residual else ""
         print(
-            f"{algo.upper()}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
-            f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time"
+            f"{algo.upper()} {kind}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
+            f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time{base}"
         )
 
     from agents.vec_env import SB3VecEnv

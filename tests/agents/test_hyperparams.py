@@ -15,9 +15,10 @@ def test_zoo_style_expressions_are_parsed_without_eval():
         parse_expression("__import__('os').system('true')", "policy_kwargs")
 
 
+@pytest.mark.parametrize("env_id", ["sbw_gym/SteerByWireRandom-v0", "sbw_gym/SteerByWireRandomPlant-v0"])
 @pytest.mark.parametrize("algo", ALGOS)
-def test_every_shipped_yaml_has_the_training_env(algo):
-    hp = load_hyperparams(algo, "sbw_gym/SteerByWireRandom-v0")
+def test_every_shipped_yaml_has_the_training_envs(algo, env_id):
+    hp = load_hyperparams(algo, env_id)
     assert hp.n_timesteps > 0 and hp.n_envs >= 1
     assert hp.agent_kwargs["action_repeat"] >= 1
     assert "n_timesteps" not in hp.algo_kwargs and "agent_kwargs" not in hp.algo_kwargs
@@ -28,3 +29,15 @@ def test_bad_algo_and_missing_file_are_named(tmp_path):
         load_hyperparams("dqn", "sbw_gym/SteerByWireRandom-v0")
     with pytest.raises(FileNotFoundError, match="no hyperparameter file"):
         load_hyperparams("sac", "sbw_gym/SteerByWireRandom-v0", tmp_path / "none.yml")
+
+
+def test_zoo_linear_schedules_fall_from_the_value_to_zero(tmp_path):
+    from agents.train import _algo_kwargs
+
+    path = tmp_path / "ppo.yml"
+    path.write_text("env:\n  n_timesteps: 10\n  learning_rate: lin_3e-4\n  clip_range: lin_0.2\n  gamma: 0.9\n")
+    kwargs = _algo_kwargs(load_hyperparams("ppo", "env", path))
+    assert kwargs["learning_rate"](1.0) == pytest.approx(3e-4) and kwargs["learning_rate"](0.25) == pytest.approx(
+        7.5e-5
+    )
+    assert kwargs["clip_range"](0.5) == pytest.approx(0.1) and kwargs["gamma"] == 0.9

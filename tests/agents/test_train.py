@@ -108,3 +108,24 @@ def test_unknown_env_id_in_the_yaml_is_named(tmp_path):
                 str(tmp_path / "m"),
             ]
         )
+
+
+def test_training_episodes_start_from_seeds_apart_from_the_evaluation_seeds():
+    """The model's own seed would reseed the env with 0, 1, ... (the leaderboard's); the training seeds are used."""
+    import numpy as np
+    from stable_baselines3 import PPO
+
+    from agents.observation import ObservationDesign
+    from agents.train import TRAINING_SEEDS, build_env, seed_training_env
+    from sbw_gym.vector_env import SteerByWireVectorEnv
+
+    env = build_env("sbw_gym/SteerByWireRandom-v0", 3, ObservationDesign(), {})
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=48, seed=2, device="cpu")
+    seed_training_env(model, 2)
+    model.get_env().reset()
+    expected = SteerByWireVectorEnv(num_envs=3, delay=(0.02, 0.15), reference="random")
+    expected.reset(seed=TRAINING_SEEDS + 2000)
+    np.testing.assert_array_equal(env.venv.base_delays, expected.base_delays)
+    leaderboard = SteerByWireVectorEnv(num_envs=3, delay=(0.02, 0.15), reference="random")
+    leaderboard.reset(seed=2)
+    assert not np.array_equal(env.venv.base_delays, leaderboard.base_delays)

@@ -68,3 +68,40 @@ def test_single_sub_env_methods_are_refused():
     with pytest.raises(AttributeError, match="cannot set"):
         env.set_attr("x", 1)
     assert env.get_attr("num_envs") == [1]
+
+
+class _StepOnly:
+    """The vector env without its ``step_held``: the adapter then steps every control period."""
+
+    def __init__(self, venv):
+        self._venv = venv
+
+    def __getattr__(self, name):
+        if name == "step_held":
+            raise AttributeError(name)
+        return getattr(self._venv, name)
+
+
+@pytest.mark.parametrize("design", ["subsampled", "full"])
+def test_a_plain_agent_holds_in_one_call_with_the_same_result(design):
+    """The one-call hold of a plain agent equals stepping each control period (across episode ends)."""
+    kwargs = {**KWARGS, "episode_duration": 0.075}  # 75 steps: the 8th hold of 10 ends after 5
+    fast = SB3VecEnv(SteerByWireVectorEnv(num_envs=3, **kwargs), ObservationDesign(design, action_repeat=10))
+    slow = SB3VecEnv(_StepOnly(SteerByWireVectorEnv(num_envs=3, **kwargs)), ObservationDesign(design, action_repeat=10))
+    assert fast.state.holds and hasattr(fast.venv, "step_held") and not hasattr(slow.venv, "step_held")
+    for env in (fast, slow):
+        env.seed(4)
+    np.testing.assert_array_equal(fast.reset(), slow.reset())
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        action = rng.uniform(-1, 1, (3, 1))
+        a, b = fast.step(action), slow.step(action)
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_allclose(a[1], b[1], rtol=1e-6)
+        np.testing.assert_array_equal(a[2], b[2])
+        for info_a, info_b in zip(a[3], b[3], strict=True):
+            assert info_a.keys() == info_b.keys()
+            if "episode" in info_a:
+                assert info_a["episode"]["l"] == info_b["episode"]["l"]
+                np.testing.assert_array_equal(info_a["terminal_observation"], info_b["terminal_observation"])
+    np.testing.assert_array_equal(fast.state.commands, slow.state.commands)
