@@ -128,6 +128,88 @@ def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref
         obs[i, 4 + history + preview] = base_delay
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _advance(fa, ia, hist, obs):
+    """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out.
+
+    Inlined into both step kernels, so that neither calls the other: a kernel
+    that calls another compiled kernel is not found in numba's cache again.
+    """
+    p, actions, out, x, queue, ref, noise, plants, ix, delays = _views(fa, ia)
+    history = ia[HISTORY_LENGTH]
+    preview = ia[PREVIEW]
+    with_delay = ia[WITH_DELAY] != 0
+    substeps = ia[SUBSTEPS]
+    jitter = delays.shape[0] > 1
+    noisy = noise.shape[0] > 1
+    randomized = plants.shape[0] > 0
+    max_current = p[MAX_CURRENT]
+    gain = p[FILTER_GAIN]
+    period = p[PERIOD]
+    seconds = p[SUBSTEP_SECONDS]
+    error_weight = p[ERROR_WEIGHT]
+    effort_weight = p[EFFORT_WEIGHT]
+    # Each row's state is read into locals once and written back once.
+    for i in range(actions.shape[0]):
+        k = ix[i, STEP]
+        head = ix[i, QUEUE]
+        length = ix[i, QUEUE + 1]
+        pos = ix[i, HISTORY] - 1
+        delta = out[DELTA, i]
+        rate = x[i, RATE]
+        applied = out[APPLIED, i]
+        previous = x[i, MEASURED]
+        a = min(1.0, max(-1.0, actions[i]))
+        current = a * max_current
+        if pos < 0:
+            pos += history
+        hist[i, pos] = a
+        hist[i, pos + history] = a
+        start = k * substeps
+        lag = delays[k, i] if jitter else delays[0, i]
+        length = push_command(queue, i, head, length, current, start + lag)
+        arrival = next_arrival(queue, i, head, length, _NEVER)
+        c = plants[i] if randomized else p
+        anchor = delta
+        remainder, slope = aligning_remainder(anchor, c)
+        for s in range(substeps):
+            if start + s >= arrival:
+                head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
+                arrival = next_arrival(queue, i, head, length, _NEVER)
+            delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, c)
+        k += 1
+        # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
+        if start + substeps >= arrival:
+            head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
+        raw = delta + (noise[k, i] if noisy else 0.0)
+        measured = previous + gain * (raw - previous) if gain > 0.0 else raw
+        r = ref[k, i]
+        error = abs(r - delta)
+        x[i, SUM_ABS] += error
+        x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
+        x[i, SUM_SQ] += error * error
+        x[i, SUM_CURRENT_SQ] += current * current
+        if abs(a) >= 1.0:
+            x[i, SATURATED] += 1.0
+        base_delay = x[i, BASE_DELAY]
+        x[i, PREVIOUS] = previous
+        x[i, MEASURED] = measured
+        x[i, RATE] = rate
+        out[DELTA, i] = delta
+        out[APPLIED, i] = applied
+        out[COMMAND_DELAY, i] = lag * seconds
+        out[REFERENCE, i] = r
+        out[REWARD, i] = -error_weight * error - effort_weight * a * a
+        out[ELAPSED, i] = k
+        ix[i, STEP] = k
+        ix[i, QUEUE] = head
+        ix[i, QUEUE + 1] = length
+        ix[i, HISTORY] = pos
+        _write_observation(
+            i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
+        )
+
+
 def _compile_kernels(fingerprint: int) -> tuple:
     """The step and reset kernels, cached under ``fingerprint`` (their only closure variable).
 
@@ -149,82 +231,10 @@ def _compile_kernels(fingerprint: int) -> tuple:
 
     @njit(cache=True, _nrt=False)
     def advance(fa, ia, hist, obs):
-        """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out."""
+        """One control step for every row (:func:`_advance`)."""
         if fingerprint < 0:
             return
-        p, actions, out, x, queue, ref, noise, plants, ix, delays = _views(fa, ia)
-        history = ia[HISTORY_LENGTH]
-        preview = ia[PREVIEW]
-        with_delay = ia[WITH_DELAY] != 0
-        substeps = ia[SUBSTEPS]
-        jitter = delays.shape[0] > 1
-        noisy = noise.shape[0] > 1
-        randomized = plants.shape[0] > 0
-        max_current = p[MAX_CURRENT]
-        gain = p[FILTER_GAIN]
-        period = p[PERIOD]
-        seconds = p[SUBSTEP_SECONDS]
-        error_weight = p[ERROR_WEIGHT]
-        effort_weight = p[EFFORT_WEIGHT]
-        # Each row's state is read into locals once and written back once.
-        for i in range(actions.shape[0]):
-            k = ix[i, STEP]
-            head = ix[i, QUEUE]
-            length = ix[i, QUEUE + 1]
-            pos = ix[i, HISTORY] - 1
-            delta = out[DELTA, i]
-            rate = x[i, RATE]
-            applied = out[APPLIED, i]
-            previous = x[i, MEASURED]
-            a = min(1.0, max(-1.0, actions[i]))
-            current = a * max_current
-            if pos < 0:
-                pos += history
-            hist[i, pos] = a
-            hist[i, pos + history] = a
-            start = k * substeps
-            lag = delays[k, i] if jitter else delays[0, i]
-            length = push_command(queue, i, head, length, current, start + lag)
-            arrival = next_arrival(queue, i, head, length, _NEVER)
-            c = plants[i] if randomized else p
-            anchor = delta
-            remainder, slope = aligning_remainder(anchor, c)
-            for s in range(substeps):
-                if start + s >= arrival:
-                    head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
-                    arrival = next_arrival(queue, i, head, length, _NEVER)
-                delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, c)
-            k += 1
-            # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
-            if start + substeps >= arrival:
-                head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
-            raw = delta + (noise[k, i] if noisy else 0.0)
-            measured = previous + gain * (raw - previous) if gain > 0.0 else raw
-            r = ref[k, i]
-            error = abs(r - delta)
-            x[i, SUM_ABS] += error
-            x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
-            x[i, SUM_SQ] += error * error
-            x[i, SUM_CURRENT_SQ] += current * current
-            if abs(a) >= 1.0:
-                x[i, SATURATED] += 1.0
-            base_delay = x[i, BASE_DELAY]
-            x[i, PREVIOUS] = previous
-            x[i, MEASURED] = measured
-            x[i, RATE] = rate
-            out[DELTA, i] = delta
-            out[APPLIED, i] = applied
-            out[COMMAND_DELAY, i] = lag * seconds
-            out[REFERENCE, i] = r
-            out[REWARD, i] = -error_weight * error - effort_weight * a * a
-            out[ELAPSED, i] = k
-            ix[i, STEP] = k
-            ix[i, QUEUE] = head
-            ix[i, QUEUE + 1] = length
-            ix[i, HISTORY] = pos
-            _write_observation(
-                i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
-            )
+        _advance(fa, ia, hist, obs)
 
     @njit(cache=True, _nrt=False)
     def advance_held(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards):
@@ -237,7 +247,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
             return 0
         _, actions, out, _, _, _, _, _, ix, _ = _views(fa, ia)
         for step in range(repeats):
-            advance(fa, ia, hist, obs)
+            _advance(fa, ia, hist, obs)
             ended = False
             for i in range(actions.shape[0]):
                 rewards[i] += out[REWARD, i]
