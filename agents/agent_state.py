@@ -45,9 +45,10 @@ class AgentState:
         self.num_envs = num_envs
         self.base = base
         self.residual_scale = float(residual_scale) if base is not None else 0.0
-        # The command record is a ring (every row gets one command per control step):
-        # column ``_head - 1`` holds the newest command.
-        self._ring = np.zeros((num_envs, design.history))
+        # The command record is a ring written twice over (every row gets one command per
+        # control step, stored at ``_head`` and ``_head + history``), so that the commands,
+        # newest first, are the contiguous slice ``[_head, _head + history)``.
+        self._ring = np.zeros((num_envs, 2 * design.history))
         self._head = 0
         self._integrate = design.name == "integral"
         self.clock = np.zeros(num_envs, dtype=np.int64)
@@ -76,8 +77,7 @@ class AgentState:
     @property
     def commands(self) -> np.ndarray:
         """The commands sent, newest first, shape (num_envs, history) (a copy)."""
-        order = (self._head - 1 - np.arange(self.design.history)) % self.design.history
-        return self._ring[:, order]
+        return self._ring[:, self._head : self._head + self.design.history].copy()
 
     def due(self) -> np.ndarray:
         """Rows whose agent decides at this control step."""
@@ -85,7 +85,8 @@ class AgentState:
 
     def features(self, raw: np.ndarray) -> np.ndarray:
         """The agent's features of every row, shape (num_envs, design.size)."""
-        return self.design.features(raw, self.commands, self.previous_reference, self.previous_angle, self.integral)
+        commands = self._ring[:, self._head : self._head + self.design.history]
+        return self.design.features(raw, commands, self.previous_reference, self.previous_angle, self.integral)
 
     def decide(self, raw: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
         """Hold the network's ``decisions`` (in [-1, 1], one per row of ``mask``) from now on."""
@@ -108,8 +109,10 @@ class AgentState:
         if not self.holds:
             raise RuntimeError("only a plain agent without an error integral sends its held decision unchanged")
         history = self.design.history
-        self._ring[:, (self._head + np.arange(steps)) % history] = self.held[:, None]
-        self._head = (self._head + steps) % history
+        columns = (self._head - 1 - np.arange(steps)) % history
+        self._ring[:, columns] = self.held[:, None]
+        self._ring[:, columns + history] = self.held[:, None]
+        self._head = int(columns[-1])
         self.clock += steps
         self._fresh[:] = False
 
@@ -128,7 +131,8 @@ class AgentState:
             # The error integral counts the errors seen up to this control step, as the features read them next.
             error = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS[2]]
             self.integral = self._leak * self.integral + self.design.control_period * error
+        self._head = (self._head - 1) % self.design.history
         self._ring[:, self._head] = command
-        self._head = (self._head + 1) % self.design.history
+        self._ring[:, self._head + self.design.history] = command
         self.clock += 1
         return command.reshape(self.num_envs, 1)

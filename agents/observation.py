@@ -43,6 +43,7 @@ LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "e
 # refines them; these only keep the raw features within a few units.
 _ANGLE_SCALE = 0.3
 _RATE_SCALE = 3.0
+_LEADING_SCALES = np.array([_ANGLE_SCALE, _ANGLE_SCALE, _ANGLE_SCALE, _RATE_SCALE])
 
 
 @dataclass(frozen=True)
@@ -123,18 +124,20 @@ class ObservationDesign:
         array([[1.  , 0.  , 1.  , 0.  , 0.  , 0.  , 1.  , 0.25]], dtype=float32)
         """
         lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
-        reference, angle, error, rate = lead.T
-        base = [reference / _ANGLE_SCALE, angle / _ANGLE_SCALE, error / _ANGLE_SCALE, rate / _RATE_SCALE]
+        out = np.empty((len(lead), self.size), dtype=np.float32)
+        out[:, :4] = lead / _LEADING_SCALES
         if self.name == "full":
-            return np.column_stack([*base, commands]).astype(np.float32)
+            out[:, 4:] = commands
+            return out
         period = self.action_repeat * self.control_period
-        slopes = [
-            (reference - previous_reference) / period / _RATE_SCALE,
-            (angle - previous_angle) / period / _RATE_SCALE,
-        ]
-        blocks = commands.reshape(len(commands), -1, self.action_repeat).mean(axis=2)
+        out[:, 4] = (lead[:, 0] - previous_reference) / period / _RATE_SCALE
+        out[:, 5] = (lead[:, 1] - previous_angle) / period / _RATE_SCALE
+        start = 6
         if self.name == "integral":
             if integral is None:
                 raise ValueError("integral must be given for the 'integral' design")
-            slopes.append(np.asarray(integral, dtype=np.float64) / (_ANGLE_SCALE * self.integral_time))
-        return np.column_stack([*base, *slopes, blocks]).astype(np.float32)
+            out[:, 6] = np.asarray(integral, dtype=np.float64) / (_ANGLE_SCALE * self.integral_time)
+            start = 7
+        blocks = np.asarray(commands, dtype=np.float64).reshape(len(lead), -1, self.action_repeat)
+        out[:, start:] = blocks.mean(axis=2)
+        return out

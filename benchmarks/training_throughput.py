@@ -81,6 +81,12 @@ def env_share(algo: str, timesteps: int, residual: bool = False) -> tuple[float,
                         DEFAULT_BASE if residual else None, seed=0)  # fmt: skip
     base = adapter.state.base = TimedController(adapter.state.base) if residual else None
     timed = TimedVecEnv(adapter)
+    # Warm up: the first calls load the compiled kernels from numba's cache, a one-time cost of the process.
+    timed.reset()
+    timed.step(np.zeros((hp.n_envs, 1)))
+    timed.seconds = 0.0
+    if base:
+        base.seconds = 0.0
     env = VecNormalize(timed, **hp.normalize) if hp.normalize else timed
     kwargs = _algo_kwargs(hp)
     if "learning_starts" in kwargs:
