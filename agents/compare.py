@@ -116,13 +116,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path)
     parser.add_argument(
         "--target",
-        nargs="*",
+        nargs="+",
+        action="append",
         default=[],
-        help="training seeds of one agent configuration (names or folders): scored against issue 5's targets",
+        help="training seeds of one agent configuration (names or folders), scored against issue 5's targets; "
+        "repeat for more configurations",
     )
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     models = agents.available() if args.models is None else args.models
-    models = [*models, *(m for m in args.target if m not in models)]
+    models = [*models, *(m for group in args.target for m in group if m not in models)]
     seeds = tuple(range(TEST_SEED, TEST_SEED + args.episodes))
     policies = _policies(models)
     rows: dict[str, dict[str, dict[str, float]]] = {}
@@ -146,8 +148,8 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m agents.compare " + " ".join(sys.argv[1:] if argv is None else argv)
     text = _INTRO.format(command=command.strip(), episodes=args.episodes, first=seeds[0], last=seeds[-1])
     text += _table(rows, list(SCENARIOS))
-    if args.target:
-        text += "\n" + _against_target(rows, list(SCENARIOS), args.target)
+    for group in args.target:
+        text += "\n" + _against_target(rows, list(SCENARIOS), group)
     print(text)
     if args.out:
         write_text_atomic(args.out, text)

@@ -20,6 +20,8 @@ sbw_gym/SteerByWireRandom-v0: &random
     history: 150
     action_repeat: 10
 
-# The same on the randomized plant (domain randomization): only the id differs.
+# The randomized plant (domain randomization): the same settings, only the id differs.
+# Tried against them on held-out episodes (agents/experiments/): gamma 0.99, an annealed
+# learning rate (lin_3e-4, 6M decisions); neither did better.
 sbw_gym/SteerByWireRandomPlant-v0:
   <<: *random
