@@ -21,6 +21,10 @@ Designs
     (time constant ``integral_time``): a memoryless network cannot otherwise
     tell the current that holds a constant angle against the aligning torque
     and friction, so a plain policy keeps a steady-state offset.
+``"fine"``
+    the subsampled features plus ``tanh(error / 5 mrad)``: the error at the
+    resolution of the offsets that friction leaves (a few mrad), which the
+    error feature scaled for 0.3 rad references shows only as a tiny value.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from sbw_gym.observation import ObservationLayout
 
 __all__ = ["DESIGNS", "LEADING_FIELDS", "ObservationDesign"]
 
-DESIGNS = ("full", "subsampled", "integral")
+DESIGNS = ("full", "subsampled", "integral", "fine")
 
 _LAYOUT = ObservationLayout(history_length=1)
 LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
@@ -43,6 +47,7 @@ LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "e
 # refines them; these only keep the raw features within a few units.
 _ANGLE_SCALE = 0.3
 _RATE_SCALE = 3.0
+_FINE_SCALE = 0.005
 _LEADING_SCALES = np.array([_ANGLE_SCALE, _ANGLE_SCALE, _ANGLE_SCALE, _RATE_SCALE])
 
 
@@ -92,7 +97,7 @@ class ObservationDesign:
         """Number of features."""
         if self.name == "full":
             return 4 + self.history
-        return 6 + self.history // self.action_repeat + (self.name == "integral")
+        return 6 + self.history // self.action_repeat + (self.name in ("integral", "fine"))
 
     def features(
         self,
@@ -137,6 +142,9 @@ class ObservationDesign:
             if integral is None:
                 raise ValueError("integral must be given for the 'integral' design")
             out[:, 6] = np.asarray(integral, dtype=np.float64) / (_ANGLE_SCALE * self.integral_time)
+            start = 7
+        elif self.name == "fine":
+            out[:, 6] = np.tanh(lead[:, 2] / _FINE_SCALE)
             start = 7
         blocks = np.asarray(commands, dtype=np.float64).reshape(len(lead), -1, self.action_repeat)
         out[:, start:] = blocks.mean(axis=2)

@@ -22,6 +22,7 @@ sbw_gym/SteerByWireRandom-v0: &random
 
 # The randomized plant (domain randomization): the same settings, only the id differs.
 # Tried against them on held-out episodes (agents/experiments/): gamma 0.99, an annealed
-# learning rate (lin_3e-4, 6M decisions); neither did better.
+# learning rate (lin_3e-4, 6M decisions), the error-integral and the fine-error designs;
+# none did better.
 sbw_gym/SteerByWireRandomPlant-v0:
   <<: *random

@@ -63,3 +63,15 @@ def test_integral_design_adds_the_leaky_error_integral_of_the_agent_state():
     features = state.features(raw)
     assert features.shape == (1, design.size) == (1, 9)
     np.testing.assert_allclose(features[0, 6], expected / (0.3 * 0.5), rtol=1e-6)
+
+
+def test_fine_design_resolves_the_mrad_errors_that_friction_leaves():
+    design = ObservationDesign("fine", history=20, action_repeat=10)
+    errors = np.array([0.0, 0.001, -0.005, 0.2])
+    raw = np.column_stack([np.full(4, 0.25), 0.25 - errors, errors, np.zeros(4)])
+    features = design.features(raw, np.zeros((4, 20)), np.full(4, 0.25), 0.25 - errors)
+    assert features.shape == (4, design.size) == (4, 9)
+    np.testing.assert_allclose(features[:, 6], np.tanh(errors / 0.005), rtol=1e-6)
+    subsampled = ObservationDesign("subsampled", history=20, action_repeat=10)
+    expected = subsampled.features(raw, np.zeros((4, 20)), np.full(4, 0.25), 0.25 - errors)
+    np.testing.assert_array_equal(np.delete(features, 6, axis=1), expected)
