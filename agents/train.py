@@ -125,8 +125,14 @@ def _algo_kwargs(hp: Hyperparams, n_actions: int = 1) -> dict[str, Any]:
     kwargs = dict(hp.algo_kwargs)
     for key in ("learning_rate", "clip_range"):
         value = kwargs.get(key)
-        if isinstance(value, str) and value.startswith("lin_"):
-            kwargs[key] = linear_schedule(float(value[len("lin_") :]))
+        if isinstance(value, str):
+            try:
+                initial = float(value.removeprefix("lin_")) if value.startswith("lin_") else None
+            except ValueError:
+                initial = None
+            if initial is None:
+                raise ValueError(f"{key} must be a number or 'lin_<number>' (the zoo's linear schedule), got {value!r}")
+            kwargs[key] = linear_schedule(initial)
     noise_type = kwargs.pop("noise_type", None)
     noise_std = float(kwargs.pop("noise_std", 0.1))
     if noise_type is not None:

@@ -41,3 +41,13 @@ def test_zoo_linear_schedules_fall_from_the_value_to_zero(tmp_path):
         7.5e-5
     )
     assert kwargs["clip_range"](0.5) == pytest.approx(0.1) and kwargs["gamma"] == 0.9
+
+
+@pytest.mark.parametrize("bad", ["lin_fast", "fast"])
+def test_a_bad_schedule_is_named(tmp_path, bad):
+    from agents.train import _algo_kwargs
+
+    path = tmp_path / "ppo.yml"
+    path.write_text(f"env:\n  n_timesteps: 10\n  learning_rate: {bad}\n")
+    with pytest.raises(ValueError, match=r"learning_rate must be a number or 'lin_<number>'"):
+        _algo_kwargs(load_hyperparams("ppo", "env", path))
