@@ -77,7 +77,11 @@ class AgentState:
     @property
     def commands(self) -> np.ndarray:
         """The commands sent, newest first, shape (num_envs, history) (a copy)."""
-        return self._ring[:, self._head : self._head + self.design.history].copy()
+        return self._recent().copy()
+
+    def _recent(self) -> np.ndarray:
+        """The commands sent, newest first (a view into the ring)."""
+        return self._ring[:, self._head : self._head + self.design.history]
 
     def due(self) -> np.ndarray:
         """Rows whose agent decides at this control step."""
@@ -85,8 +89,7 @@ class AgentState:
 
     def features(self, raw: np.ndarray) -> np.ndarray:
         """The agent's features of every row, shape (num_envs, design.size)."""
-        commands = self._ring[:, self._head : self._head + self.design.history]
-        return self.design.features(raw, commands, self.previous_reference, self.previous_angle, self.integral)
+        return self.design.features(raw, self._recent(), self.previous_reference, self.previous_angle, self.integral)
 
     def decide(self, raw: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
         """Hold the network's ``decisions`` (in [-1, 1], one per row of ``mask``) from now on."""

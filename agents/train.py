@@ -121,18 +121,21 @@ def linear_schedule(initial: float) -> Any:
     return schedule
 
 
+def _schedule(key: str, value: str) -> Any:
+    """The linear schedule that a zoo string ``lin_<number>`` names, or a ``ValueError`` naming ``key``."""
+    try:
+        if value.startswith("lin_"):
+            return linear_schedule(float(value[len("lin_") :]))
+    except ValueError:
+        pass
+    raise ValueError(f"{key} must be a number or 'lin_<number>' (the zoo's linear schedule), got {value!r}")
+
+
 def _algo_kwargs(hp: Hyperparams, n_actions: int = 1) -> dict[str, Any]:
     kwargs = dict(hp.algo_kwargs)
     for key in ("learning_rate", "clip_range"):
-        value = kwargs.get(key)
-        if isinstance(value, str):
-            try:
-                initial = float(value.removeprefix("lin_")) if value.startswith("lin_") else None
-            except ValueError:
-                initial = None
-            if initial is None:
-                raise ValueError(f"{key} must be a number or 'lin_<number>' (the zoo's linear schedule), got {value!r}")
-            kwargs[key] = linear_schedule(initial)
+        if isinstance(kwargs.get(key), str):
+            kwargs[key] = _schedule(key, kwargs[key])
     noise_type = kwargs.pop("noise_type", None)
     noise_std = float(kwargs.pop("noise_std", 0.1))
     if noise_type is not None:
