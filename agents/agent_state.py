@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from agents.observation import LEADING_FIELDS, ObservationDesign
+from sbw_gym.feedback import FeedbackLoop
 
 __all__ = ["AgentState"]
 
@@ -94,10 +95,17 @@ class AgentState:
     def decide(self, raw: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
         """Hold the network's ``decisions`` (in [-1, 1], one per row of ``mask``) from now on."""
         mask = np.asarray(mask, dtype=bool)
-        lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
-        self.held[mask] = np.clip(np.asarray(decisions, dtype=np.float64).reshape(-1), -1.0, 1.0)
-        self.previous_reference[mask] = lead[mask, 0]
-        self.previous_angle[mask] = lead[mask, 1]
+        raw = np.asarray(raw)
+        decisions = np.clip(np.asarray(decisions, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        reference, angle = raw[:, LEADING_FIELDS[0]], raw[:, LEADING_FIELDS[1]]
+        if mask.all():  # every row decides (the training env): plain copies
+            self.held[:] = decisions
+            self.previous_reference[:] = reference
+            self.previous_angle[:] = angle
+        else:
+            self.held[mask] = decisions
+            self.previous_reference[mask] = reference[mask]
+            self.previous_angle[mask] = angle[mask]
 
     @property
     def holds(self) -> bool:
@@ -107,15 +115,56 @@ class AgentState:
         """
         return self.base is None and not self._integrate
 
+    def feedback_loop(self) -> FeedbackLoop | None:
+        """The base controller as a linear law the env can run through a whole hold, or None.
+
+        Offered by a residual agent without an error integral whose base has a
+        ``feedback_loop`` (the IMC); the rows of fresh episodes are reset as
+        :meth:`command` would reset them. Step the env with the offsets
+        :attr:`correction`, then record the commands sent with :meth:`record`.
+        """
+        make_loop = getattr(self.base, "feedback_loop", None)
+        if make_loop is None or self._integrate:
+            return None
+        loop = make_loop(self.num_envs, self._fresh.copy())
+        self._fresh[:] = False
+        return loop
+
+    @property
+    def correction(self) -> np.ndarray:
+        """A residual agent's held correction of the base command (a fraction of the current limit), shape (N,)."""
+        return self.residual_scale * self.held
+
     def record_held(self, steps: int) -> None:
         """Record the held decisions as the commands of the next ``steps`` control steps (see :attr:`holds`)."""
         if not self.holds:
             raise RuntimeError("only a plain agent without an error integral sends its held decision unchanged")
+        self._write(self.held[:, None], steps)
+
+    def record(self, sent: np.ndarray) -> None:
+        """Record ``sent`` (steps, N), the commands of the next control steps, oldest first; advances the clock."""
+        self._write(sent[::-1].T, sent.shape[0])
+
+    def _write(self, newest_first: np.ndarray, steps: int) -> None:
+        """Put ``steps`` commands before the ring's head: ``newest_first`` (N, steps), or (N, 1) for all alike."""
         history = self.design.history
-        columns = (self._head - 1 - np.arange(steps)) % history
-        self._ring[:, columns] = self.held[:, None]
-        self._ring[:, columns + history] = self.held[:, None]
-        self._head = int(columns[-1])
+        head = (self._head - steps) % history
+        alike = newest_first.shape[1] == 1
+
+        def part(start: int, stop: int) -> np.ndarray:
+            return newest_first if alike else newest_first[:, start:stop]
+
+        if steps > history:  # only the newest history commands remain
+            columns = (head + np.arange(history)) % history
+            self._ring[:, columns] = self._ring[:, columns + history] = part(0, history)
+        else:
+            # Columns head .. head + steps - 1 of the doubled ring, then their twins a history away.
+            inside = min(steps, history - head)
+            self._ring[:, head : head + steps] = part(0, steps)
+            self._ring[:, head + history : head + history + inside] = part(0, inside)
+            if steps > inside:
+                self._ring[:, : steps - inside] = part(inside, steps)
+        self._head = head
         self.clock += steps
         self._fresh[:] = False
 
@@ -128,7 +177,7 @@ class AgentState:
                 raw, state=self._base_state, episode_start=self._fresh.copy(), deterministic=True
             )
             base = np.asarray(base, dtype=np.float64).reshape(self.num_envs)
-            command = np.clip(base + self.residual_scale * self.held, -1.0, 1.0)
+            command = np.clip(base + self.correction, -1.0, 1.0)
         self._fresh[:] = False
         if self._integrate:
             # The error integral counts the errors seen up to this control step, as the features read them next.

@@ -42,6 +42,12 @@ DESIGNS = ("full", "subsampled", "integral", "fine")
 _LAYOUT = ObservationLayout(history_length=1)
 LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
 """Positions of reference, angle, error and angle rate in every raw observation."""
+# The same positions as a slice when they are contiguous (a view, not a gathered copy).
+_LEADING: slice | tuple[int, ...] = (
+    slice(LEADING_FIELDS[0], LEADING_FIELDS[0] + 4)
+    if LEADING_FIELDS == tuple(range(LEADING_FIELDS[0], LEADING_FIELDS[0] + 4))
+    else LEADING_FIELDS
+)
 
 # Feature scales: angles up to ~0.3 rad, angle rates up to a few rad/s. VecNormalize
 # refines them; these only keep the raw features within a few units.
@@ -128,7 +134,7 @@ class ObservationDesign:
         >>> design.features(raw, np.array([[1.0, 1.0, 0.5, 0.0]]), np.array([0.3]), np.array([0.0])).round(3)
         array([[1.  , 0.  , 1.  , 0.  , 0.  , 0.  , 1.  , 0.25]], dtype=float32)
         """
-        lead = np.asarray(raw, dtype=np.float64)[:, LEADING_FIELDS]
+        lead = np.asarray(raw)[:, _LEADING].astype(np.float64)
         out = np.empty((len(lead), self.size), dtype=np.float32)
         out[:, :4] = lead / _LEADING_SCALES
         if self.name == "full":

@@ -64,6 +64,7 @@ def build_env(
     residual_scale: float = 0.0,
     base: str | None = None,
     seed: int | None = None,
+    action_rate_weight: float = 0.0,
 ) -> Any:
     """The training env: the project's vector env behind the SB3 adapter."""
     import gymnasium as gym
@@ -73,7 +74,7 @@ def build_env(
 
     venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     controller = base_controller(venv, base) if base else None
-    env = SB3VecEnv(venv, design, base=controller, residual_scale=residual_scale)
+    env = SB3VecEnv(venv, design, base=controller, residual_scale=residual_scale, action_rate_weight=action_rate_weight)
     if seed is not None:
         env.seed(seed)
     return env
@@ -101,7 +102,13 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--action-repeat", type=int, help="control periods per decision (default: the YAML's)")
     parser.add_argument("--n-envs", type=int, help="sub-envs (default: the YAML's)")
     parser.add_argument("--residual", action="store_true", help="correct the paper's IMC (all-pole) instead")
+    parser.add_argument(
+        "--base", help="baselines policy a residual agent corrects (implies --residual; default: imc-allpole)"
+    )
     parser.add_argument("--residual-scale", type=float, default=0.2, help="bound of the correction (default: 0.2)")
+    parser.add_argument(
+        "--action-rate-weight", type=float, help="reward penalty on changes of the decision (default: the YAML's, or 0)"
+    )
     parser.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between validations")
     parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes (default: 50)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
@@ -167,9 +174,13 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         history=int(agent_kwargs.get("history", 150)),
         action_repeat=args.action_repeat or int(agent_kwargs.get("action_repeat", 10)),
     )
-    residual = args.residual or bool(agent_kwargs.get("residual", False))
-    base = DEFAULT_BASE if residual else None
+    residual = args.residual or args.base is not None or bool(agent_kwargs.get("residual", False))
+    base = (args.base or agent_kwargs.get("base", DEFAULT_BASE)) if residual else None
     residual_scale = float(agent_kwargs.get("residual_scale", args.residual_scale)) if residual else 0.0
+    if args.action_rate_weight is not None:
+        action_rate_weight = args.action_rate_weight
+    else:
+        action_rate_weight = float(agent_kwargs.get("action_rate_weight", 0.0))
     n_envs = args.n_envs or hp.n_envs
     timesteps = args.timesteps or hp.n_timesteps
     kind = "residual" if residual else "plain"
@@ -178,7 +189,9 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     out = args.out or log_dir / "model"
     log_dir.mkdir(parents=True, exist_ok=True)
 
-    env = build_env(args.env, n_envs, design, hp.env_kwargs, residual_scale, base)
+    env = build_env(
+        args.env, n_envs, design, hp.env_kwargs, residual_scale, base, action_rate_weight=action_rate_weight
+    )
     if hp.normalize:
         env = VecNormalize(env, gamma=float(hp.algo_kwargs.get("gamma", 0.99)), **hp.normalize)
     algo_class = algorithm_class(args.algo)
@@ -249,6 +262,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
             "design": dataclasses.asdict(design),
             "base": base,
             "residual_scale": residual_scale,
+            "action_rate_weight": action_rate_weight,
             "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
         },
         "command": " ".join(["sbw-train", *(shlex.quote(a) for a in argv)]),

@@ -9,12 +9,16 @@ adapter provides that, plus what the agents need on top:
 
 * action repeat: one SB3 step holds the agent's decision for
   ``design.action_repeat`` control periods (rewards summed), the plant and its
-  1 ms samples unchanged; for a plain agent, whose command is its decision
-  all through the hold, in one compiled call (``step_held`` of the project's
-  vector env), otherwise one control step at a time;
+  1 ms samples unchanged; in one compiled call (``step_held`` of the project's
+  vector env) for a plain agent, whose command is its decision all through
+  the hold, and for a residual agent whose base controller is a linear law the
+  env can run (the IMC's ``feedback_loop``); otherwise one control step at a time;
 * a residual mode: the decision corrects a base controller's command at every
   control period (:class:`agents.agent_state.AgentState`);
-* the agent's features (:class:`agents.observation.ObservationDesign`) as observations.
+* the agent's features (:class:`agents.observation.ObservationDesign`) as observations;
+* an optional penalty on changes of the decision, ``action_rate_weight *
+  (a_j - a_{j-1})^2`` subtracted from each decision's reward (reward shaping for
+  training only: the scores are the paper's metrics, which never see it).
 
 When an episode ends, the adapter spends one more control step so that the
 vector env resets it (that step's action is ignored for the ended sub-envs,
@@ -54,6 +58,9 @@ class SB3VecEnv(VecEnv):
         Base controller of a residual agent (see :class:`~agents.agent_state.AgentState`), or None.
     residual_scale
         Bound of the residual correction (fraction of the current limit).
+    action_rate_weight
+        Weight (>= 0) of the penalty on the change of the decision from the last one
+        (the first decision of an episode counts from 0).
     """
 
     def __init__(
@@ -62,7 +69,14 @@ class SB3VecEnv(VecEnv):
         design: ObservationDesign | None = None,
         base: object | None = None,
         residual_scale: float = 0.0,
+        action_rate_weight: float = 0.0,
     ) -> None:
+        if (
+            not (isinstance(action_rate_weight, (int, float)) and np.isfinite(action_rate_weight))
+            or action_rate_weight < 0
+        ):
+            raise ValueError(f"action_rate_weight must be a finite number >= 0, got {action_rate_weight!r}")
+        self.action_rate_weight = float(action_rate_weight)
         self.venv = venv
         self.design = design if design is not None else ObservationDesign()
         n = venv.num_envs
@@ -72,6 +86,7 @@ class SB3VecEnv(VecEnv):
         super().__init__(n, observation_space, action_space)
         self._raw: np.ndarray | None = None
         self._actions: np.ndarray | None = None
+        self._sent: np.ndarray | None = None
         self._returns = np.zeros(n)
         self._lengths = np.zeros(n, dtype=np.int64)
         self._start_time = time.time()
@@ -97,24 +112,37 @@ class SB3VecEnv(VecEnv):
             raise RuntimeError("call reset() and step_async() before step_wait()")
         n = self.num_envs
         state = self.state
+        previous = state.held.copy()
         state.decide(self._raw, np.ones(n, dtype=bool), self._actions)
-        rewards = np.zeros(n)
+        rewards = -self.action_rate_weight * (state.held - previous) ** 2
         dones = np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         raw = self._raw
-        if state.holds and hasattr(self.venv, "step_held"):
-            # The command is the decision all through the hold: one compiled call steps it.
-            raw, reward, terminated, truncated, vinfos, steps = self.venv.step_held(
-                state.held.reshape(n, 1), self.design.action_repeat
-            )
-            state.record_held(steps)
+        repeats = self.design.action_repeat
+        held = hasattr(self.venv, "step_held")
+        loop = state.feedback_loop() if held and not state.holds else None
+        if held and (state.holds or loop is not None):
+            # One compiled call steps the hold: the command is the decision all through it,
+            # or the base controller's law (run inside the env) plus the decision.
+            if loop is None:
+                raw, reward, terminated, truncated, vinfos, steps = self.venv.step_held(
+                    state.held.reshape(n, 1), repeats
+                )
+                state.record_held(steps)
+            else:
+                if self._sent is None:
+                    self._sent = np.zeros((repeats, n))
+                raw, reward, terminated, truncated, vinfos, steps = self.venv.step_held(
+                    state.correction, repeats, feedback=loop, sent=self._sent
+                )
+                state.record(self._sent[:steps])
             rewards += reward
             self._lengths += steps
             dones = terminated | truncated
             if dones.any():
                 self._finish(raw, terminated, truncated, vinfos, infos)
         else:
-            for _ in range(self.design.action_repeat):
+            for _ in range(repeats):
                 raw, reward, terminated, truncated, vinfos = self.venv.step(state.command(raw))
                 rewards += reward
                 self._lengths += 1

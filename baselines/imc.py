@@ -32,6 +32,11 @@ on the paper ramp for every approximation; the first-order hold gives
 0.2-1.5 mrad (see tests/baselines/test_imc.py).
 The internal model G_i is discretized with the zero-order hold, which is
 exact: the env holds each command over the control period.
+
+The three discrete systems run as one linear law (:class:`sbw_gym.feedback.LinearFeedback`,
+state (x_r, x_d, x_m), the model fed the own command a delay back), stepped by
+compiled code; :meth:`IMC2DOF.feedback_loop` hands the law and its state to the
+env, which runs it through a residual agent's whole hold.
 """
 
 from __future__ import annotations
@@ -40,8 +45,9 @@ import control as ct
 import numpy as np
 
 from baselines.delay_approximations import APPROXIMATIONS, delay_approximation, minimum_phase_part
-from baselines.policy import Controller, make_design, positive
+from baselines.policy import Controller, DesignInputs, make_design, positive
 from baselines.state_space import DiscreteFilter
+from sbw_gym import feedback
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -114,6 +120,38 @@ def imc_filters(
     return filters[0], filters[1]
 
 
+def _law(
+    q_r: DiscreteFilter, q_d: DiscreteFilter, model: DiscreteFilter, design: DesignInputs
+) -> feedback.LinearFeedback:
+    """The controller as one linear law, its state z = (x_r, x_d, x_m) those of Q_r, Q_d and the model.
+
+    ::
+
+        u = C_r x_r + D_r r - (C_d x_d + D_d (y - C_m x_m))
+        x_r+ = A_r x_r + B_r r,  x_d+ = A_d x_d + B_d (y - C_m x_m),  x_m+ = A_m x_m + B_m u_{k-lag}
+
+    (the internal model's output yhat = C_m x_m: it is strictly proper, its
+    state holding the commands up to u_{k-1-lag}).
+    """
+    nr, nd, nm = q_r.order, q_d.order, model.order
+    rows_r, rows_d, rows_m = slice(0, nr), slice(nr, nr + nd), slice(nr + nd, nr + nd + nm)
+    A = np.zeros((nr + nd + nm, nr + nd + nm))
+    A[rows_r, rows_r] = q_r.A
+    A[rows_d, rows_d] = q_d.A
+    A[rows_d, rows_m] = -np.outer(q_d.B, model.C)
+    A[rows_m, rows_m] = model.A
+    B = np.zeros((nr + nd + nm, 3))
+    B[rows_r, 0] = q_r.B
+    B[rows_d, 1] = q_d.B
+    B[rows_m, 2] = model.B
+    C = np.concatenate([q_r.C, -q_d.C, q_d.D * model.C])
+    layout = design.layout
+    return feedback.LinearFeedback(
+        A, B, C, np.array([q_r.D, -q_d.D]), design.delay_steps, design.max_current,
+        reference_index=layout["reference"].start, angle_index=layout["angle"].start,
+    )  # fmt: skip
+
+
 class IMC2DOF(Controller):
     """The paper's 2DOF IMC with a chosen delay approximation (Fig. 2, Table 3).
 
@@ -165,31 +203,30 @@ class IMC2DOF(Controller):
         self.lambda_r, self.lambda_d = float(lambda_r), float(lambda_d)
         self.discretization = discretization
         T = design.control_period
-        self._q_r = DiscreteFilter.from_system(ct.sample_system(self.q_r, T, method=discretization))
-        self._q_d = DiscreteFilter.from_system(ct.sample_system(self.q_d, T, method=discretization))
-        self._model = DiscreteFilter.from_system(ct.sample_system(plant_model(design.params), T, method="zoh"))
-        self._lag = design.delay_steps
-        super().__init__(
-            design,
-            {
-                "q_r": self._q_r.initial_state(),
-                "q_d": self._q_d.initial_state(),
-                "model": self._model.initial_state(),
-                "commands": np.zeros(self._lag + 1),  # u_k, u_{k-1}, ..., u_{k-lag} (A)
-            },
-        )
+        q_r = DiscreteFilter.from_system(ct.sample_system(self.q_r, T, method=discretization))
+        q_d = DiscreteFilter.from_system(ct.sample_system(self.q_d, T, method=discretization))
+        model = DiscreteFilter.from_system(ct.sample_system(plant_model(design.params), T, method="zoh"))
+        self.feedback_law = _law(q_r, q_d, model, design)
+        super().__init__(design, {**self.feedback_law.initial_state(), "inputs": np.zeros(2)})
 
     def current(self, fields, state):
-        estimate = self._model.output(state["model"], np.zeros(len(fields["angle"])))
-        mismatch = fields["angle"] - estimate
-        return self._q_r.step(state["q_r"], fields["reference"]) - self._q_d.step(state["q_d"], mismatch)
+        r, y = fields["reference"], fields["angle"]
+        state["inputs"][:, 0] = r
+        state["inputs"][:, 1] = y
+        return feedback.command(self.feedback_law, state["z"], r, y)
 
     def applied(self, current, state):
-        commands = state["commands"]
-        commands[:, 1:] = commands[:, :-1]
-        commands[:, 0] = current
-        # The command that reaches the plant during this period is u_{k-lag}.
-        self._model.advance(state["model"], commands[:, self._lag])
+        inputs = state["inputs"]
+        feedback.advance(self.feedback_law, state["z"], state["commands"], inputs[:, 0], inputs[:, 1], current)
+
+    def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> feedback.FeedbackLoop:
+        """The law with its state for ``num_envs`` rows (those of ``episode_start`` reset), for the env to step.
+
+        The env's ``step_held(..., feedback=loop)`` then moves this controller's
+        own state on, as :meth:`predict` at every step would.
+        """
+        self._prepare(num_envs, episode_start)
+        return feedback.FeedbackLoop(self.feedback_law, self._state["z"], self._state["commands"])
 
     def __repr__(self) -> str:
         return (

@@ -199,6 +199,19 @@ class Controller:
         for name, value in self._state.items():
             value[rows] = self._initial[name]
 
+    def _prepare(self, n: int, episode_start: np.ndarray | None) -> None:
+        """State for a batch of ``n``: fresh when the batch size changes, else the rows of ``episode_start`` reset."""
+        if n != self._num_envs:
+            self._resize(n)
+        elif episode_start is not None:
+            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if starts.size == 1:
+                starts = np.repeat(starts, n)
+            if starts.shape != (n,):
+                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
+            if starts.any():
+                self._reset_rows(starts)
+
     def predict(
         self,
         observation: np.ndarray,
@@ -219,16 +232,7 @@ class Controller:
         single = obs.ndim == 1
         batch = obs.reshape(1, size) if single else obs
         n = batch.shape[0]
-        if n != self._num_envs:
-            self._resize(n)
-        elif episode_start is not None:
-            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if starts.size == 1:
-                starts = np.repeat(starts, n)
-            if starts.shape != (n,):
-                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
-            if starts.any():
-                self._reset_rows(starts)
+        self._prepare(n, episode_start)
         layout = self.design.layout
         fields = {name: batch[:, layout[name]] for name in self.fields}
         fields = {name: (v[:, 0] if v.shape[1] == 1 else v) for name, v in fields.items()}

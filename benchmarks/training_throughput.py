@@ -4,8 +4,10 @@ Prints, for PPO and SAC with the shipped settings (``agents/hyperparams``,
 action repeat 10, the subsampled observation design), plain and residual, the
 fraction of the training wall time spent stepping the environment (the
 project's vector env behind :class:`agents.vec_env.SB3VecEnv`; target under
-10%; for a residual agent that includes its IMC base controller, whose share
-is printed apart), and SB3's fps
+10%). For a residual agent that includes its IMC base controller: as training
+runs it, the IMC's linear law inside the env's compiled hold, and for
+comparison stepped by its own ``predict`` at every control period (its share
+then printed apart). Then SB3's fps
 (1 ms control steps per second, action repeat 1, raw observations) with the
 project's vector env against SB3's ``DummyVecEnv`` of single envs made with
 ``gym.make``.
@@ -54,7 +56,10 @@ class TimedVecEnv(VecEnvWrapper):
 
 
 class TimedController:
-    """A base controller that accumulates the wall time of its ``predict``."""
+    """A base controller that accumulates the wall time of its ``predict``.
+
+    It offers no ``feedback_loop``, so the adapter steps it at every control period.
+    """
 
     def __init__(self, controller):
         self.controller = controller
@@ -67,11 +72,14 @@ class TimedController:
         return out
 
 
-def env_share(algo: str, timesteps: int, residual: bool = False) -> tuple[float, float, float, float]:
+def env_share(
+    algo: str, timesteps: int, residual: bool = False, per_step: bool = False
+) -> tuple[float, float, float, float]:
     """(env seconds, base controller seconds, total seconds, timesteps/s) of training ``algo``.
 
-    With the shipped settings; ``residual`` corrects the paper's IMC, whose
-    time (inside the env's) is reported apart.
+    With the shipped settings; ``residual`` corrects the paper's IMC, run as
+    its law inside the env's hold, or with ``per_step`` by its ``predict`` at
+    every control period (its time, inside the env's, then reported apart).
     """
     hp = load_hyperparams(algo, ENV_ID)
     design = ObservationDesign(
@@ -79,7 +87,7 @@ def env_share(algo: str, timesteps: int, residual: bool = False) -> tuple[float,
     )
     adapter = build_env(ENV_ID, hp.n_envs, design, hp.env_kwargs, 0.2 if residual else 0.0,
                         DEFAULT_BASE if residual else None, seed=0)  # fmt: skip
-    base = adapter.state.base = TimedController(adapter.state.base) if residual else None
+    base = adapter.state.base = TimedController(adapter.state.base) if per_step else None
     timed = TimedVecEnv(adapter)
     # Warm up: the first calls load the compiled kernels from numba's cache, a one-time cost of the process.
     timed.reset()
@@ -126,19 +134,17 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
 
-    for algo, steps, residual in (
-        ("ppo", args.ppo_steps, False),
-        ("ppo", args.ppo_steps, True),
-        ("sac", args.sac_steps, False),
-        ("sac", args.sac_steps, True),
-    ):
-        env_seconds, base_seconds, total, rate = env_share(algo, steps, residual)
-        kind = "residual" if residual else "plain"
-        base = f", of which the IMC base controller {100 * base_seconds / total:.1f}%" if residual else ""
-        print(
-            f"{algo.upper()} {kind}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
-            f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time{base}"
-        )
+    for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
+        for residual, per_step in ((False, False), (True, False), (True, True)):
+            env_seconds, base_seconds, total, rate = env_share(algo, steps, residual, per_step)
+            kind = "residual" if residual else "plain"
+            if per_step:
+                kind += " (IMC stepped every control period)"
+            base = f", of which the IMC base controller {100 * base_seconds / total:.1f}%" if per_step else ""
+            print(
+                f"{algo.upper()} {kind}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
+                f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time{base}"
+            )
 
     from agents.vec_env import SB3VecEnv
 

@@ -33,9 +33,11 @@ import numpy as np
 from numba import njit
 
 from sbw_gym import delay as _delay_module
+from sbw_gym import feedback as _feedback_module
 from sbw_gym import plant as _plant_module
 from sbw_gym.config import EnvConfig
 from sbw_gym.delay import DelayModel, next_arrival, pop_arrived, push_command
+from sbw_gym.feedback import FeedbackLoop, advance_row, command_row
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.plant import COEFFICIENTS, PlantCoefficients, aligning_remainder, plant_substep
 from sbw_gym.references import RandomReference, make_reference, sample_reference
@@ -78,7 +80,7 @@ def _source_fingerprint() -> int:
     close over this number, and numba keys its cache on closure values.
     """
     digest = hashlib.sha256()
-    for module in (_delay_module, _plant_module):
+    for module in (_delay_module, _feedback_module, _plant_module):
         try:
             digest.update(inspect.getsource(module).encode())
         except OSError:  # installed without sources: nothing to edit, nothing to go stale
@@ -210,6 +212,17 @@ def _advance(fa, ia, hist, obs):
         )
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _collect(out, ix, rewards, max_angle, episode_steps):
+    """After a step of a hold: add each row's reward to ``rewards``; whether a row's episode ended."""
+    ended = False
+    for i in range(rewards.shape[0]):
+        rewards[i] += out[REWARD, i]
+        if abs(out[DELTA, i]) > max_angle or ix[i, STEP] >= episode_steps:
+            ended = True
+    return ended
+
+
 def _compile_kernels(fingerprint: int) -> tuple:
     """The step and reset kernels, cached under ``fingerprint`` (their only closure variable).
 
@@ -245,22 +258,44 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """
         if fingerprint < 0:
             return 0
-        _, actions, out, _, _, _, _, _, ix, _ = _views(fa, ia)
+        _, _, out, _, _, _, _, _, ix, _ = _views(fa, ia)
         for step in range(repeats):
             _advance(fa, ia, hist, obs)
-            ended = False
-            for i in range(actions.shape[0]):
-                rewards[i] += out[REWARD, i]
-                if abs(out[DELTA, i]) > max_angle or ix[i, STEP] >= episode_steps:
-                    ended = True
-            if ended:
+            if _collect(out, ix, rewards, max_angle, episode_steps):
                 return step + 1
         return repeats
 
-    return advance, observe, advance_held
+    @njit(cache=True, _nrt=False)
+    def advance_feedback(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, law, loop, sent):
+        """:func:`advance_held` with each step's actions from a linear law plus ``offsets``.
+
+        ``law`` is (A, B, C, D, limit, reference column, angle column), ``loop``
+        (z, commands, scratch) its rows' state; the actions taken go to
+        ``sent[step]``.
+        """
+        if fingerprint < 0:
+            return 0
+        A, B, C, D, limit, ri, yi = law
+        z, commands, scratch = loop
+        _, actions, out, _, _, _, _, _, ix, _ = _views(fa, ia)
+        for step in range(repeats):
+            for i in range(actions.shape[0]):
+                r = np.float64(obs[i, ri])
+                y = np.float64(obs[i, yi])
+                u = command_row(C, D, limit, z, i, r, y)
+                advance_row(A, B, z, commands, i, r, y, u, scratch)
+                a = min(1.0, max(-1.0, u / limit + offsets[i]))
+                actions[i] = a
+                sent[step, i] = a
+            _advance(fa, ia, hist, obs)
+            if _collect(out, ix, rewards, max_angle, episode_steps):
+                return step + 1
+        return repeats
+
+    return advance, observe, advance_held, advance_feedback
 
 
-advance, observe, advance_held = _compile_kernels(_source_fingerprint())
+advance, observe, advance_held, advance_feedback = _compile_kernels(_source_fingerprint())
 
 
 def _buffer(sizes: dict[str, int], dtype: type) -> tuple[np.ndarray, dict[str, slice]]:
@@ -405,6 +440,30 @@ class Simulator:
         return int(
             advance_held(self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards)
         )
+
+    def step_feedback(
+        self,
+        repeats: int,
+        max_angle: float,
+        episode_steps: int,
+        rewards: np.ndarray,
+        offsets: np.ndarray,
+        loop: FeedbackLoop,
+        sent: np.ndarray,
+    ) -> int:
+        """:meth:`step_held` with each step's actions from ``loop``'s law plus ``offsets`` (float64, (N,)).
+
+        The loop's state moves on in place and the actions taken go to
+        ``sent[:steps]`` (float64, (repeats, N)); returns the steps taken.
+        """
+        law = loop.law
+        return int(
+            advance_feedback(
+                self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards, offsets,
+                (law.A, law.B, law.C, law.D, law.limit, law.reference_index, law.angle_index),
+                (loop.z, loop.commands, np.empty(law.order)), sent,
+            )
+        )  # fmt: skip
 
     def renew_observations(self) -> None:
         """Point :attr:`obs` at a fresh array, so that observations handed out before are never overwritten."""

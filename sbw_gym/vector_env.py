@@ -14,7 +14,8 @@ sub-envs that end a step carry ``infos["episode_metrics"]`` (a dict of
 arrays, masked by ``infos["_episode_metrics"]``).
 
 Beyond Gymnasium's interface, :meth:`SteerByWireVectorEnv.step_held` holds
-the actions for several steps in one compiled call (action repeat), and
+the actions for several steps in one compiled call (action repeat), also
+added to a linear base controller's commands (:mod:`sbw_gym.feedback`), and
 :attr:`~SteerByWireVectorEnv.base_delays` and
 :attr:`~SteerByWireVectorEnv.plant_params` tell each sub-env's draws.
 """
@@ -29,6 +30,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from sbw_gym.config import EnvConfig
+from sbw_gym.feedback import FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, REFERENCE, REWARD, Simulator
@@ -125,7 +127,7 @@ class SteerByWireVectorEnv(VectorEnv):
         return sim.obs, outcomes[REWARD], terminated, truncated, infos
 
     def step_held(
-        self, actions: object, repeats: int
+        self, actions: object, repeats: int, feedback: FeedbackLoop | None = None, sent: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
         """Hold ``actions`` for up to ``repeats`` steps in one compiled call (action repeat, frame skip).
 
@@ -134,18 +136,60 @@ class SteerByWireVectorEnv(VectorEnv):
         the per-step cost. Returns that last step's observations, terminated,
         truncated and infos, each sub-env's rewards summed over the steps, and
         the number of steps taken.
+
+        With ``feedback`` (a :class:`~sbw_gym.feedback.FeedbackLoop`, the base
+        of a residual policy), each step's action is instead the loop's command
+        (as a fraction of its limit) plus ``actions``, clipped to [-1, 1]: the
+        same as stepping with the controller's own ``command``/``advance`` at
+        every step. The loop's state moves on in place, and the actions taken
+        go to ``sent[:steps]`` (float64, shape (repeats, num_envs)). No sub-env
+        may be waiting for its autoreset (step once after an episode ends).
         """
         if not isinstance(repeats, (int, np.integer)) or isinstance(repeats, bool) or repeats < 1:
             raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
-        # The first step as usual: it validates the actions and restarts the sub-envs that ended last step.
-        obs, rewards, terminated, truncated, infos = self.step(actions)
-        done = terminated | truncated
-        if repeats == 1 or done.any():
-            return obs, rewards, terminated, truncated, infos, 1
+        if self._rngs is None:
+            raise RuntimeError("call reset() before step_held()")
+        if feedback is not None:
+            return self._step_feedback(actions, int(repeats), feedback, sent)
         sim = self._sim
-        rewards = rewards.copy()
+        steps = 0
+        rewards = np.zeros(self.num_envs)
+        if self._autoreset.any():
+            # The first step as usual: it restarts the sub-envs that ended last step.
+            obs, first, terminated, truncated, infos = self.step(actions)
+            if repeats == 1 or (terminated | truncated).any():
+                return obs, first, terminated, truncated, infos, 1
+            rewards += first
+            steps = 1
+        else:
+            self._write_actions(actions)
         sim.renew_observations()
-        steps = 1 + sim.step_held(int(repeats) - 1, self.config.max_angle, self.episode_steps, rewards)
+        steps += sim.step_held(int(repeats) - steps, self.config.max_angle, self.episode_steps, rewards)
+        _, terminated, truncated, infos = self._conclude()
+        return sim.obs, rewards, terminated, truncated, infos, steps
+
+    def _step_feedback(
+        self, actions: object, repeats: int, loop: FeedbackLoop, sent: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
+        if self._autoreset.any():
+            raise RuntimeError(
+                f"sub-env(s) {np.flatnonzero(self._autoreset).tolist()} wait for their autoreset: "
+                "step() once before a hold with feedback"
+            )
+        n = self.num_envs
+        if loop.z.shape[0] != n:
+            raise ValueError(f"feedback must hold {n} rows (one per sub-env), got {loop.z.shape[0]}")
+        if sent is None or sent.dtype != np.float64 or not sent.flags.c_contiguous or sent.shape != (repeats, n):
+            raise ValueError(f"sent must be a C-contiguous float64 array of shape ({repeats}, {n})")
+        sim = self._sim
+        self._write_actions(actions)
+        offsets = sim.actions.copy()
+        rewards = np.zeros(n)
+        # The law reads each step's observation, the first one the last step's: carried into the fresh array.
+        current = sim.obs
+        sim.renew_observations()
+        sim.obs[...] = current
+        steps = sim.step_feedback(repeats, self.config.max_angle, self.episode_steps, rewards, offsets, loop, sent)
         _, terminated, truncated, infos = self._conclude()
         return sim.obs, rewards, terminated, truncated, infos, steps
 

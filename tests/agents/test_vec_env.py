@@ -5,6 +5,7 @@ import pytest
 
 from agents.observation import ObservationDesign
 from agents.vec_env import SB3VecEnv
+from baselines import IMC2DOF
 from sbw_gym import SteerByWireVectorEnv
 
 KWARGS = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.1}
@@ -82,13 +83,30 @@ class _StepOnly:
         return getattr(self._venv, name)
 
 
-@pytest.mark.parametrize("design", ["subsampled", "full"])
-def test_a_plain_agent_holds_in_one_call_with_the_same_result(design):
-    """The one-call hold of a plain agent equals stepping each control period (across episode ends)."""
+def _pair(design: str, residual: bool, **kwargs) -> tuple[SB3VecEnv, SB3VecEnv]:
+    """The adapter over the vector env, and over the same env without ``step_held``."""
+    envs = []
+    for wrap in (lambda v: v, _StepOnly):
+        venv = SteerByWireVectorEnv(num_envs=3, **kwargs)
+        base = IMC2DOF.from_env(venv) if residual else None
+        envs.append(SB3VecEnv(wrap(venv), ObservationDesign(design, action_repeat=10), base, 0.2 if residual else 0.0))
+    return envs[0], envs[1]
+
+
+@pytest.mark.parametrize(("design", "residual"), [("subsampled", False), ("full", False), ("subsampled", True)])
+def test_a_hold_in_one_call_has_the_same_result(design, residual):
+    """The one-call hold (plain, or residual on the IMC's law) equals stepping each control period.
+
+    Across episode ends, and bit for bit: the IMC's own steps and the env's
+    run of its law are the same compiled arithmetic.
+    """
     kwargs = {**KWARGS, "episode_duration": 0.075}  # 75 steps: the 8th hold of 10 ends after 5
-    fast = SB3VecEnv(SteerByWireVectorEnv(num_envs=3, **kwargs), ObservationDesign(design, action_repeat=10))
-    slow = SB3VecEnv(_StepOnly(SteerByWireVectorEnv(num_envs=3, **kwargs)), ObservationDesign(design, action_repeat=10))
-    assert fast.state.holds and hasattr(fast.venv, "step_held") and not hasattr(slow.venv, "step_held")
+    fast, slow = _pair(design, residual, **kwargs)
+    assert hasattr(fast.venv, "step_held") and not hasattr(slow.venv, "step_held")
+    assert fast.state.holds != residual
+    holds = []
+    step_held = fast.venv.step_held
+    fast.venv.step_held = lambda *args, **kwargs: holds.append(kwargs) or step_held(*args, **kwargs)
     for env in (fast, slow):
         env.seed(4)
     np.testing.assert_array_equal(fast.reset(), slow.reset())
@@ -97,7 +115,7 @@ def test_a_plain_agent_holds_in_one_call_with_the_same_result(design):
         action = rng.uniform(-1, 1, (3, 1))
         a, b = fast.step(action), slow.step(action)
         np.testing.assert_array_equal(a[0], b[0])
-        np.testing.assert_allclose(a[1], b[1], rtol=1e-6)
+        np.testing.assert_array_equal(a[1], b[1])
         np.testing.assert_array_equal(a[2], b[2])
         for info_a, info_b in zip(a[3], b[3], strict=True):
             assert info_a.keys() == info_b.keys()
@@ -105,3 +123,23 @@ def test_a_plain_agent_holds_in_one_call_with_the_same_result(design):
                 assert info_a["episode"]["l"] == info_b["episode"]["l"]
                 np.testing.assert_array_equal(info_a["terminal_observation"], info_b["terminal_observation"])
     np.testing.assert_array_equal(fast.state.commands, slow.state.commands)
+    assert len(holds) == 20 and all(("feedback" in kwargs) == residual for kwargs in holds)
+
+
+def test_the_action_rate_penalty_is_subtracted_from_each_decision_reward():
+    """Reward shaping: w * (a_j - a_{j-1})^2 off each decision's summed reward, from 0 at the episode start."""
+    design = ObservationDesign("subsampled", action_repeat=10)
+    shaped = SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design, action_rate_weight=0.5)
+    plain = SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design)
+    for env in (shaped, plain):
+        env.seed(1)
+        env.reset()
+    previous = np.zeros(2)
+    for action in ([0.2, -0.4], [0.2, 0.6], [-1.0, 0.6]):
+        action = np.array(action).reshape(2, 1)
+        a, b = shaped.step(action), plain.step(action)
+        np.testing.assert_allclose(a[1], b[1] - 0.5 * (action[:, 0] - previous) ** 2, rtol=1e-6)
+        previous = action[:, 0]
+    for bad in (-0.1, np.nan):
+        with pytest.raises(ValueError, match="action_rate_weight must be a finite number >= 0"):
+            SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design, action_rate_weight=bad)
