@@ -1,0 +1,61 @@
+"""Score a run's checkpoints on a validation set of held references, to pick one by it.
+
+::
+
+    python agents/experiments/select_checkpoints.py RUN_DIR [--model DIR] [--every 400000] [--out DIR]
+
+Validation: 50 episodes (seeds 100000-100049, the validation seeds, apart from
+the comparison's) of the training env's randomized plant and delay with
+random ramps and steps only, the references that end in a hold, where the
+seeds of one configuration differ most. Prints each checkpoint's mean error
+as a ratio to the IMC's on the same episodes and copies every scored
+checkpoint into ``--out`` as a model folder that ``agents.compare`` loads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import agents
+from baselines import make_policy
+from sbw_gym.evaluation import evaluate
+from sbw_gym.references import RandomReference
+
+SEEDS = range(100_000, 100_050)
+
+
+def main() -> None:
+    """Score, copy and print every checkpoint at a multiple of ``--every``."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run", type=Path, help="a training run's folder (with checkpoints/ and model/)")
+    parser.add_argument("--model", type=Path, help="the run's final model folder (default: RUN_DIR/model)")
+    parser.add_argument("--every", type=int, default=400_000, help="score the checkpoints at multiples of this")
+    parser.add_argument("--out", type=Path, default=Path("runs/checkpoints"))
+    args = parser.parse_args()
+    training = gym.spec("sbw_gym/SteerByWireRandomPlant-v0").kwargs
+    kwargs = {**training, "reference": RandomReference(kinds=("ramp", "step"))}
+    env = gym.make("sbw_gym/SteerByWire-v0", **kwargs)
+    imc_results = evaluate(make_policy("imc-allpole", env), seeds=SEEDS, env_kwargs=kwargs)
+    imc = np.mean([r.metrics.mean_abs_error for r in imc_results])
+    metadata = json.loads(((args.model or args.run / "model") / "metadata.json").read_text())
+    checkpoints = args.run / "checkpoints"
+    steps = sorted(int(p.name.split("_")[1]) for p in checkpoints.glob("model_*_steps.zip"))
+    for step in (s for s in steps if s % args.every == 0):
+        folder = args.out / f"{args.run.name}-{step}"
+        folder.mkdir(parents=True, exist_ok=True)
+        shutil.copy(checkpoints / f"model_{step}_steps.zip", folder / "model.zip")
+        shutil.copy(checkpoints / f"model_vecnormalize_{step}_steps.pkl", folder / "vecnormalize.pkl")
+        (folder / "metadata.json").write_text(json.dumps({**metadata, "name": folder.name, "timesteps": step}))
+        policy = agents.make(env, name=str(folder))
+        error = np.mean([r.metrics.mean_abs_error for r in evaluate(policy, seeds=SEEDS, env_kwargs=kwargs)])
+        print(f"{folder}  {error / imc:.3f}x the IMC", flush=True)
+
+
+if __name__ == "__main__":
+    main()
