@@ -119,23 +119,9 @@ class SB3VecEnv(VecEnv):
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         raw = self._raw
         repeats = self.design.action_repeat
-        held = hasattr(self.venv, "step_held")
-        loop = state.feedback_loop() if held and not state.holds else None
-        if held and (state.holds or loop is not None):
-            # One compiled call steps the hold: the command is the decision all through it,
-            # or the base controller's law (run inside the env) plus the decision.
-            if loop is None:
-                raw, reward, terminated, truncated, vinfos, steps = self.venv.step_held(
-                    state.held.reshape(n, 1), repeats
-                )
-                state.record_held(steps)
-            else:
-                if self._sent is None:
-                    self._sent = np.zeros((repeats, n))
-                raw, reward, terminated, truncated, vinfos, steps = self.venv.step_held(
-                    state.correction, repeats, feedback=loop, sent=self._sent
-                )
-                state.record(self._sent[:steps])
+        hold = self._step_hold(repeats) if hasattr(self.venv, "step_held") else None
+        if hold is not None:
+            raw, reward, terminated, truncated, vinfos, steps = hold
             rewards += reward
             self._lengths += steps
             dones = terminated | truncated
@@ -170,6 +156,26 @@ class SB3VecEnv(VecEnv):
             self._lengths[i] = 0
         self._raw = raw
         return state.features(raw), rewards.astype(np.float32), dones, infos
+
+    def _step_hold(self, repeats: int) -> tuple | None:
+        """The whole hold in one compiled call of the env, or None where the commands need Python each step.
+
+        A plain agent's command is its decision all through the hold; a
+        residual agent's base runs inside the call when it is a linear law.
+        """
+        state = self.state
+        if state.holds:
+            out = self.venv.step_held(state.held.reshape(self.num_envs, 1), repeats)
+            state.record_held(out[-1])
+            return out
+        loop = state.feedback_loop()
+        if loop is None:
+            return None
+        if self._sent is None:
+            self._sent = np.zeros((repeats, self.num_envs))
+        out = self.venv.step_held(state.correction, repeats, feedback=loop, sent=self._sent)
+        state.record(self._sent[: out[-1]])
+        return out
 
     def _finish(
         self,
