@@ -57,6 +57,8 @@ class AgentState:
         self.previous_reference = np.zeros(num_envs)
         self.previous_angle = np.zeros(num_envs)
         self.integral = np.zeros(num_envs)
+        self._remember = design.name == "errors"
+        self.past_errors = np.zeros((num_envs, design.history // design.action_repeat if self._remember else 0))
         self._leak = 1.0 - design.control_period / design.integral_time
         self._fresh = np.ones(num_envs, dtype=bool)
         self._base_state = None
@@ -71,6 +73,7 @@ class AgentState:
         self.clock[mask] = 0
         self.held[mask] = 0.0
         self.integral[mask] = 0.0
+        self.past_errors[mask] = 0.0
         self.previous_reference[mask] = lead[mask, 0]
         self.previous_angle[mask] = lead[mask, 1]
         self._fresh |= mask
@@ -90,7 +93,9 @@ class AgentState:
 
     def features(self, raw: np.ndarray) -> np.ndarray:
         """The agent's features of every row, shape (num_envs, design.size)."""
-        return self.design.features(raw, self._recent(), self.previous_reference, self.previous_angle, self.integral)
+        return self.design.features(
+            raw, self._recent(), self.previous_reference, self.previous_angle, self.integral, self.past_errors
+        )
 
     def decide(self, raw: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
         """Hold the network's ``decisions`` (in [-1, 1], one per row of ``mask``) from now on."""
@@ -106,6 +111,9 @@ class AgentState:
             self.held[mask] = decisions
             self.previous_reference[mask] = reference[mask]
             self.previous_angle[mask] = angle[mask]
+        if self._remember:  # the error at this decision joins the record, newest first
+            error = raw[mask, LEADING_FIELDS[2]]
+            self.past_errors[mask] = np.concatenate([error[:, None], self.past_errors[mask, :-1]], axis=1)
 
     @property
     def holds(self) -> bool:

@@ -25,6 +25,11 @@ Designs
     the subsampled features plus ``tanh(error / 5 mrad)``: the error at the
     resolution of the offsets that friction leaves (a few mrad), which the
     error feature scaled for 0.3 rad references shows only as a tiny value.
+``"errors"``
+    the subsampled features plus the measured error at each of the last
+    ``history / action_repeat`` decisions, newest first: with the command
+    history, the record of how the angle answered, from which the delay
+    (which no env of the suite tells) can be inferred.
 """
 
 from __future__ import annotations
@@ -37,7 +42,7 @@ from sbw_gym.observation import ObservationLayout
 
 __all__ = ["DESIGNS", "LEADING_FIELDS", "ObservationDesign"]
 
-DESIGNS = ("full", "subsampled", "integral", "fine")
+DESIGNS = ("full", "subsampled", "integral", "fine", "errors")
 
 _LAYOUT = ObservationLayout(history_length=1)
 LEADING_FIELDS = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
@@ -103,7 +108,8 @@ class ObservationDesign:
         """Number of features."""
         if self.name == "full":
             return 4 + self.history
-        return 6 + self.history // self.action_repeat + (self.name in ("integral", "fine"))
+        blocks = self.history // self.action_repeat
+        return 6 + blocks + (self.name in ("integral", "fine")) + (blocks if self.name == "errors" else 0)
 
     def features(
         self,
@@ -112,6 +118,7 @@ class ObservationDesign:
         previous_reference: np.ndarray,
         previous_angle: np.ndarray,
         integral: np.ndarray | None = None,
+        past_errors: np.ndarray | None = None,
     ) -> np.ndarray:
         """Features of a batch.
 
@@ -126,6 +133,9 @@ class ObservationDesign:
             (equal to the current ones at the first decision of an episode).
         integral
             The leaky error integral (rad s), shape (N,); used by the ``"integral"`` design.
+        past_errors
+            The measured errors (rad) at the last ``history / action_repeat`` decisions,
+            newest first, shape (N, history / action_repeat); used by the ``"errors"`` design.
 
         Examples
         --------
@@ -153,5 +163,10 @@ class ObservationDesign:
             out[:, 6] = np.tanh(lead[:, 2] / _FINE_SCALE)
             start = 7
         blocks = np.asarray(commands, dtype=np.float64).reshape(len(lead), -1, self.action_repeat)
-        out[:, start:] = blocks.mean(axis=2)
+        stop = start + blocks.shape[1]
+        out[:, start:stop] = blocks.mean(axis=2)
+        if self.name == "errors":
+            if past_errors is None:
+                raise ValueError("past_errors must be given for the 'errors' design")
+            out[:, stop:] = np.asarray(past_errors, dtype=np.float64) / _ANGLE_SCALE
         return out

@@ -75,3 +75,28 @@ def test_fine_design_resolves_the_mrad_errors_that_friction_leaves():
     subsampled = ObservationDesign("subsampled", history=20, action_repeat=10)
     expected = subsampled.features(raw, np.zeros((4, 20)), np.full(4, 0.25), 0.25 - errors)
     np.testing.assert_array_equal(np.delete(features, 6, axis=1), expected)
+
+
+def test_errors_design_adds_the_errors_at_the_last_decisions_newest_first():
+    """The errors seen at each decision (of the rows that decide), newest first, after the subsampled features."""
+    from agents.agent_state import AgentState
+
+    design = ObservationDesign("errors", history=30, action_repeat=10)
+    assert design.size == 6 + 3 + 3
+    state = AgentState(design, 2)
+    raw = np.zeros((2, 4))
+    state.start(raw, np.ones(2, bool))
+    for k in range(1, 5):
+        raw[:, 2] = [0.01 * k, -0.02 * k]
+        state.decide(raw, np.array([True, k != 3]), np.zeros(2 if k != 3 else 1))
+    # row 0 decided at k = 1..4 and keeps the last three; row 1 skipped k = 3
+    np.testing.assert_allclose(state.past_errors, [[0.04, 0.03, 0.02], [-0.08, -0.04, -0.02]])
+    features = state.features(raw)
+    subsampled = ObservationDesign("subsampled", history=30, action_repeat=10)
+    expected = subsampled.features(raw, state.commands, state.previous_reference, state.previous_angle)
+    np.testing.assert_array_equal(features[:, :9], expected)
+    np.testing.assert_allclose(features[:, 9:], state.past_errors / 0.3, rtol=1e-6)
+    state.start(raw, np.array([False, True]))
+    np.testing.assert_array_equal(state.past_errors[1], 0.0)
+    with pytest.raises(ValueError, match="past_errors must be given"):
+        design.features(raw, state.commands, state.previous_reference, state.previous_angle)
