@@ -207,6 +207,7 @@ class IMC2DOF(Controller):
         q_d = DiscreteFilter.from_system(ct.sample_system(self.q_d, T, method=discretization))
         model = DiscreteFilter.from_system(ct.sample_system(plant_model(design.params), T, method="zoh"))
         self.feedback_law = _law(q_r, q_d, model, design)
+        self._loop: feedback.FeedbackLoop | None = None
         super().__init__(design, {**self.feedback_law.initial_state(), "inputs": np.zeros(2)})
 
     def current(self, fields, state):
@@ -226,7 +227,10 @@ class IMC2DOF(Controller):
         own state on, as :meth:`predict` at every step would.
         """
         self._prepare(num_envs, episode_start)
-        return feedback.FeedbackLoop(self.feedback_law, self._state["z"], self._state["commands"])
+        z, commands = self._state["z"], self._state["commands"]
+        if self._loop is None or self._loop.z is not z:  # built once per batch of state arrays
+            self._loop = feedback.FeedbackLoop(self.feedback_law, z, commands)
+        return self._loop
 
     def __repr__(self) -> str:
         return (
