@@ -24,7 +24,7 @@ import numpy as np
 
 from sbw_gym.files import write_text_atomic
 
-__all__ = ["SCENARIOS", "main", "score"]
+__all__ = ["SCENARIOS", "main", "policy_factories", "score"]
 
 TEST_SEED = 200_000
 
@@ -91,7 +91,8 @@ class _Zero:
         return np.zeros((len(observation), 1)), None
 
 
-def _policies(models: Sequence[str]) -> dict[str, Callable[[Any], Any]]:
+def policy_factories(models: Sequence[str]) -> dict[str, Callable[[Any], Any]]:
+    """Name -> ``env -> policy`` for every baselines policy and the given models (names or folders)."""
     import agents
     from baselines import POLICIES, make_policy
 
@@ -126,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     models = agents.available() if args.models is None else args.models
     models = [*models, *(m for group in args.target for m in group if m not in models)]
     seeds = tuple(range(TEST_SEED, TEST_SEED + args.episodes))
-    policies = _policies(models)
+    policies = policy_factories(models)
     rows: dict[str, dict[str, dict[str, float]]] = {}
     for scenario, kwargs in SCENARIOS.items():
         env_kwargs = kwargs()

@@ -18,15 +18,9 @@ import argparse
 import gymnasium as gym
 import numpy as np
 
-import agents
-from agents.compare import SCENARIOS
-from baselines import POLICIES, make_policy
-
-
-def _policy(name: str, env: gym.Env) -> object:
-    if name in POLICIES:
-        return make_policy(name, env)
-    return agents.make(env, name=name)
+from agents.compare import SCENARIOS, policy_factories
+from baselines import POLICIES
+from sbw_gym.evaluation import evaluate
 
 
 def main() -> None:
@@ -36,24 +30,22 @@ def main() -> None:
     parser.add_argument("--policies", nargs="+", default=["imc-allpole", "lqr", "ppo-residual-robust"])
     args = parser.parse_args()
     kwargs = SCENARIOS["random-delay/paper-ramp"]()
-    env = gym.make("sbw_gym/SteerByWire-v0", **kwargs)
+    factories = policy_factories([name for name in args.policies if name not in POLICIES])
+    runs = {}
+    for name in args.policies:
+        env = gym.make("sbw_gym/SteerByWire-v0", **kwargs)
+        runs[name] = evaluate(factories[name](env), seeds=args.seeds, env_kwargs=kwargs, record=True)
     print("seed delay policy | mean |e| (mrad) per 0.5 s window | final e (mrad), current over the last 0.5 s (A)")
-    for seed in args.seeds:
-        for name in args.policies:
-            policy = _policy(name, env)
-            obs, _ = env.reset(seed=seed)
-            errors, currents, start, done = [], [], True, False
-            while not done:
-                action, _ = policy.predict(obs[None], episode_start=np.array([start]), deterministic=True)
-                start = False
-                obs, _, terminated, truncated, info = env.step(action[0])
-                errors.append(info["reference"] - info["angle"])
-                currents.append(info["current"])
-                done = terminated or truncated
-            e, c = 1e3 * np.array(errors), np.array(currents)
+    for row, seed in enumerate(args.seeds):
+        for name, results in runs.items():
+            result = results[row]
+            trajectory = result.trajectory
+            # The samples after each control step (t = 0 left out).
+            e = 1e3 * (trajectory.reference - trajectory.angle)[1:]
+            c = trajectory.current[1:]
             windows = " ".join(f"{np.abs(w).mean():5.1f}" for w in np.array_split(e, 10))
             print(
-                f"{seed} {1e3 * info['delay']:3.0f} ms {name:36s} | {windows} | "
+                f"{seed} {1e3 * result.delay:3.0f} ms {name:36s} | {windows} | "
                 f"{e[-1]:+6.2f}, {c[-500:].mean():+6.2f} +- {c[-500:].std():5.2f}"
             )
 
