@@ -20,11 +20,10 @@ import shutil
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 
 import agents
+from agents.compare import score
 from baselines import make_policy
-from sbw_gym.evaluation import evaluate
 from sbw_gym.references import RandomReference
 
 SEEDS = range(100_000, 100_050)
@@ -40,9 +39,7 @@ def main() -> None:
     args = parser.parse_args()
     training = gym.spec("sbw_gym/SteerByWireRandomPlant-v0").kwargs
     kwargs = {**training, "reference": RandomReference(kinds=("ramp", "step"))}
-    env = gym.make("sbw_gym/SteerByWire-v0", **kwargs)
-    imc_results = evaluate(make_policy("imc-allpole", env), seeds=SEEDS, env_kwargs=kwargs)
-    imc = np.mean([r.metrics.mean_abs_error for r in imc_results])
+    imc = score(lambda env: make_policy("imc-allpole", env), kwargs, SEEDS)["mean_abs_error"]
     metadata = json.loads(((args.model or args.run / "model") / "metadata.json").read_text())
     checkpoints = args.run / "checkpoints"
     steps = sorted(int(p.name.split("_")[1]) for p in checkpoints.glob("model_*_steps.zip"))
@@ -52,8 +49,7 @@ def main() -> None:
         shutil.copy(checkpoints / f"model_{step}_steps.zip", folder / "model.zip")
         shutil.copy(checkpoints / f"model_vecnormalize_{step}_steps.pkl", folder / "vecnormalize.pkl")
         (folder / "metadata.json").write_text(json.dumps({**metadata, "name": folder.name, "timesteps": step}))
-        policy = agents.make(env, name=str(folder))
-        error = np.mean([r.metrics.mean_abs_error for r in evaluate(policy, seeds=SEEDS, env_kwargs=kwargs)])
+        error = score(lambda env, folder=folder: agents.make(env, name=str(folder)), kwargs, SEEDS)["mean_abs_error"]
         print(f"{folder}  {error / imc:.3f}x the IMC", flush=True)
 
 
