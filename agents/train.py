@@ -3,7 +3,7 @@ r"""``sbw-train``: train an SB3 agent on a steer-by-wire env and save it as a sh
 ::
 
     sbw-train --algo sac --env sbw_gym/SteerByWireRandom-v0 --timesteps 120000 --seed 0 \\
-        --out agents/models/sac-plain [--residual] [--design subsampled] [--action-repeat 10]
+        --out agents/models/sac-plain [--residual] [--design subsampled] [--action-repeat 10] [--init DIR]
 
 The hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo
 format); command-line flags override them. The run's logs (TensorBoard, CSV),
@@ -109,6 +109,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--action-rate-weight", type=float, help="reward penalty on changes of the decision (default: the YAML's, or 0)"
     )
+    parser.add_argument(
+        "--init",
+        type=Path,
+        help="go on from this trained model's network and normalization (its exploration std starts afresh "
+        "at the YAML's log_std_init); same algorithm, design and base",
+    )
     parser.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between validations")
     parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes (default: 50)")
     parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
@@ -160,6 +166,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.vec_env import VecNormalize
 
+    from agents import warm_start
     from agents.algorithms import algorithm_class
     from agents.policy import AgentPolicy
     from agents.residual import DEFAULT_BASE, base_controller
@@ -189,10 +196,20 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     out = args.out or log_dir / "model"
     log_dir.mkdir(parents=True, exist_ok=True)
 
+    agent = {
+        "design": dataclasses.asdict(design),
+        "base": base,
+        "residual_scale": residual_scale,
+        "action_rate_weight": action_rate_weight,
+        "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
+    }
+    init_meta = warm_start.check_compatible(args.init, args.algo, agent) if args.init else None
     env = build_env(
         args.env, n_envs, design, hp.env_kwargs, residual_scale, base, action_rate_weight=action_rate_weight
     )
-    if hp.normalize:
+    if hp.normalize and args.init:
+        env = warm_start.load_normalization(args.init, env)
+    elif hp.normalize:
         env = VecNormalize(env, gamma=float(hp.algo_kwargs.get("gamma", 0.99)), **hp.normalize)
     algo_class = algorithm_class(args.algo)
     model = algo_class(
@@ -204,6 +221,8 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         verbose=0,
         **_algo_kwargs(hp),
     )
+    if args.init:
+        warm_start.load_weights(model, args.init, hp.policy_kwargs.get("log_std_init"))
     seed_training_env(model, args.seed)
     model.set_logger(configure(str(log_dir), ["csv", "tensorboard", "log"]))
 
@@ -258,13 +277,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         "algo": args.algo,
         "env_id": args.env,
         "env_kwargs": hp.env_kwargs,
-        "agent": {
-            "design": dataclasses.asdict(design),
-            "base": base,
-            "residual_scale": residual_scale,
-            "action_rate_weight": action_rate_weight,
-            "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
-        },
+        "agent": agent,
         "command": " ".join(["sbw-train", *(shlex.quote(a) for a in argv)]),
         "seed": args.seed,
         "timesteps": int(model.num_timesteps),
@@ -272,6 +285,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         "n_envs": n_envs,
         "wall_time_s": round(wall_time, 1),
         "kept": args.keep,
+        **({"init": {"from": str(args.init), "timesteps": init_meta.get("timesteps")}} if init_meta else {}),
         "versions": package_versions(),
         "hyperparams": {
             "policy": hp.policy,
