@@ -2,9 +2,10 @@
 
 What a trained model carries over is what its policy computes: the network's
 weights and the observation normalization statistics. What it does not carry
-over is how the run explores: a Gaussian policy's log standard deviation
-starts afresh at the hyperparameters' ``log_std_init`` (the zoo's key in
-``policy_kwargs``), so a policy trained with wide exploration noise can be
+over is how the run explores: the state-independent log standard deviation
+of an on-policy Gaussian policy (PPO, RecurrentPPO) starts afresh at the
+hyperparameters' ``log_std_init`` (the zoo's key in ``policy_kwargs``; kept
+when they set none), so a policy trained with wide exploration noise can be
 refined with little (exploration is a setting of the run, not of the policy).
 The value function (or the critics) come with the weights; the optimizer
 starts afresh, and an off-policy algorithm with an empty replay buffer.
@@ -34,12 +35,13 @@ def check_compatible(folder: Path, algo: str, agent: dict[str, Any]) -> dict[str
     algo
         The new run's ``--algo``.
     agent
-        The new run's ``agent`` block of the metadata (design, base, residual_scale).
+        The new run's ``agent`` block of the metadata (design, base, residual_scale, normalize_obs).
 
     Raises
     ------
     ValueError
-        When the folder holds no model, or one of another algorithm, design, base or correction bound.
+        When the folder holds no model, or one of another algorithm, design, base, correction bound
+        or observation normalization.
     ModelFileError
         When its ``metadata.json`` is corrupt.
     """
@@ -52,6 +54,7 @@ def check_compatible(folder: Path, algo: str, agent: dict[str, Any]) -> dict[str
         "design": (theirs.get("design"), agent["design"]),
         "base": (theirs.get("base"), agent["base"]),
         "residual_scale": (float(theirs.get("residual_scale", 0.0)), float(agent["residual_scale"])),
+        "normalize_obs": (bool(theirs.get("normalize_obs")), bool(agent["normalize_obs"])),
     }
     for key, (old, new) in checks.items():
         if old != new:

@@ -102,6 +102,8 @@ def test_a_model_of_another_design_or_algorithm_is_refused_by_name(trained):
     agent = json.loads((first / "metadata.json").read_text())["agent"]
     with pytest.raises(ValueError, match=r"--init model .* has algo 'ppo', but this run has 'sac'"):
         check_compatible(first, "sac", agent)
+    with pytest.raises(ValueError, match=r"--init model .* has normalize_obs True, but this run has False"):
+        check_compatible(first, "ppo", {**agent, "normalize_obs": False})
     with pytest.raises(ValueError, match=r"--init must be a folder with a model.s metadata\.json"):
         check_compatible(tmp_path / "nowhere", "ppo", agent)
 
