@@ -30,7 +30,7 @@ import numpy as np
 from agents.observation import ObservationDesign
 from agents.policy import AgentPolicy
 
-__all__ = ["MODELS_DIR", "ModelFileError", "available", "factory", "load", "make", "read_metadata"]
+__all__ = ["MODELS_DIR", "ModelFileError", "available", "factory", "load", "load_network", "make", "read_metadata"]
 
 MODELS_DIR = Path(__file__).with_name("models")
 
@@ -85,7 +85,8 @@ def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
         raise ModelFileError(f"model file {path} is corrupt: {error}") from error
 
 
-def _network(algo: str, path: Path) -> Any:
+def load_network(algo: str, path: Path) -> Any:
+    """The policy (network) of the ``algo`` model saved at ``path``; a ``ModelFileError`` names a bad file."""
     from agents.algorithms import algorithm_class
 
     if not path.is_file():
@@ -119,7 +120,7 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     meta = read_metadata(name, models_dir)
     agent = meta["agent"]
     design = ObservationDesign(**agent["design"])
-    network = _network(meta["algo"], folder / "model.zip")
+    network = load_network(meta["algo"], folder / "model.zip")
     normalize = _normalization(folder / "vecnormalize.pkl") if agent.get("normalize_obs") else None
     base_factory: Callable[[int], object] | None = None
     if agent.get("base"):

@@ -222,7 +222,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         **_algo_kwargs(hp),
     )
     if args.init:
-        warm_start.load_weights(model, args.init, hp.policy_kwargs.get("log_std_init"))
+        warm_start.load_weights(model, args.init, args.algo, hp.policy_kwargs.get("log_std_init"))
     seed_training_env(model, args.seed)
     model.set_logger(configure(str(log_dir), ["csv", "tensorboard", "log"]))
 

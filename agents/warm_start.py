@@ -20,7 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.registry import ModelFileError, read_metadata
+from agents.registry import ModelFileError, load_network, read_metadata
 
 __all__ = ["check_compatible", "load_normalization", "load_weights"]
 
@@ -77,22 +77,17 @@ def load_normalization(folder: Path, venv: Any) -> Any:
     return env
 
 
-def load_weights(model: Any, folder: Path, log_std_init: float | None) -> None:
-    """Copy the weights of the model in ``folder`` into ``model``; reset the log std to ``log_std_init``.
+def load_weights(model: Any, folder: Path, algo: str, log_std_init: float | None) -> None:
+    """Copy the weights of the ``algo`` model in ``folder`` into ``model``; reset its log std to ``log_std_init``.
 
     ``log_std_init`` None keeps the trained model's log std as well.
     """
     import torch
 
     path = Path(folder) / "model.zip"
-    if not path.is_file():
-        raise ModelFileError(f"model file {path} is missing")
+    weights = load_network(algo, path).state_dict()
     try:
-        source = type(model).load(path, device=model.device)
-    except Exception as error:
-        raise ModelFileError(f"model file {path} is corrupt: {error}") from error
-    try:
-        model.policy.load_state_dict(source.policy.state_dict())
+        model.policy.load_state_dict(weights)
     except RuntimeError as error:
         raise ValueError(f"--init model {path} has another network shape than this run: {error}") from error
     log_std = getattr(model.policy, "log_std", None)

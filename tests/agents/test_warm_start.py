@@ -43,14 +43,15 @@ def trained(tmp_path_factory):
     return tmp_path, train(tmp_path, "first", write_yaml(tmp_path, -1.0))
 
 
-def fresh_model():
+def fresh_model(net_arch=(16,)):
     from stable_baselines3 import PPO
 
     from agents.observation import ObservationDesign
     from agents.train import build_env
 
     env = build_env("sbw_gym/SteerByWireRandom-v0", 4, ObservationDesign(), {"episode_duration": 0.2})
-    return PPO("MlpPolicy", env, policy_kwargs={"net_arch": [16], "log_std_init": -3.0}, seed=5, device="cpu")
+    kwargs = {"net_arch": list(net_arch), "log_std_init": -3.0}
+    return PPO("MlpPolicy", env, policy_kwargs=kwargs, seed=5, device="cpu")
 
 
 def test_the_weights_carry_over_but_the_exploration_noise_starts_afresh(trained):
@@ -59,7 +60,7 @@ def test_the_weights_carry_over_but_the_exploration_noise_starts_afresh(trained)
     _, first = trained
     saved = PPO.load(first / "model.zip", device="cpu").policy.state_dict()
     fresh = fresh_model()
-    load_weights(fresh, first, -3.0)
+    load_weights(fresh, first, "ppo", -3.0)
     loaded = fresh.policy.state_dict()
     assert set(loaded) == set(saved)
     for key, value in saved.items():
@@ -67,7 +68,7 @@ def test_the_weights_carry_over_but_the_exploration_noise_starts_afresh(trained)
             assert torch.all(loaded[key] == -3.0) and not torch.equal(loaded[key], value)
         else:
             assert torch.equal(loaded[key], value), key
-    load_weights(fresh, first, None)  # None keeps the trained log std too
+    load_weights(fresh, first, "ppo", None)  # None keeps the trained log std too
     assert torch.equal(fresh.policy.state_dict()["log_std"], saved["log_std"])
 
 
@@ -104,6 +105,8 @@ def test_a_model_of_another_design_or_algorithm_is_refused_by_name(trained):
         check_compatible(first, "sac", agent)
     with pytest.raises(ValueError, match=r"--init model .* has normalize_obs True, but this run has False"):
         check_compatible(first, "ppo", {**agent, "normalize_obs": False})
+    with pytest.raises(ValueError, match=r"--init model .*model.zip has another network shape than this run"):
+        load_weights(fresh_model(net_arch=(8,)), first, "ppo", None)
     with pytest.raises(ValueError, match=r"--init must be a folder with a model.s metadata\.json"):
         check_compatible(tmp_path / "nowhere", "ppo", agent)
 
@@ -119,7 +122,7 @@ def test_missing_files_are_named(trained, tmp_path):
     with pytest.raises(ModelFileError, match=f"{broken / 'vecnormalize.pkl'} is missing"):
         load_normalization(broken, None)
     with pytest.raises(ModelFileError, match=f"{broken / 'model.zip'} is corrupt"):
-        load_weights(fresh_model(), broken, None)
+        load_weights(fresh_model(), broken, "ppo", None)
     (broken / "model.zip").unlink()
     with pytest.raises(ModelFileError, match=f"{broken / 'model.zip'} is missing"):
-        load_weights(fresh_model(), broken, None)
+        load_weights(fresh_model(), broken, "ppo", None)
