@@ -113,7 +113,7 @@ def _parser() -> argparse.ArgumentParser:
         "--init",
         type=Path,
         help="go on from this trained model's network and normalization (its exploration std starts afresh "
-        "at the YAML's log_std_init); same algorithm, design and base",
+        "at the YAML's log_std_init); same algorithm, design, base, correction bound and normalization",
     )
     parser.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between validations")
     parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes (default: 50)")
