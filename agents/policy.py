@@ -14,7 +14,18 @@ import numpy as np
 from agents.agent_state import AgentState
 from agents.observation import ObservationDesign
 
-__all__ = ["AgentPolicy"]
+__all__ = ["AgentPolicy", "normalized"]
+
+
+def normalized(features: np.ndarray, normalize: tuple[np.ndarray, np.ndarray, float, float] | None) -> np.ndarray:
+    """``features`` as VecNormalize hands them to the network: ``(x - mean) / sqrt(var + eps)``, clipped.
+
+    ``normalize`` is ``(mean, var, clip, epsilon)`` of the saved statistics; None leaves ``features`` as they are.
+    """
+    if normalize is None:
+        return features
+    mean, var, clip, epsilon = normalize
+    return np.clip((features - mean) / np.sqrt(var + epsilon), -clip, clip).astype(np.float32)
 
 
 class AgentPolicy:
@@ -23,7 +34,8 @@ class AgentPolicy:
     Parameters
     ----------
     network
-        An SB3 policy (``model.policy``): ``predict(features, deterministic=True)``.
+        An SB3 policy (``model.policy``): ``predict(features, deterministic=True)``,
+        or several with their own statistics (:class:`agents.ensemble.NetworkEnsemble`).
     design
         The observation design the network was trained with.
     normalize
@@ -63,12 +75,6 @@ class AgentPolicy:
         design = self.design
         return f"AgentPolicy({self.name!r}, {kind}, design={design.name!r}, every {design.action_repeat} steps)"
 
-    def _normalized(self, features: np.ndarray) -> np.ndarray:
-        if self.normalize is None:
-            return features
-        mean, var, clip, epsilon = self.normalize
-        return np.clip((features - mean) / np.sqrt(var + epsilon), -clip, clip).astype(np.float32)
-
     def predict(
         self,
         observation: np.ndarray,
@@ -102,7 +108,7 @@ class AgentPolicy:
         agent.start(raw, starts)
         due = agent.due()
         if due.any():
-            features = self._normalized(agent.features(raw)[due])
+            features = normalized(agent.features(raw)[due], self.normalize)
             if self._recurrent and self._lstm is not None:
                 self._first |= starts
                 lstm = tuple(s[:, due] for s in self._lstm)

@@ -11,6 +11,11 @@ A model lives in ``agents/models/<name>/``:
     the ``agent`` block that :func:`load` needs: algorithm, observation design,
     action repeat, residual mode.
 
+An ensemble (:mod:`agents.make_ensemble`) holds instead one such folder per
+member (``member-0/``, ``member-1/``, ...), listed under ``members`` in its
+``metadata.json``; it loads as one agent whose decision is the members' mean
+(:class:`agents.ensemble.NetworkEnsemble`).
+
 The leaderboard finds policies by "module:factory" strings; for the agents
 that is ``agents:make`` with the model's name, ``make(env, name=...)``, or
 ``factory(name)``, which returns ``env -> policy``.
@@ -27,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.ensemble import NetworkEnsemble
 from agents.observation import ObservationDesign
 from agents.policy import AgentPolicy
 
@@ -40,11 +46,12 @@ class ModelFileError(RuntimeError):
 
 
 def available(models_dir: str | Path | None = None) -> list[str]:
-    """Names of the shipped models (folders with a ``metadata.json``), sorted."""
+    """Names of the shipped models (visible folders with a ``metadata.json``), sorted."""
     root = Path(models_dir) if models_dir is not None else MODELS_DIR
     if not root.is_dir():
         return []
-    return sorted(p.name for p in root.iterdir() if (p / "metadata.json").is_file())
+    # Hidden folders are ones being written (an ensemble is built beside its target).
+    return sorted(p.name for p in root.iterdir() if not p.name.startswith(".") and (p / "metadata.json").is_file())
 
 
 def _model_dir(name: str, models_dir: str | Path | None) -> Path:
@@ -120,12 +127,23 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     meta = read_metadata(name, models_dir)
     agent = meta["agent"]
     design = ObservationDesign(**agent["design"])
-    network = load_network(meta["algo"], folder / "model.zip")
-    normalize = _normalization(folder / "vecnormalize.pkl") if agent.get("normalize_obs") else None
+    if "members" in meta:
+        paths = [folder / member["folder"] for member in meta["members"]]
+        network: object = NetworkEnsemble([_network(path, read_metadata(str(path))) for path in paths])
+        normalize = None  # each member normalizes its features with its own statistics
+    else:
+        network, normalize = _network(folder, meta)
     base_factory: Callable[[int], object] | None = None
     if agent.get("base"):
         base_factory = _base_factory(agent["base"], env, meta)
     return AgentPolicy(network, design, normalize, base_factory, float(agent.get("residual_scale", 0.0)), folder.name)
+
+
+def _network(folder: Path, meta: dict[str, Any]) -> tuple[object, tuple[np.ndarray, np.ndarray, float, float] | None]:
+    """The network of the single model in ``folder`` (``meta`` its metadata) and its observation statistics."""
+    network = load_network(meta["algo"], folder / "model.zip")
+    normalize = _normalization(folder / "vecnormalize.pkl") if meta["agent"].get("normalize_obs") else None
+    return network, normalize
 
 
 def _base_factory(base: str, env: object | None, meta: dict[str, Any]) -> Callable[[int], object]:

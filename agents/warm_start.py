@@ -40,7 +40,7 @@ def check_compatible(folder: Path, algo: str, agent: dict[str, Any]) -> dict[str
     Raises
     ------
     ValueError
-        When the folder holds no model, or one of another algorithm, design, base, correction bound
+        When the folder holds no model, an ensemble, or one of another algorithm, design, base, correction bound
         or observation normalization.
     ModelFileError
         When its ``metadata.json`` is corrupt.
@@ -48,6 +48,8 @@ def check_compatible(folder: Path, algo: str, agent: dict[str, Any]) -> dict[str
     if not Path(folder).is_dir() or not (Path(folder) / "metadata.json").is_file():
         raise ValueError(f"--init must be a folder with a model's metadata.json, got {str(folder)!r}")
     meta = read_metadata(str(folder))
+    if "members" in meta:
+        raise ValueError(f"--init must be a single model, but {str(folder)!r} is an ensemble of {len(meta['members'])}")
     theirs = meta.get("agent", {})
     checks = {
         "algo": (meta.get("algo"), algo),

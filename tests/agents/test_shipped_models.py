@@ -21,7 +21,7 @@ def test_shipped_model_replays_its_check_episode(name):
 @pytest.mark.parametrize("name", agents.available())
 def test_shipped_model_is_small_and_documented(name):
     folder = agents.MODELS_DIR / name
-    assert sum(p.stat().st_size for p in folder.iterdir()) < 5_000_000
+    assert sum(p.stat().st_size for p in folder.rglob("*") if p.is_file()) < 5_000_000  # an ensemble's members too
     meta = agents.read_metadata(name)
     for key in ("command", "seed", "timesteps", "wall_time_s", "versions", "validation"):
         assert key in meta

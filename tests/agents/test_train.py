@@ -129,3 +129,23 @@ def test_training_episodes_start_from_seeds_apart_from_the_evaluation_seeds():
     leaderboard = SteerByWireVectorEnv(num_envs=3, delay=(0.02, 0.15), reference="random")
     leaderboard.reset(seed=2)
     assert not np.array_equal(env.venv.base_delays, leaderboard.base_delays)
+
+
+def test_the_same_command_trains_the_same_network(tmp_path):
+    """One seed, one result: two runs of one command end with equal weights; another seed differs."""
+    from agents.registry import load_network
+
+    def weights(name, seed):
+        out = tmp_path / name
+        args = ["--algo", "ppo", "--hyperparams", str(write_yaml(tmp_path, "ppo")), "--residual", "--seed", str(seed)]
+        args += ["--out", str(out), "--log-dir", str(tmp_path / f"{name}-logs"), "--eval-freq", "10000"]
+        assert main([*args, "--eval-episodes", "1", "--no-progress-bar"]) == 0
+        return load_network("ppo", out / "model.zip").state_dict()
+
+    first, again, other = weights("a", 0), weights("b", 0), weights("c", 1)
+    assert all(torch_equal(first[k], again[k]) for k in first)
+    assert not all(torch_equal(first[k], other[k]) for k in first)
+
+
+def torch_equal(a, b):
+    return bool((a == b).all())
