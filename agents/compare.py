@@ -176,7 +176,8 @@ beaten only by anticipating the reference (no preview is observed).
 Each cell: mean |e| (mrad) / mean over episodes of the max |e| (mrad), and in
 brackets both as ratios to imc-allpole. Last column: the means of those ratios
 over the four scenarios. Rows `runs/...` are further training seeds of a
-shipped configuration (its metadata's command with another `--seed`).
+shipped configuration (its metadata's command with another `--seed`, and a
+longer `--time-limit` where runs shared the machine; the limit was not reached).
 
 """
 
