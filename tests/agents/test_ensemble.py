@@ -16,22 +16,7 @@ from agents.registry import ModelFileError, load_network
 from agents.train import main as train_main
 from agents.warm_start import check_compatible
 from sbw_gym.evaluation import evaluate
-
-
-def write_yaml(tmp_path, history):
-    path = tmp_path / f"ppo-{history}.yml"
-    path.write_text(
-        "sbw_gym/SteerByWireRandom-v0:\n"
-        "  n_timesteps: 256\n"
-        "  policy: MlpPolicy\n"
-        "  n_envs: 4\n"
-        "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
-        '  policy_kwargs: "dict(net_arch=[16], log_std_init=0.0)"\n'
-        "  env_kwargs: {episode_duration: 0.2}\n"
-        f"  agent_kwargs: {{design: subsampled, history: {history}, action_repeat: 10}}\n"
-        "  n_steps: 32\n  batch_size: 64\n  n_epochs: 2\n"
-    )
-    return path
+from tests.agents.conftest import write_yaml
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +26,8 @@ def members(tmp_path_factory):
     folders = {}
     for name, seed, history in (("s0", 0, 150), ("s1", 1, 150), ("other", 0, 100)):
         out = root / name
-        args = ["--algo", "ppo", "--hyperparams", str(write_yaml(root, history)), "--residual", "--seed", str(seed)]
+        yaml = write_yaml(root, 0.0, history)
+        args = ["--algo", "ppo", "--hyperparams", str(yaml), "--residual", "--seed", str(seed)]
         args += ["--out", str(out), "--log-dir", str(root / f"{name}-logs"), "--eval-freq", "10000"]
         assert train_main([*args, "--eval-episodes", "2", "--no-progress-bar"]) == 0
         folders[name] = out

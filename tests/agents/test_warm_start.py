@@ -12,22 +12,7 @@ import torch
 from agents.registry import ModelFileError
 from agents.train import main
 from agents.warm_start import check_compatible, load_normalization, load_weights
-
-
-def write_yaml(tmp_path, log_std_init, history=150):
-    path = tmp_path / f"ppo-{log_std_init}-{history}.yml"
-    path.write_text(
-        "sbw_gym/SteerByWireRandom-v0:\n"
-        "  n_timesteps: 256\n"
-        "  policy: MlpPolicy\n"
-        "  n_envs: 4\n"
-        "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
-        f'  policy_kwargs: "dict(net_arch=[16], log_std_init={log_std_init})"\n'
-        "  env_kwargs: {episode_duration: 0.2}\n"
-        f"  agent_kwargs: {{design: subsampled, history: {history}, action_repeat: 10}}\n"
-        "  n_steps: 32\n  batch_size: 64\n  n_epochs: 2\n"
-    )
-    return path
+from tests.agents.conftest import write_yaml
 
 
 def train(tmp_path, name, yaml, *extra):
