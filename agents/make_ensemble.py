@@ -29,21 +29,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from agents.registry import ModelFileError, read_metadata
+from agents.registry import ModelFileError, acting_settings, read_metadata
 from sbw_gym.files import write_text_atomic
 
 __all__ = ["build", "main"]
 
-# What a member's metadata must share with the others' for one feature record and base to serve them all
-# (the agent block's settings that act when the policy runs; training-only ones, like a reward shaping, may differ).
-_SHARED = ("algo", "env_id", "env_kwargs")
-_ACTING = ("design", "base", "residual_scale", "normalize_obs")
-
 
 def _acting(meta: dict[str, Any]) -> dict[str, Any]:
-    """What of a model's metadata decides how its policy acts, the keys of ``_SHARED`` and ``_ACTING``."""
-    agent = meta.get("agent", {})
-    return {**{key: meta.get(key) for key in _SHARED}, **{key: agent.get(key) for key in _ACTING}}
+    """What a member must share with the others for one feature record and base to serve them all."""
+    return {"env_id": meta.get("env_id"), "env_kwargs": meta.get("env_kwargs"), **acting_settings(meta)}
 
 
 def _members(folders: Sequence[str | os.PathLike]) -> list[dict[str, Any]]:
@@ -143,13 +137,14 @@ def build(
             "versions": package_versions(),
         }
         write_text_atomic(staging / "metadata.json", json.dumps(meta, indent=2) + "\n")
-        ensemble = summarize(evaluate(load(str(staging)), seeds=seeds, env_kwargs=env_kwargs))
+        policy = load(str(staging))
+        ensemble = summarize(evaluate(policy, seeds=seeds, env_kwargs=env_kwargs))
         meta["validation"] = {
             "seeds": [seeds[0], seeds[-1]],
             "imc_mean_abs_error": imc["mean_abs_error"],
             "shipped": ensemble,
         }
-        check = evaluate(load(str(staging)), seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
+        check = evaluate(policy, seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
         meta["check"] = {"seed": CHECK_SEED, "env_id": first["env_id"], "metrics": check.metrics._asdict()}
         write_text_atomic(staging / "metadata.json", json.dumps(meta, indent=2) + "\n")
         _replace_folder(staging, out)

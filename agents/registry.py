@@ -36,7 +36,17 @@ from agents.ensemble import NetworkEnsemble
 from agents.observation import ObservationDesign
 from agents.policy import AgentPolicy
 
-__all__ = ["MODELS_DIR", "ModelFileError", "available", "factory", "load", "load_network", "make", "read_metadata"]
+__all__ = [
+    "MODELS_DIR",
+    "ModelFileError",
+    "acting_settings",
+    "available",
+    "factory",
+    "load",
+    "load_network",
+    "make",
+    "read_metadata",
+]
 
 MODELS_DIR = Path(__file__).with_name("models")
 
@@ -73,6 +83,24 @@ def read_metadata(name: str, models_dir: str | Path | None = None) -> dict[str, 
         return json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as error:
         raise ModelFileError(f"model file {path} is corrupt: {error}") from error
+
+
+def acting_settings(meta: dict[str, Any]) -> dict[str, Any]:
+    """What of a model's metadata decides how its network is used when it acts.
+
+    The algorithm and the ``agent`` block's observation design, base controller,
+    correction bound and normalization: two models alike in these take the same
+    features and turn a decision into a command the same way (training-only
+    settings, such as a reward shaping, do not count).
+    """
+    agent = meta.get("agent", {})
+    return {
+        "algo": meta.get("algo"),
+        "design": agent.get("design"),
+        "base": agent.get("base"),
+        "residual_scale": float(agent.get("residual_scale") or 0.0),
+        "normalize_obs": bool(agent.get("normalize_obs")),
+    }
 
 
 def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:

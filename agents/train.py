@@ -306,7 +306,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     shipped = load(str(out), env=None)
     result = evaluate(shipped, seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
     meta["check"] = {"seed": CHECK_SEED, "env_id": args.env, "metrics": result.metrics._asdict()}
-    meta["validation"]["shipped"] = summarize(evaluate(load(str(out)), seeds=seeds, env_kwargs=env_kwargs))
+    meta["validation"]["shipped"] = summarize(evaluate(shipped, seeds=seeds, env_kwargs=env_kwargs))
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
     return meta
 

@@ -20,7 +20,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.registry import ModelFileError, load_network, read_metadata
+from agents.registry import ModelFileError, acting_settings, load_network, read_metadata
 
 __all__ = ["check_compatible", "load_normalization", "load_weights"]
 
@@ -50,17 +50,10 @@ def check_compatible(folder: Path, algo: str, agent: dict[str, Any]) -> dict[str
     meta = read_metadata(str(folder))
     if "members" in meta:
         raise ValueError(f"--init must be a single model, but {str(folder)!r} is an ensemble of {len(meta['members'])}")
-    theirs = meta.get("agent", {})
-    checks = {
-        "algo": (meta.get("algo"), algo),
-        "design": (theirs.get("design"), agent["design"]),
-        "base": (theirs.get("base"), agent["base"]),
-        "residual_scale": (float(theirs.get("residual_scale", 0.0)), float(agent["residual_scale"])),
-        "normalize_obs": (bool(theirs.get("normalize_obs")), bool(agent["normalize_obs"])),
-    }
-    for key, (old, new) in checks.items():
-        if old != new:
-            raise ValueError(f"--init model {str(folder)!r} has {key} {old!r}, but this run has {new!r}")
+    theirs, ours = acting_settings(meta), acting_settings({"algo": algo, "agent": agent})
+    for key, new in ours.items():
+        if theirs[key] != new:
+            raise ValueError(f"--init model {str(folder)!r} has {key} {theirs[key]!r}, but this run has {new!r}")
     return meta
 
 

@@ -81,3 +81,23 @@ def test_corrupt_model_file_is_named(model_dir, tmp_path, filename):
 def test_unknown_name_lists_the_shipped_models(model_dir):
     with pytest.raises(ValueError, match=r"name must be one of the shipped models \['tiny'\]"):
         agents.load("nope", models_dir=model_dir)
+
+
+def test_acting_settings_are_what_the_policy_uses_and_nothing_else(model_dir):
+    from agents.registry import acting_settings
+
+    meta = agents.read_metadata("tiny", models_dir=model_dir)
+    settings = acting_settings(meta)
+    assert settings == {
+        "algo": "sac",
+        "design": meta["agent"]["design"],
+        "base": None,
+        "residual_scale": 0.0,
+        "normalize_obs": True,
+    }
+    # A training-only setting does not count; a plain model written without a bound has bound 0.
+    shaped = {**meta, "agent": {**meta["agent"], "action_rate_weight": 0.1}}
+    assert acting_settings(shaped) == settings
+    unbounded = {**meta, "agent": {key: v for key, v in meta["agent"].items() if key != "residual_scale"}}
+    assert acting_settings(unbounded) == settings
+    assert acting_settings({**meta, "algo": "td3"})["algo"] == "td3"
