@@ -190,6 +190,12 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         action_rate_weight = float(agent_kwargs.get("action_rate_weight", 0.0))
     n_envs = args.n_envs or hp.n_envs
     timesteps = args.timesteps or hp.n_timesteps
+    log_std_final = agent_kwargs.get("log_std_final")
+    schedule = None
+    if log_std_final is not None:
+        from agents.exploration import ExplorationSchedule
+
+        schedule = ExplorationSchedule(hp.policy_kwargs.get("log_std_init", 0.0), log_std_final, timesteps)
     kind = "residual" if residual else "plain"
     name = args.name or (args.out.name if args.out else f"{args.algo}-{kind}-s{args.seed}")
     log_dir = args.log_dir or Path("runs") / name
@@ -201,6 +207,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         "base": base,
         "residual_scale": residual_scale,
         "action_rate_weight": action_rate_weight,
+        **({"log_std_final": schedule.final} if schedule is not None else {}),
         "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
     }
     init_meta = warm_start.check_compatible(args.init, args.algo, agent) if args.init else None
@@ -251,6 +258,8 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         save_vecnormalize=True,
     )
     callbacks = [validation, checkpoints]
+    if schedule is not None:
+        callbacks.append(schedule)
     if args.time_limit:
         callbacks.append(_wall_clock_limit(60.0 * args.time_limit))
     started = time.time()
