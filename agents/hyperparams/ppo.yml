@@ -25,7 +25,7 @@ sbw_gym/SteerByWireRandom-v0: &random
 # learning rate (lin_3e-4, 6M decisions), the error-integral (annealed and constant rate), fine-error
 # and errors designs, an action-rate penalty, a correction bound of 0.1 or 0.4, 128x128 networks, training
 # delays of 5-165 ms, less exploration noise (log_std_init -2 or -3, from scratch or refining trained
-# seeds with --init), gSDE exploration; none did better. A residual on the LQR (--base lqr) did, in
+# seeds with --init, or a schedule from -1 to -3 within one run), gSDE exploration; none did better. A residual on the LQR (--base lqr) did, in
 # the mean over three seeds (ppo-residual-lqr).
 sbw_gym/SteerByWireRandomPlant-v0:
   <<: *random
