@@ -87,7 +87,7 @@ def build(
     import gymnasium as gym
 
     from agents.registry import load
-    from agents.residual import DEFAULT_BASE, base_controller
+    from agents.residual import DEFAULT_BASE, base_controller, design_env
     from agents.train import CHECK_SEED, package_versions
     from agents.validation import VALIDATION_SEEDS, summarize
     from sbw_gym.evaluation import evaluate
@@ -119,10 +119,8 @@ def build(
             )
         env_kwargs = {**gym.spec(first["env_id"]).kwargs, **first.get("env_kwargs", {})}
         seeds = VALIDATION_SEEDS[:eval_episodes]
-        design_env = gym.make_vec(
-            first["env_id"], num_envs=1, vectorization_mode="vector_entry_point", **first.get("env_kwargs", {})
-        )
-        imc = summarize(evaluate(base_controller(design_env, DEFAULT_BASE), seeds=seeds, env_kwargs=env_kwargs))
+        imc_policy = base_controller(design_env(first["env_id"], first.get("env_kwargs")), DEFAULT_BASE)
+        imc = summarize(evaluate(imc_policy, seeds=seeds, env_kwargs=env_kwargs))
         meta = {
             "name": out.name,
             "algo": first["algo"],

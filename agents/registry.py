@@ -175,17 +175,10 @@ def _network(folder: Path, meta: dict[str, Any]) -> tuple[object, tuple[np.ndarr
 
 
 def _base_factory(base: str, env: object | None, meta: dict[str, Any]) -> Callable[[int], object]:
-    import gymnasium as gym
-
-    from agents.residual import base_controller
+    from agents.residual import base_controller, design_env
 
     def build(num_envs: int) -> object:
-        design_env = env
-        if design_env is None:
-            design_env = gym.make_vec(
-                meta["env_id"], num_envs=1, vectorization_mode="vector_entry_point", **meta.get("env_kwargs", {})
-            )
-        return base_controller(design_env, base)
+        return base_controller(env if env is not None else design_env(meta["env_id"], meta.get("env_kwargs")), base)
 
     return build
 

@@ -7,7 +7,9 @@ mismatched plant corrects the same IMC the leaderboard scores on its own.
 
 from __future__ import annotations
 
-__all__ = ["DEFAULT_BASE", "base_controller"]
+from typing import Any
+
+__all__ = ["DEFAULT_BASE", "base_controller", "design_env"]
 
 DEFAULT_BASE = "imc-allpole"
 
@@ -31,3 +33,10 @@ def base_controller(env: object, name: str = DEFAULT_BASE) -> object:
     if name not in POLICIES:
         raise ValueError(f"base must be one of the baselines policies {sorted(POLICIES)}, got {name!r}")
     return make_policy(name, env)
+
+
+def design_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> object:
+    """A one-row batched env of ``env_id`` (with ``env_kwargs``), whose nominal model a base controller is built on."""
+    import gymnasium as gym
+
+    return gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", **(env_kwargs or {}))

@@ -169,7 +169,7 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     from agents import warm_start
     from agents.algorithms import algorithm_class
     from agents.policy import AgentPolicy
-    from agents.residual import DEFAULT_BASE, base_controller
+    from agents.residual import DEFAULT_BASE, base_controller, design_env
     from agents.validation import VALIDATION_SEEDS, ValidationCallback, summarize
     from sbw_gym.evaluation import evaluate
 
@@ -238,13 +238,13 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     env_kwargs = {**gym.spec(args.env).kwargs, **hp.env_kwargs}
 
     def make_policy(network: object, normalize: tuple | None) -> AgentPolicy:
-        factory = (lambda n: base_controller(_design_env(args.env, hp.env_kwargs), base)) if base else None
+        factory = (lambda n: base_controller(design_env(args.env, hp.env_kwargs), base)) if base else None
         return AgentPolicy(network, design, normalize, factory, residual_scale, name)
 
     seeds = VALIDATION_SEEDS[: args.eval_episodes]
     reference = None
     try:
-        imc = base_controller(_design_env(args.env, hp.env_kwargs), DEFAULT_BASE)
+        imc = base_controller(design_env(args.env, hp.env_kwargs), DEFAULT_BASE)
         reference = summarize(evaluate(imc, seeds=seeds, env_kwargs=env_kwargs))["mean_abs_error"]
     except (ImportError, ValueError):
         pass
@@ -343,12 +343,6 @@ def _wall_clock_limit_class() -> type:
 def _wall_clock_limit(seconds: float) -> object:
     """A callback that stops training after ``seconds`` (its class is made lazily, keeping SB3 out of import time)."""
     return _wall_clock_limit_class()(seconds)
-
-
-def _design_env(env_id: str, env_kwargs: dict[str, Any]) -> Any:
-    import gymnasium as gym
-
-    return gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", **env_kwargs)
 
 
 def main(argv: list[str] | None = None) -> int:
