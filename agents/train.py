@@ -2,7 +2,7 @@ r"""``sbw-train``: train an SB3 agent on a steer-by-wire env and save it as a sh
 
 ::
 
-    sbw-train --algo sac --env sbw_gym/SteerByWireRandom-v0 --timesteps 120000 --seed 0 \\
+    sbw-train --algo sac --env sbw_gym/SteerByWireRandom-v1 --timesteps 120000 --seed 0 \\
         --out agents/models/sac-plain [--residual] [--design subsampled] [--action-repeat 10] [--init DIR]
 
 The hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo
@@ -91,7 +91,7 @@ def seed_training_env(model: Any, seed: int) -> None:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sbw-train", description=__doc__.split("\n\n")[0])
     parser.add_argument("--algo", required=True, choices=ALGOS)
-    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v0", help="env id (default: %(default)s)")
+    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1", help="env id (default: %(default)s)")
     parser.add_argument("--timesteps", type=int, help="agent decisions summed over sub-envs (default: the YAML's)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, help="folder of the shipped model (default: runs/<name>/model)")

@@ -92,7 +92,7 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sbw-tune", description=__doc__.split("\n\n")[0])
     parser.add_argument("--algo", required=True, choices=ALGOS)
-    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v0")
+    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1")
     parser.add_argument("--trials", type=int, required=True, help="trials this worker runs")
     parser.add_argument("--timesteps", type=int, default=50_000, help="training timesteps per trial")
     parser.add_argument("--eval-episodes", type=int, default=20)

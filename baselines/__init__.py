@@ -7,7 +7,7 @@ controller designed from its nominal model::
 
     import gymnasium as gym
     from baselines import make_policy
-    env = gym.make("sbw_gym:SteerByWire-v0")
+    env = gym.make("sbw_gym:SteerByWire-v1")
     imc = make_policy("imc-allpole", env)
 """
 

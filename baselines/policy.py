@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbw_gym.config import non_negative, positive
+from sbw_gym.config import DEFAULT_HISTORY_LENGTH, DEFAULT_MAX_CURRENT, history_steps, non_negative, positive
 from sbw_gym.nominal import NominalModel, nominal_model
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
@@ -138,17 +138,17 @@ def make_design(
     params: str | SteerByWireParams = "sim",
     delay: float = 0.09,
     control_period: float = 1e-3,
-    max_current: float = 60.0,
+    max_current: float = DEFAULT_MAX_CURRENT,
     layout: ObservationLayout | None = None,
 ) -> DesignInputs:
     """Design inputs from explicit values; the layout defaults to the env's default for that delay.
 
-    The defaults are those of ``SteerByWire-v0`` (the paper's simulation at 90 ms).
+    The defaults are those of ``SteerByWire-v1`` (the paper's simulation at 90 ms).
     """
     delay = non_negative("delay", delay)
     control_period = positive("control_period", control_period)
     if layout is None:
-        layout = ObservationLayout(history_length=max(1, math.ceil(delay / control_period - 1e-9)))
+        layout = ObservationLayout(max(DEFAULT_HISTORY_LENGTH, history_steps(delay, control_period)))
     return DesignInputs(get_params(params), delay, control_period, positive("max_current", max_current), layout)
 
 

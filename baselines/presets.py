@@ -63,7 +63,7 @@ _LQR = "baselines.lqr:PredictorLQR"
 # steps at the current limit; "validation" is the same on seeds 2000-2015. Values are the run's,
 # rounded to 4 digits. Objective values in rad (mean error, fraction of steps saturated).
 #
-# Simulation: the training distribution of SteerByWireRandom-v0 (sim plant, base delay drawn per
+# Simulation: the training distribution of SteerByWireRandom-v1 (sim plant, base delay drawn per
 # episode in 20-150 ms, designed for the nominal 85 ms), so the tunings must survive the delay's
 # spread. The earlier grid-search tunings (P 400, I 8000, D 1; q_angle 3e6, process noise 1e-3),
 # tuned at 90 ms only, score 0.170 and 0.214 there (saturated 54 % and 76 % of the steps: they

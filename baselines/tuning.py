@@ -26,14 +26,14 @@ The procedure, for each controller (:data:`TUNABLES`) and each objective
    fixed references, so the tuning never sees what the controllers are
    scored on.
 
-   - ``sim``: the training distribution of ``sbw_gym/SteerByWireRandom-v0``,
+   - ``sim``: the training distribution of ``sbw_gym/SteerByWireRandom-v1``,
      the paper's simulation plant with the base delay drawn per episode in
      20-150 ms (the controllers are designed for its nominal 85 ms). The
      tuning therefore has to be robust to the delay's spread, which is what
      the leaderboard's delay sweeps, random delays and jitter ask of it.
    - ``bench``: the bench plant (``params="bench"``: 35 ms sensor low-pass
      and 1 mrad noise) with its 45 ms transport delay, as
-     ``sbw_gym/SteerByWireBench-v0`` but on random references.
+     ``sbw_gym/SteerByWireBench-v1`` but on random references.
 
 2. A coarse grid first, so that the local search starts in the right basin:
    every gain at :attr:`Tunable.start` times 1/:data:`GRID_FACTOR`, 1 and

@@ -57,7 +57,7 @@ import numpy as np
 
 import sbw_gym  # noqa: F401  (registers the ids)
 
-ENV_ID = "sbw_gym/SteerByWire-v0"
+ENV_ID = "sbw_gym/SteerByWire-v1"
 REFERENCE_ID = "Pendulum-v1"
 
 

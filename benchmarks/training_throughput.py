@@ -32,7 +32,7 @@ from agents.observation import ObservationDesign
 from agents.residual import DEFAULT_BASE
 from agents.train import _algo_kwargs, build_env
 
-ENV_ID = "sbw_gym/SteerByWireRandom-v0"
+ENV_ID = "sbw_gym/SteerByWireRandom-v1"
 
 
 class TimedVecEnv(VecEnvWrapper):

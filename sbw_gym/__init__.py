@@ -3,7 +3,7 @@
 Importing the package registers its environments::
 
     import gymnasium as gym
-    env = gym.make("sbw_gym:SteerByWire-v0")
+    env = gym.make("sbw_gym:SteerByWire-v1")
 """
 
 from __future__ import annotations

@@ -18,12 +18,32 @@ from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
 from sbw_gym.references import RandomReference, Reference, make_reference
 
-__all__ = ["DEFAULT_MAX_CURRENT", "RANDOMIZABLE_PARAMS", "EnvConfig", "non_negative", "positive"]
+__all__ = [
+    "DEFAULT_HISTORY_LENGTH",
+    "DEFAULT_MAX_CURRENT",
+    "RANDOMIZABLE_PARAMS",
+    "EnvConfig",
+    "history_steps",
+    "non_negative",
+    "positive",
+]
 
 # The paper gives no current limit. Holding 0.5 rad takes about 37 A and the
 # paper's IMC tunings peak near 40 A on its references; 60 A leaves them
 # unsaturated while still bounding what an RL agent can command.
 DEFAULT_MAX_CURRENT = 60.0
+
+# Every registered id and every leaderboard scenario shares one observation
+# space, so that a policy trained on one acts on all: 200 past commands, 200 ms
+# at the 1 ms control period, cover the longest delay any of them uses (150 ms
+# drawn per episode; 90 +- 30 ms of jitter; 150 + 30 ms for random delay with
+# jitter) with room to spare.
+DEFAULT_HISTORY_LENGTH = 200
+
+
+def history_steps(delay: float, control_period: float) -> int:
+    """Past commands (>= 1) an observation needs so that a command sent ``delay`` s ago is still in it."""
+    return max(1, math.ceil(delay / control_period - 1e-9))
 
 
 def positive(name: str, value: object) -> float:
@@ -152,11 +172,17 @@ class EnvConfig:
             raise TypeError(f"friction must be True or False, got {friction!r}")
         if aligning not in ("tanh", "linear"):
             raise ValueError(f"aligning must be 'tanh' or 'linear', got {aligning!r}")
-        needed = max(1, math.ceil(delay_model.max_delay / control_period - 1e-9))
         if history_length is None:
-            history_length = needed
-        if not isinstance(history_length, int) or history_length < 1:
+            history_length = DEFAULT_HISTORY_LENGTH
+        if not isinstance(history_length, int) or isinstance(history_length, bool) or history_length < 1:
             raise ValueError(f"history_length must be an integer >= 1, got {history_length!r}")
+        needed = history_steps(delay_model.max_delay, control_period)
+        if needed > history_length:
+            raise ValueError(
+                f"delay: the longest delay ({delay_model.max_delay:g} s, base plus jitter) must fit in the "
+                f"observation's history_length={history_length} commands of {control_period:g} s "
+                f"(at most {history_length * control_period:g} s); pass history_length >= {needed}"
+            )
         if not isinstance(preview_steps, int) or isinstance(preview_steps, bool) or preview_steps < 0:
             raise ValueError(f"preview_steps must be an integer >= 0, got {preview_steps!r}")
         if not isinstance(observe_delay, bool):
@@ -192,7 +218,7 @@ class EnvConfig:
 
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Low and high bounds of the observation."""
-        return self.layout.bounds(self.control_period, self.delay.max_delay)
+        return self.layout.bounds(self.control_period)
 
     def draw_params(self, rng: np.random.Generator) -> SteerByWireParams:
         """One episode's plant: ``params`` with each ``randomize_params`` factor drawn uniformly."""

@@ -71,8 +71,12 @@ class SteerByWireEnv(gym.Env):
 
     A flat float32 ``Box``; the layout (``env.nominal_model.layout``, an
     :class:`sbw_gym.observation.ObservationLayout`) names every slice. With H
-    the history length (default ``ceil(max_delay / T)``, enough for the
-    Markov property) and P the preview steps:
+    the history length and P the preview steps. H is 200 by default
+    (``sbw_gym.config.DEFAULT_HISTORY_LENGTH``) whatever the delay: every
+    registered id and every leaderboard scenario has the same observation
+    space, so a policy trained on one acts on all. The history must cover the
+    longest delay (base plus jitter), which makes the delayed problem Markov;
+    a longer delay is refused at construction.
 
     | Index | Field | Unit | Description |
     |---|---|---|---|
@@ -133,7 +137,7 @@ class SteerByWireEnv(gym.Env):
     | `max_angle` | float | `1.0` | safety limit (rad) beyond which the episode terminates |
     | `friction` | bool | `True` | Coulomb friction on or off |
     | `aligning` | str | `"tanh"` | `"tanh"` aligning torque or `"linear"` (tanh(d) = d, the design model) |
-    | `history_length` | int or None | `None` | past commands in the observation (default covers the longest delay) |
+    | `history_length` | int or None | `None` | past commands in the observation (default 200, shared by every id); must cover the longest delay |
     | `preview_steps` | int | `0` | future reference samples in the observation |
     | `observe_delay` | bool | `False` | append the episode's base delay to the observation |
     | `error_weight` | float | `10.0` | reward per rad of absolute error |
@@ -146,6 +150,10 @@ class SteerByWireEnv(gym.Env):
 
     ## Version History
 
+    - v1: one observation space for every id: the command history is 200
+      entries long whatever the delay (it was ``ceil(max_delay / T)``), and the
+      ``delay`` field's upper bound is the history's span. Dynamics and reward
+      unchanged.
     - v0: initial version.
     """
 

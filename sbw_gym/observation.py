@@ -84,11 +84,13 @@ class ObservationLayout:
             raise KeyError(f"field {name!r} has {field.stop - field.start} entries; slice it with layout[{name!r}]")
         return field.start
 
-    def bounds(self, control_period: float, max_delay: float) -> tuple[np.ndarray, np.ndarray]:
+    def bounds(self, control_period: float) -> tuple[np.ndarray, np.ndarray]:
         """Low and high bounds of every entry.
 
         Angles lie within +-pi rad (references are checked to stay there and the
-        wheel's safety limit is at most pi), commands within +-1.
+        wheel's safety limit is at most pi), commands within +-1, the delay within
+        what the command history spans (the env refuses a longer one). None of the
+        bounds depends on the delay, so envs that differ only in it share one space.
         """
         limits = {
             "reference": math.pi,
@@ -102,7 +104,7 @@ class ObservationLayout:
         for name, size in self.sizes.items():
             if name == "delay":
                 low.append(np.zeros(size))
-                high.append(np.full(size, max_delay))
+                high.append(np.full(size, self.history_length * control_period))
             else:
                 low.append(np.full(size, -limits[name]))
                 high.append(np.full(size, limits[name]))

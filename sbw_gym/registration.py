@@ -1,7 +1,7 @@
 """The registered environment ids.
 
 Each id is registered twice: under the ``sbw_gym/`` namespace (the canonical
-name) and without it, so that ``gym.make("sbw_gym:SteerByWire-v0")`` imports
+name) and without it, so that ``gym.make("sbw_gym:SteerByWire-v1")`` imports
 the package and finds the id in one string.
 """
 
@@ -17,14 +17,14 @@ _EPISODE_STEPS = 5000  # 5 s at the default 1 ms control period
 
 ENV_KWARGS: dict[str, dict] = {
     # The paper's simulation study (section 4.1): Table 1-2 plant, 90 ms delay, the ramp of Fig. 3.
-    "SteerByWire-v0": {"params": "sim", "delay": 0.09, "reference": "paper-ramp"},
+    "SteerByWire-v1": {"params": "sim", "delay": 0.09, "reference": "paper-ramp"},
     # Training: any delay from 20 to 150 ms (the range of Fig. 4), random references.
-    "SteerByWireRandom-v0": {"params": "sim", "delay": (0.02, 0.15), "reference": "random"},
-    # Training for robustness: as SteerByWireRandom-v0 with the plant drawn per episode (domain
+    "SteerByWireRandom-v1": {"params": "sim", "delay": (0.02, 0.15), "reference": "random"},
+    # Training for robustness: as SteerByWireRandom-v1 with the plant drawn per episode (domain
     # randomization). Mass and damping +-25% (load and temperature of the rack), aligning
     # coefficient and friction +-30% (road grip, speed, wear), motor current gain +-10%; the
     # nominal model stays the paper's, so controllers are designed on it as on a real car.
-    "SteerByWireRandomPlant-v0": {
+    "SteerByWireRandomPlant-v1": {
         "params": "sim",
         "delay": (0.02, 0.15),
         "reference": "random",
@@ -37,9 +37,9 @@ ENV_KWARGS: dict[str, dict] = {
         },
     },
     # The bench (section 5): 45 ms transport delay, a noisy sensor behind a 35 ms low-pass.
-    "SteerByWireBench-v0": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
+    "SteerByWireBench-v1": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
     # Network-like time-varying delay: 90 ms +- 30 ms per command.
-    "SteerByWireJitter-v0": {"params": "sim", "delay": 0.09, "delay_jitter": 0.03, "reference": "random"},
+    "SteerByWireJitter-v1": {"params": "sim", "delay": 0.09, "delay_jitter": 0.03, "reference": "random"},
 }
 
 ENV_IDS: tuple[str, ...] = tuple(f"sbw_gym/{name}" for name in ENV_KWARGS)

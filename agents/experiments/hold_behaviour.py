@@ -33,7 +33,7 @@ def main() -> None:
     factories = policy_factories([name for name in args.policies if name not in POLICIES])
     runs = {}
     for name in args.policies:
-        env = gym.make("sbw_gym/SteerByWire-v0", **kwargs)
+        env = gym.make("sbw_gym/SteerByWire-v1", **kwargs)
         runs[name] = evaluate(factories[name](env), seeds=args.seeds, env_kwargs=kwargs, record=True)
     print("seed delay policy | mean |e| (mrad) per 0.5 s window | final e (mrad), current over the last 0.5 s (A)")
     for row, seed in enumerate(args.seeds):

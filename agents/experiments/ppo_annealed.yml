@@ -1,5 +1,5 @@
 # An experiment on the randomized plant (see README.md here), in the zoo format of agents/hyperparams/ppo.yml.
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   n_timesteps: !!float 6e6
   policy: 'MlpPolicy'
   n_envs: 16

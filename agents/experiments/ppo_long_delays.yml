@@ -3,7 +3,7 @@
 # nominal delay (85 ms, the middle of the range) for the base controller, and a command
 # history that covers the longest delay.
 # PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
-sbw_gym/SteerByWireRandom-v0: &random
+sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   n_envs: 16
@@ -29,7 +29,7 @@ sbw_gym/SteerByWireRandom-v0: &random
 # learning rate (lin_3e-4, 6M decisions), the error-integral, fine-error and errors designs,
 # an action-rate penalty, a correction bound of 0.1; none did better. A residual on the LQR
 # (--base lqr) did, in the mean over three seeds (ppo-residual-lqr).
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random
   env_kwargs: {delay: [0.005, 0.165]}
   agent_kwargs:

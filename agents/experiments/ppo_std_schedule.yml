@@ -1,7 +1,7 @@
 # Experiment: the shipped PPO settings with the exploration noise on a schedule (see README.md
 # here): log std from log_std_init -1 at the start to log_std_final -3 at the end (agents/exploration.py).
 # PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
-sbw_gym/SteerByWireRandom-v0: &random
+sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   n_envs: 16
@@ -28,5 +28,5 @@ sbw_gym/SteerByWireRandom-v0: &random
 # learning rate (lin_3e-4, 6M decisions), the error-integral, fine-error and errors designs,
 # an action-rate penalty, a correction bound of 0.1; none did better. A residual on the LQR
 # (--base lqr) did, in the mean over three seeds (ppo-residual-lqr).
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random

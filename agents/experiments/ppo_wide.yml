@@ -1,6 +1,6 @@
 # Experiment: the shipped PPO settings with 128x128 networks (see README.md here).
 # PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
-sbw_gym/SteerByWireRandom-v0: &random
+sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   n_envs: 16
@@ -26,5 +26,5 @@ sbw_gym/SteerByWireRandom-v0: &random
 # learning rate (lin_3e-4, 6M decisions), the error-integral, fine-error and errors designs,
 # an action-rate penalty, a correction bound of 0.1; none did better. A residual on the LQR
 # (--base lqr) did, in the mean over three seeds (ppo-residual-lqr).
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random

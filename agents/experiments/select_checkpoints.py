@@ -37,7 +37,7 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=400_000, help="score the checkpoints at multiples of this")
     parser.add_argument("--out", type=Path, default=Path("runs/checkpoints"))
     args = parser.parse_args()
-    training = gym.spec("sbw_gym/SteerByWireRandomPlant-v0").kwargs
+    training = gym.spec("sbw_gym/SteerByWireRandomPlant-v1").kwargs
     kwargs = {**training, "reference": RandomReference(kinds=("ramp", "step"))}
     imc = score(lambda env: make_policy("imc-allpole", env), kwargs, SEEDS)["mean_abs_error"]
     metadata = json.loads(((args.model or args.run / "model") / "metadata.json").read_text())

@@ -1,5 +1,5 @@
 # PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
-sbw_gym/SteerByWireRandom-v0: &random
+sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
   n_envs: 16
@@ -27,5 +27,5 @@ sbw_gym/SteerByWireRandom-v0: &random
 # delays of 5-165 ms, less exploration noise (log_std_init -2 or -3, from scratch or refining trained
 # seeds with --init, or a schedule from -1 to -3 within one run), gSDE exploration; none did better. A residual on the LQR (--base lqr) did, in
 # the mean over three seeds (ppo-residual-lqr).
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random

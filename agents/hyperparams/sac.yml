@@ -1,7 +1,7 @@
 # SAC on the randomized-delay env, in rl-baselines3-zoo's format.
 # `agent_kwargs` is this project's one addition (the zoo has no such key):
 # the observation design, the action repeat and the residual mode of agents.train.
-sbw_gym/SteerByWireRandom-v0: &random
+sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 1.2e5
   policy: 'MlpPolicy'
   n_envs: 8
@@ -23,5 +23,5 @@ sbw_gym/SteerByWireRandom-v0: &random
     action_repeat: 10
 
 # The same on the randomized plant (domain randomization): only the id differs.
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random

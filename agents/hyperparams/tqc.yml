@@ -1,5 +1,5 @@
 # TQC (sb3-contrib) on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
-sbw_gym/SteerByWireRandom-v0: &random
+sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 1.2e5
   policy: 'MlpPolicy'
   n_envs: 8
@@ -21,5 +21,5 @@ sbw_gym/SteerByWireRandom-v0: &random
     action_repeat: 10
 
 # The same on the randomized plant (domain randomization): only the id differs.
-sbw_gym/SteerByWireRandomPlant-v0:
+sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random

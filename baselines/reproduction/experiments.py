@@ -34,8 +34,8 @@ BENCH_INPUTS = ("bench-ramp", "bench-sine", "bench-chirp")
 #: (to tell what friction does to each claim).
 VARIANTS: dict[str, dict] = {"nominal": {}, "no friction": {"friction": False}}
 
-SIM_ID = "sbw_gym/SteerByWire-v0"
-BENCH_ID = "sbw_gym/SteerByWireBench-v0"
+SIM_ID = "sbw_gym/SteerByWire-v1"
+BENCH_ID = "sbw_gym/SteerByWireBench-v1"
 
 
 @dataclass(frozen=True)

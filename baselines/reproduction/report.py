@@ -215,7 +215,7 @@ def render_report(study: Study, figures: list[Path], command: str, seconds: floa
     lines += [_current_note(study, max_current), ""]
     lines += ["## Bench preset (Tables 5 and 6 analogue)", ""]
     lines += [
-        f"Bench env (`sbw_gym/SteerByWireBench-v0`: 45 ms transport delay, 35 ms sensor filter, 1 mrad noise), "
+        f"Bench env (`sbw_gym/SteerByWireBench-v1`: 45 ms transport delay, 35 ms sensor filter, 1 mrad noise), "
         f"mean over seeds {list(study.bench_seeds)}; the bench references are reconstructions.",
         "",
         *_bench_table(study),

@@ -7,7 +7,7 @@ def write_yaml(tmp_path, log_std_init, history=150):
     """A tiny PPO YAML (zoo format) for the random-delay env: seconds of training, 0.2 s episodes."""
     path = tmp_path / f"ppo-{log_std_init}-{history}.yml"
     path.write_text(
-        "sbw_gym/SteerByWireRandom-v0:\n"
+        "sbw_gym/SteerByWireRandom-v1:\n"
         "  n_timesteps: 256\n"
         "  policy: MlpPolicy\n"
         "  n_envs: 4\n"

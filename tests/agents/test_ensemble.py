@@ -57,7 +57,7 @@ def test_ensemble_of_one_acts_as_its_member(members):
         member.base_factory,
         member.residual_scale,
     )
-    kwargs = {**gym.spec("sbw_gym/SteerByWireRandom-v0").kwargs, "episode_duration": 0.3}
+    kwargs = {**gym.spec("sbw_gym/SteerByWireRandom-v1").kwargs, "episode_duration": 0.3}
     a = evaluate(single, seeds=(3, 4), env_kwargs=kwargs)
     b = evaluate(agents.load(str(members["s0"])), seeds=(3, 4), env_kwargs=kwargs)
     assert [r.metrics for r in a] == [r.metrics for r in b]

@@ -15,7 +15,7 @@ def test_zoo_style_expressions_are_parsed_without_eval():
         parse_expression("__import__('os').system('true')", "policy_kwargs")
 
 
-@pytest.mark.parametrize("env_id", ["sbw_gym/SteerByWireRandom-v0", "sbw_gym/SteerByWireRandomPlant-v0"])
+@pytest.mark.parametrize("env_id", ["sbw_gym/SteerByWireRandom-v1", "sbw_gym/SteerByWireRandomPlant-v1"])
 @pytest.mark.parametrize("algo", ALGOS)
 def test_every_shipped_yaml_has_the_training_envs(algo, env_id):
     hp = load_hyperparams(algo, env_id)
@@ -26,9 +26,9 @@ def test_every_shipped_yaml_has_the_training_envs(algo, env_id):
 
 def test_bad_algo_and_missing_file_are_named(tmp_path):
     with pytest.raises(ValueError, match="algo must be one of"):
-        load_hyperparams("dqn", "sbw_gym/SteerByWireRandom-v0")
+        load_hyperparams("dqn", "sbw_gym/SteerByWireRandom-v1")
     with pytest.raises(FileNotFoundError, match="no hyperparameter file"):
-        load_hyperparams("sac", "sbw_gym/SteerByWireRandom-v0", tmp_path / "none.yml")
+        load_hyperparams("sac", "sbw_gym/SteerByWireRandom-v1", tmp_path / "none.yml")
 
 
 def test_zoo_linear_schedules_fall_from_the_value_to_zero(tmp_path):

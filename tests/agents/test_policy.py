@@ -53,7 +53,7 @@ def test_residual_agent_with_a_zero_network_is_its_base_controller():
         def predict(self, features, deterministic=True):
             return np.zeros((len(features), 1)), None
 
-    design_env = gym.make_vec("sbw_gym/SteerByWireRandom-v0", num_envs=1, vectorization_mode="vector_entry_point")
+    design_env = gym.make_vec("sbw_gym/SteerByWireRandom-v1", num_envs=1, vectorization_mode="vector_entry_point")
     policy = AgentPolicy(
         Zero(), ObservationDesign(), base_factory=lambda n: make_policy("imc-allpole", design_env), residual_scale=0.2
     )

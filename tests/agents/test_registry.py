@@ -30,7 +30,7 @@ def model_dir(tmp_path_factory):
     env.save(folder / "vecnormalize.pkl")
     meta = {
         "algo": "sac",
-        "env_id": "sbw_gym/SteerByWireRandom-v0",
+        "env_id": "sbw_gym/SteerByWireRandom-v1",
         "env_kwargs": {},
         "agent": {
             "design": {"name": "subsampled", "history": 150, "action_repeat": 10},

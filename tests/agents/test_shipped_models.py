@@ -31,7 +31,7 @@ def test_factory_form_builds_the_same_policy_for_an_env():
     names = agents.available()
     if not names:
         pytest.skip("no shipped model")
-    env = gym.make_vec("sbw_gym/SteerByWireRandom-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    env = gym.make_vec("sbw_gym/SteerByWireRandom-v1", num_envs=2, vectorization_mode="vector_entry_point")
     policy = agents.factory(names[0])(env)
     a = evaluate(policy, env=env, seeds=(1, 2))
     b = evaluate(agents.make(env, name=names[0]), env=env, seeds=(1, 2))

@@ -20,7 +20,7 @@ POLICY = {"recurrentppo": "MlpLstmPolicy"}
 def write_yaml(tmp_path, algo, extra=""):
     path = tmp_path / f"{algo}.yml"
     path.write_text(
-        "sbw_gym/SteerByWireRandom-v0:\n"
+        "sbw_gym/SteerByWireRandom-v1:\n"
         "  n_timesteps: 600\n"
         f"  policy: {POLICY.get(algo, 'MlpPolicy')}\n"
         "  n_envs: 4\n"
@@ -101,7 +101,7 @@ def test_unknown_env_id_in_the_yaml_is_named(tmp_path):
                 "--algo",
                 "sac",
                 "--env",
-                "sbw_gym/SteerByWire-v0",
+                "sbw_gym/SteerByWire-v1",
                 "--hyperparams",
                 str(write_yaml(tmp_path, "sac")),
                 "--out",
@@ -119,7 +119,7 @@ def test_training_episodes_start_from_seeds_apart_from_the_evaluation_seeds():
     from agents.train import TRAINING_SEEDS, build_env, seed_training_env
     from sbw_gym.vector_env import SteerByWireVectorEnv
 
-    env = build_env("sbw_gym/SteerByWireRandom-v0", 3, ObservationDesign(), {})
+    env = build_env("sbw_gym/SteerByWireRandom-v1", 3, ObservationDesign(), {})
     model = PPO("MlpPolicy", env, n_steps=16, batch_size=48, seed=2, device="cpu")
     seed_training_env(model, 2)
     model.get_env().reset()

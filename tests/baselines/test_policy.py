@@ -22,9 +22,9 @@ SHORT = {"episode_duration": 0.5}  # 500 steps: the paper ramp's first half seco
 @pytest.mark.parametrize("name", sorted(POLICIES))
 def test_evaluate_policy_single_and_batched_identical(name):
     # Monitor (as make_vec_env wraps each env) so both report the same, Monitor-rounded, episode rewards.
-    env = Monitor(gym.make("sbw_gym/SteerByWire-v0", max_episode_steps=500, **SHORT))
+    env = Monitor(gym.make("sbw_gym/SteerByWire-v1", max_episode_steps=500, **SHORT))
     single, _ = evaluate_policy(make_policy(name, env), env, n_eval_episodes=2, return_episode_rewards=True)
-    vec = make_vec_env("sbw_gym/SteerByWire-v0", n_envs=3, env_kwargs={"max_episode_steps": 500, **SHORT})
+    vec = make_vec_env("sbw_gym/SteerByWire-v1", n_envs=3, env_kwargs={"max_episode_steps": 500, **SHORT})
     batched, _ = evaluate_policy(make_policy(name, vec.envs[0]), vec, n_eval_episodes=3, return_episode_rewards=True)
     assert len(single) == 2 and len(batched) == 3
     np.testing.assert_array_equal(np.r_[single, batched], single[0])
@@ -64,26 +64,26 @@ def test_episode_start_resets_only_that_row():
 
 def test_fields_read_by_name_not_position():
     """Optional fields (preview, delay) shift nothing: the same episode gives the same commands."""
-    plain = evaluate(make_policy("imc-allpole", gym.make("sbw_gym/SteerByWire-v0")), seeds=[0], record=True)[0]
+    plain = evaluate(make_policy("imc-allpole", gym.make("sbw_gym/SteerByWire-v1")), seeds=[0], record=True)[0]
     kwargs = {"preview_steps": 7, "observe_delay": True, "history_length": 120}
     env = sbw_gym.SteerByWireVectorEnv(num_envs=1, **kwargs)
     assert (
-        sbw_gym.nominal_model(env).layout.size != sbw_gym.nominal_model(gym.make("sbw_gym/SteerByWire-v0")).layout.size
+        sbw_gym.nominal_model(env).layout.size != sbw_gym.nominal_model(gym.make("sbw_gym/SteerByWire-v1")).layout.size
     )
     other = evaluate(make_policy("imc-allpole", env), env=env, seeds=[0], record=True)[0]
     np.testing.assert_array_equal(plain.trajectory.command, other.trajectory.command)
 
 
 def test_from_env_reads_nominal_model_and_takes_overrides():
-    env = gym.make("sbw_gym/SteerByWireBench-v0")
+    env = gym.make("sbw_gym/SteerByWireBench-v1")
     model = sbw_gym.nominal_model(env)
     imc = IMC2DOF.from_env(env, lambda_r=0.008, lambda_d=0.22, delay=0.05)
     assert imc.design.delay == 0.05
     assert imc.design.params == model.params and imc.design.layout == model.layout
     assert make_policy("imc-allpole", env).lambda_d == 0.22  # bench tuning chosen from the sensor filter
-    assert make_policy("imc-allpole", gym.make("sbw_gym/SteerByWire-v0")).lambda_d == 0.4
+    assert make_policy("imc-allpole", gym.make("sbw_gym/SteerByWire-v1")).lambda_d == 0.4
     # The extra baselines have bench tunings of their own, and the LQR's Kalman filter hears the bench's noise.
-    sim = gym.make("sbw_gym/SteerByWire-v0")
+    sim = gym.make("sbw_gym/SteerByWire-v1")
     assert make_policy("smith-pid", env).P == BENCH["smith-pid"].kwargs["P"] != make_policy("smith-pid", sim).P
     assert make_policy("lqr", env).q_angle == BENCH["lqr"].kwargs["q_angle"] != make_policy("lqr", sim).q_angle
     assert make_policy("lqr", env).measurement_noise == model.params.sensor_noise_std == 1e-3
@@ -94,14 +94,14 @@ def test_shapes_and_bad_input():
     size = imc.design.layout.size
     assert imc.predict(np.zeros(size))[0].shape == (1,)
     assert imc.predict(np.zeros((4, size)))[0].shape == (4, 1)
-    with pytest.raises(ValueError, match=r"observation must have shape \(94,\) or \(N, 94\)"):
+    with pytest.raises(ValueError, match=r"observation must have shape \(204,\) or \(N, 204\)"):
         imc.predict(np.zeros(size + 1))
     with pytest.raises(ValueError, match=r"episode_start must have shape \(4,\)"):
         imc.predict(np.zeros((4, size)), episode_start=np.zeros(3, bool))
     with pytest.raises(ValueError, match="without an env, pass params, delay"):
         design_inputs(None)
     with pytest.raises(ValueError, match="name must be one of"):
-        make_policy("mpc", gym.make("sbw_gym/SteerByWire-v0"))
+        make_policy("mpc", gym.make("sbw_gym/SteerByWire-v1"))
 
 
 def test_actions_clipped_to_the_current_limit():

@@ -1,9 +1,11 @@
 from __future__ import annotations
 
+import gymnasium as gym
 import pytest
 
 from leaderboard.suite import DEFAULT_SUITE, PLANTS, QUICK_SUITE, Scenario, Suite, get_suite
 from sbw_gym import PRESETS, SteerByWireVectorEnv, nominal_model
+from sbw_gym.registration import ENV_IDS
 
 # Changing the default suite's content changes this fingerprint. Then bump
 # DEFAULT_SUITE's version (results record it) and update the pins here.
@@ -83,3 +85,9 @@ def test_tracking_plots_use_the_paper_ramp_at_90_ms_and_the_bench_references_on_
         "bench/bench-sine/45ms",
         "bench/bench-chirp/45ms",
     ]
+
+
+def test_every_scenario_has_the_observation_space_of_every_registered_id():
+    space = gym.make(ENV_IDS[0]).observation_space
+    for scenario in DEFAULT_SUITE.scenarios:
+        assert SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs()).single_observation_space == space

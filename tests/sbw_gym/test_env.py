@@ -10,10 +10,11 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import sbw_gym
+from sbw_gym.config import DEFAULT_HISTORY_LENGTH
 from sbw_gym.env import SteerByWireEnv
 from sbw_gym.metrics import tracking_metrics
 from sbw_gym.nominal import nominal_model
-from sbw_gym.registration import ENV_KWARGS
+from sbw_gym.registration import ENV_IDS, ENV_KWARGS
 from tests.sbw_gym.conftest import rollout
 
 ALL_IDS = [*sbw_gym.ENV_IDS, *ENV_KWARGS]
@@ -34,21 +35,21 @@ def test_seeded_rollouts_are_bit_identical(env_id):
     assert np.array_equal(runs[0][0], runs[1][0])
     assert np.array_equal(runs[0][1], runs[1][1])
     other = rollout(gym.make(env_id), actions, seed=8)
-    if env_id != "sbw_gym/SteerByWire-v0":  # the paper's env has nothing random
+    if env_id != "sbw_gym/SteerByWire-v1":  # the paper's env has nothing random
         assert not np.array_equal(runs[0][0], other[0])
 
 
 def test_make_with_module_prefix_imports_the_package():
-    code = "import gymnasium as gym; env = gym.make('sbw_gym:SteerByWire-v0'); print(env.reset(seed=0)[0].shape)"
+    code = "import gymnasium as gym; env = gym.make('sbw_gym:SteerByWire-v1'); print(env.reset(seed=0)[0].shape)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "(94,)"
+    assert out.stdout.strip() == "(204,)"
 
 
 def test_timing_contract_and_observation_fields():
     env = SteerByWireEnv(delay=0.09, reference="paper-ramp")
     layout = nominal_model(env).layout
     obs, _ = env.reset(seed=0)
-    assert layout.size == obs.shape[0] == 4 + 90
+    assert layout.size == obs.shape[0] == 4 + DEFAULT_HISTORY_LENGTH
     actions = np.linspace(-0.2, 0.2, 50)
     observations, _, infos = rollout(env, actions)
     for k in (0, 10, 49):
@@ -72,11 +73,11 @@ def test_preview_and_observed_delay_fields():
     assert obs[layout["preview"]] == pytest.approx([0.25e-3 * j for j in range(1, 6)], abs=1e-7)
     assert obs[layout.index("delay")] == pytest.approx(info["delay"])
     assert 0.02 <= info["delay"] <= 0.15
-    assert layout.size == 4 + 150 + 5 + 1
+    assert layout.size == 4 + DEFAULT_HISTORY_LENGTH + 5 + 1
 
 
 def test_info_and_episode_metrics_match_an_independent_computation():
-    env = gym.make("sbw_gym/SteerByWire-v0")
+    env = gym.make("sbw_gym/SteerByWire-v1")
     actions = np.clip(np.random.default_rng(1).normal(0.3, 0.3, 5000), -1, 1)
     _, rewards, infos = rollout(env, actions)
     assert len(infos) == 5001 and set(infos[1]) >= {"delay", "reference", "angle", "current"}
@@ -100,7 +101,7 @@ def test_effort_weight_penalizes_squared_actions(quiet_env):
 
 
 def test_the_paper_ramp_episode_truncates_after_five_seconds():
-    env = gym.make("sbw_gym/SteerByWire-v0")
+    env = gym.make("sbw_gym/SteerByWire-v1")
     env.reset(seed=0)
     for k in range(5000):
         _, _, terminated, truncated, _ = env.step(np.array([0.2], dtype=np.float32))
@@ -149,7 +150,7 @@ def test_rgb_array_render_draws_the_episode():
 
 
 def test_nominal_model_reports_the_design_knowledge():
-    model = nominal_model(gym.make("sbw_gym/SteerByWireBench-v0"))
+    model = nominal_model(gym.make("sbw_gym/SteerByWireBench-v1"))
     assert model.delay == pytest.approx(0.08)  # 45 ms transport + 35 ms filter, eq. (33)
     assert model.control_period == 1e-3 and model.max_current == 60.0
     mismatched = SteerByWireEnv(params=sbw_gym.SteerByWireParams().scaled(mass=1.2), nominal_params="sim")
@@ -165,3 +166,20 @@ def test_returned_observations_are_not_overwritten_by_later_steps():
     for _ in range(5):
         env.step(np.array([0.5], dtype=np.float32))
     np.testing.assert_array_equal(first, kept)
+
+
+def test_every_registered_id_shares_one_observation_space():
+    spaces = {env_id: gym.make(env_id).observation_space for env_id in ENV_IDS}
+    first = spaces[ENV_IDS[0]]
+    assert first.shape == (4 + DEFAULT_HISTORY_LENGTH,)
+    assert all(space == first for space in spaces.values()), spaces
+
+
+def test_a_delay_longer_than_the_history_is_refused_at_construction():
+    with pytest.raises(
+        ValueError,
+        match=r"delay: the longest delay \(0.21 s, base plus jitter\) must fit .*"
+        r"history_length=200 .* pass history_length >= 210",
+    ):
+        SteerByWireEnv(delay=0.18, delay_jitter=0.03)
+    assert SteerByWireEnv(delay=0.18, delay_jitter=0.03, history_length=210).observation_space.shape == (214,)

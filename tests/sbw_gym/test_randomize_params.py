@@ -81,7 +81,7 @@ def test_vector_env_rows_equal_single_envs(num_envs):
 
 
 def test_registered_robustness_id_draws_a_new_plant_every_episode():
-    env = gym.make("sbw_gym/SteerByWireRandomPlant-v0")
+    env = gym.make("sbw_gym/SteerByWireRandomPlant-v1")
     masses = {env.reset(seed=s)[1]["params"].mass for s in range(5)}
     assert len(masses) == 5
     assert env.unwrapped.nominal_model.params == PRESETS["sim"]

@@ -58,9 +58,9 @@ def test_next_step_autoreset_and_episode_metrics():
 
 
 def test_make_vec_passes_the_registered_time_limit():
-    vec = gym.make_vec("sbw_gym/SteerByWire-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    vec = gym.make_vec("sbw_gym/SteerByWire-v1", num_envs=3, vectorization_mode="vector_entry_point")
     assert isinstance(vec, SteerByWireVectorEnv) and vec.episode_steps == 5000
-    assert vec.observation_space.shape == (3, 94) and vec.action_space.shape == (3, 1)
+    assert vec.observation_space.shape == (3, 204) and vec.action_space.shape == (3, 1)
 
 
 def test_vector_env_bad_input():
