@@ -2,9 +2,20 @@
 
 ``agents/hyperparams/<algo>.yml`` maps env ids to settings: ``n_timesteps``,
 ``policy``, ``n_envs``, ``normalize``, ``policy_kwargs`` (a dict or a Python
-expression string, as in the zoo), ``env_kwargs`` and the algorithm's own
-keyword arguments. This project adds one key the zoo does not have,
-``agent_kwargs`` (observation design, action repeat, residual mode).
+expression string, as in the zoo), ``env_kwargs``, ``env_wrapper`` and the
+algorithm's own keyword arguments: only keys the zoo understands, so
+``python -m rl_zoo3.train --gym-packages sbw_gym -conf agents/hyperparams/ppo.yml``
+trains from the same file as ``sbw-train``.
+
+The agents' decision period, history features and residual base are the
+arguments of one wrapper, :func:`sbw_gym.wrappers.wrap`, in the zoo's
+``env_wrapper`` key::
+
+    env_wrapper:
+      - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
+
+``sbw-train`` reads the same arguments (:attr:`Hyperparams.wrapper`) and applies
+them to its batched training env.
 """
 
 from __future__ import annotations
@@ -16,10 +27,43 @@ from typing import Any
 
 import yaml
 
-__all__ = ["ALGOS", "HYPERPARAMS_DIR", "Hyperparams", "load_hyperparams", "parse_expression"]
+__all__ = [
+    "ALGOS",
+    "HYPERPARAMS_DIR",
+    "WRAPPER",
+    "Hyperparams",
+    "load_hyperparams",
+    "parse_expression",
+    "wrapper_arguments",
+]
 
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGOS = ("ppo", "sac", "td3", "tqc", "recurrentppo")
+WRAPPER = "sbw_gym.wrappers.wrap"
+"""The one ``env_wrapper`` entry a YAML may name: the agents' wrapper stack."""
+_WRAPPER_KEYS = ("decision_period", "history", "residual", "residual_scale")
+
+
+def wrapper_arguments(value: object, argument: str = "env_wrapper") -> dict[str, Any]:
+    """The keyword arguments of :func:`sbw_gym.wrappers.wrap` that a zoo ``env_wrapper`` value gives.
+
+    Accepted: ``"sbw_gym.wrappers.wrap"``, ``{"sbw_gym.wrappers.wrap": {...}}`` or a
+    list of exactly one of those (the zoo's forms). Anything else is a ``ValueError``:
+    the batched training env implements exactly this wrapper.
+    """
+    entries = value if isinstance(value, list) else [value]
+    if len(entries) != 1:
+        raise ValueError(f"{argument} must name the one wrapper {WRAPPER!r}, got {value!r}")
+    entry = entries[0]
+    if entry == WRAPPER:
+        return {}
+    if not (isinstance(entry, dict) and list(entry) == [WRAPPER]):
+        raise ValueError(f"{argument} must name the one wrapper {WRAPPER!r}, got {value!r}")
+    kwargs = dict(entry[WRAPPER] or {})
+    unknown = sorted(set(kwargs) - set(_WRAPPER_KEYS))
+    if unknown:
+        raise ValueError(f"{argument}: {WRAPPER} takes {', '.join(_WRAPPER_KEYS)}; got unknown {unknown}")
+    return kwargs
 
 
 def parse_expression(text: object, argument: str) -> Any:
@@ -56,7 +100,8 @@ class Hyperparams:
     normalize: dict[str, Any] | None
     policy_kwargs: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
-    agent_kwargs: dict[str, Any] = field(default_factory=dict)
+    wrapper: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments of :func:`sbw_gym.wrappers.wrap` (decision period, history, residual)."""
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
 
 
@@ -71,6 +116,11 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     if env_id not in table:
         raise ValueError(f"env_id {env_id!r} has no entry in {path}; it has {sorted(table)}")
     entry = dict(table[env_id])
+    if "agent_kwargs" in entry:
+        raise ValueError(
+            f"{path}: agent_kwargs is not a zoo key; give the decision period, history and residual base "
+            f"as env_wrapper: [{{{WRAPPER}: {{decision_period: 10, history: 150}}}}]"
+        )
     normalize = parse_expression(entry.pop("normalize", False), "normalize")
     if normalize is True:
         normalize = {"norm_obs": True, "norm_reward": True}
@@ -85,6 +135,6 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
         normalize=normalize,
         policy_kwargs=parse_expression(entry.pop("policy_kwargs", {}), "policy_kwargs") or {},
         env_kwargs=dict(entry.pop("env_kwargs", None) or {}),
-        agent_kwargs=dict(entry.pop("agent_kwargs", None) or {}),
+        wrapper=wrapper_arguments(entry.pop("env_wrapper", WRAPPER), f"{path}: env_wrapper"),
         algo_kwargs=entry,
     )

@@ -1,18 +1,18 @@
 """A trained agent as a ``PolicyPredictor``: what :func:`agents.load` returns.
 
-It takes a batch of the env's raw observations at every control period (1 ms)
-and returns the commands, doing internally everything the agent was trained
-with: its observation features, the saved observation normalization, the
-action repeat (a clock per episode, restarted by ``episode_start``) and, for a
-residual agent, the base controller it corrects.
+It is :class:`sbw_gym.wrapped_policy.WrappedPolicy`, the wrappers the agent
+was trained with (decision period, history features, residual base) done in a
+batch on the env's raw observations, plus what SB3 adds: the saved observation
+normalization (``VecNormalize``) and, for a recurrent network, its memory per
+row, restarted with the episode.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from agents.agent_state import AgentState
-from agents.observation import ObservationDesign
+from sbw_gym.features import HistoryFeatures
+from sbw_gym.wrapped_policy import WrappedPolicy
 
 __all__ = ["AgentPolicy", "normalized"]
 
@@ -28,21 +28,23 @@ def normalized(features: np.ndarray, normalize: tuple[np.ndarray, np.ndarray, fl
     return np.clip((features - mean) / np.sqrt(var + epsilon), -clip, clip).astype(np.float32)
 
 
-class AgentPolicy:
-    """A trained network with its features, normalization, action repeat and base controller.
+class AgentPolicy(WrappedPolicy):
+    """A trained network with its features, normalization, decision period and base controller.
 
     Parameters
     ----------
     network
         An SB3 policy (``model.policy``): ``predict(features, deterministic=True)``,
         or several with their own statistics (:class:`agents.ensemble.NetworkEnsemble`).
-    design
-        The observation design the network was trained with.
+    features
+        The history features the network was trained on (they fix the decision period).
     normalize
         ``(mean, var, clip, epsilon)`` of VecNormalize's observation statistics, or None.
-    base_factory
-        Builds the base controller of a residual agent for a batch size (called
-        once per batch size), or None for a plain agent.
+    env
+        The env it acts in (a residual agent's base controller is designed for it).
+    base
+        The base controller of a residual agent (a ``PolicyPredictor``, a factory
+        ``env -> policy`` or a ``"module:factory"``), or None for a plain agent.
     residual_scale
         Bound of the residual correction (fraction of the current limit).
     name
@@ -52,74 +54,46 @@ class AgentPolicy:
     def __init__(
         self,
         network: object,
-        design: ObservationDesign,
+        features: HistoryFeatures,
         normalize: tuple[np.ndarray, np.ndarray, float, float] | None = None,
-        base_factory: object | None = None,
-        residual_scale: float = 0.0,
+        env: object | None = None,
+        base: object | None = None,
+        residual_scale: float = 0.2,
         name: str = "agent",
     ) -> None:
+        super().__init__(
+            network,
+            env=env,
+            decision_period=features.decision_period,
+            history=features.history,
+            residual=base,
+            residual_scale=residual_scale,
+            normalize=(lambda x: normalized(x, normalize)) if normalize is not None else None,
+            name=name,
+        )
         self.network = network
-        self.design = design
-        self.normalize = normalize
-        self.base_factory = base_factory
-        self.residual_scale = residual_scale
-        self.name = name
-        self._state: AgentState | None = None
+        self.statistics = normalize
         # A recurrent network (RecurrentPPO) carries its LSTM state per row, restarted with the episode.
         self._recurrent = hasattr(network, "lstm_hidden_state_shape")
         self._lstm: tuple[np.ndarray, np.ndarray] | None = None
         self._first = np.zeros(0, dtype=bool)
 
-    def __repr__(self) -> str:
-        kind = "residual" if self.base_factory is not None else "plain"
-        design = self.design
-        return f"AgentPolicy({self.name!r}, {kind}, design={design.name!r}, every {design.action_repeat} steps)"
+    def _started(self, num_envs: int) -> None:
+        if self._recurrent:
+            layers, _, hidden = self.network.lstm_hidden_state_shape
+            shape = (layers, num_envs, hidden)
+            self._lstm = (np.zeros(shape, np.float32), np.zeros(shape, np.float32))
+            self._first = np.ones(num_envs, dtype=bool)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, None]:
-        """Commands for a batch (N, obs_dim) or a single observation (obs_dim,).
-
-        The agent's own state (clock, command record, held decision) lives in
-        this object and is restarted for the rows where ``episode_start`` is
-        True; on the first call, or when the batch size changes, every row starts.
-        """
-        raw = np.asarray(observation, dtype=np.float64)
-        single = raw.ndim == 1
-        if single:
-            raw = raw[None, :]
-        if raw.ndim != 2:
-            raise ValueError(f"observation must have shape (obs_dim,) or (N, obs_dim), got {np.shape(observation)}")
-        n = raw.shape[0]
-        starts = np.zeros(n, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(n)
-        if self._state is None or self._state.num_envs != n:
-            base = self.base_factory(n) if self.base_factory is not None else None
-            self._state = AgentState(self.design, n, base=base, residual_scale=self.residual_scale)
-            starts = np.ones(n, dtype=bool)
-            if self._recurrent:
-                layers, _, hidden = self.network.lstm_hidden_state_shape
-                self._lstm = (np.zeros((layers, n, hidden), np.float32), np.zeros((layers, n, hidden), np.float32))
-                self._first = np.ones(n, dtype=bool)
-        agent = self._state
-        agent.start(raw, starts)
-        due = agent.due()
-        if due.any():
-            features = normalized(agent.features(raw)[due], self.normalize)
-            if self._recurrent and self._lstm is not None:
-                self._first |= starts
-                lstm = tuple(s[:, due] for s in self._lstm)
-                decisions, lstm = self.network.predict(
-                    features, state=lstm, episode_start=self._first[due], deterministic=deterministic
-                )
-                for full, part in zip(self._lstm, lstm, strict=True):
-                    full[:, due] = part
-                self._first[due] = False
-            else:
-                decisions, _ = self.network.predict(features, deterministic=deterministic)
-            agent.decide(raw, due, np.asarray(decisions).reshape(-1))
-        actions = agent.command(raw)
-        return (actions[0] if single else actions), None
+    def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
+        if not self._recurrent or self._lstm is None:
+            return super()._network(features, due, starts, deterministic)
+        self._first |= starts
+        lstm = tuple(s[:, due] for s in self._lstm)
+        decisions, lstm = self.network.predict(
+            features, state=lstm, episode_start=self._first[due], deterministic=deterministic
+        )
+        for full, part in zip(self._lstm, lstm, strict=True):
+            full[:, due] = part
+        self._first[due] = False
+        return np.asarray(decisions)

@@ -33,14 +33,15 @@ from typing import Any
 import numpy as np
 
 from agents.ensemble import NetworkEnsemble
-from agents.observation import ObservationDesign
 from agents.policy import AgentPolicy
+from sbw_gym.features import HistoryFeatures
 
 __all__ = [
     "MODELS_DIR",
     "ModelFileError",
     "acting_settings",
     "available",
+    "design_features",
     "factory",
     "load",
     "load_network",
@@ -103,6 +104,23 @@ def acting_settings(meta: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+# The one observation design of the shipped models, under the name their metadata gives it.
+_DESIGN = "subsampled"
+
+
+def design_features(design: dict[str, Any]) -> HistoryFeatures:
+    """The history features a model's ``agent.design`` block describes (``ValueError`` for a retired design)."""
+    if design.get("name", _DESIGN) != _DESIGN:
+        raise ValueError(
+            f"design {design.get('name')!r} is retired; the agents decide on the history features ({_DESIGN!r})"
+        )
+    return HistoryFeatures(
+        history=int(design.get("history", 150)),
+        decision_period=int(design["action_repeat"]),
+        control_period=float(design.get("control_period", 1e-3)),
+    )
+
+
 def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
     if not path.is_file():
         raise ModelFileError(f"model file {path} is missing")
@@ -154,17 +172,22 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     folder = _model_dir(name, models_dir)
     meta = read_metadata(name, models_dir)
     agent = meta["agent"]
-    design = ObservationDesign(**agent["design"])
+    features = design_features(agent["design"])
     if "members" in meta:
         paths = [folder / member["folder"] for member in meta["members"]]
         network: object = NetworkEnsemble([_network(path, read_metadata(str(path))) for path in paths])
         normalize = None  # each member normalizes its features with its own statistics
     else:
         network, normalize = _network(folder, meta)
-    base_factory: Callable[[int], object] | None = None
+    base = None
     if agent.get("base"):
-        base_factory = _base_factory(agent["base"], env, meta)
-    return AgentPolicy(network, design, normalize, base_factory, float(agent.get("residual_scale", 0.0)), folder.name)
+        from agents.residual import base_controller, design_env
+
+        if env is None:
+            env = design_env(meta["env_id"], meta.get("env_kwargs"))
+        base = base_controller(env, agent["base"])
+    scale = float(agent.get("residual_scale") or 0.2)
+    return AgentPolicy(network, features, normalize, env, base, scale, folder.name)
 
 
 def _network(folder: Path, meta: dict[str, Any]) -> tuple[object, tuple[np.ndarray, np.ndarray, float, float] | None]:
@@ -172,15 +195,6 @@ def _network(folder: Path, meta: dict[str, Any]) -> tuple[object, tuple[np.ndarr
     network = load_network(meta["algo"], folder / "model.zip")
     normalize = _normalization(folder / "vecnormalize.pkl") if meta["agent"].get("normalize_obs") else None
     return network, normalize
-
-
-def _base_factory(base: str, env: object | None, meta: dict[str, Any]) -> Callable[[int], object]:
-    from agents.residual import base_controller, design_env
-
-    def build(num_envs: int) -> object:
-        return base_controller(env if env is not None else design_env(meta["env_id"], meta.get("env_kwargs")), base)
-
-    return build
 
 
 def make(env: object, name: str) -> AgentPolicy:

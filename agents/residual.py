@@ -17,6 +17,8 @@ DEFAULT_BASE = "imc-allpole"
 def base_controller(env: object, name: str = DEFAULT_BASE) -> object:
     """The baselines policy ``name`` built for ``env`` (a batched ``PolicyPredictor`` with ``reset``).
 
+    ``name`` is a key of ``baselines.POLICIES`` or a ``"module:factory"`` string.
+
     Raises
     ------
     ImportError
@@ -30,6 +32,10 @@ def base_controller(env: object, name: str = DEFAULT_BASE) -> object:
         raise ImportError(
             f"a residual agent needs the baselines package's POLICIES table for its base controller {name!r}"
         ) from error
+    if name not in POLICIES and ":" in str(name):
+        from sbw_gym.residual import make_base
+
+        return make_base(name, env)
     if name not in POLICIES:
         raise ValueError(f"base must be one of the baselines policies {sorted(POLICIES)}, got {name!r}")
     return make_policy(name, env)

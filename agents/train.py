@@ -3,10 +3,15 @@ r"""``sbw-train``: train an SB3 agent on a steer-by-wire env and save it as a sh
 ::
 
     sbw-train --algo sac --env sbw_gym/SteerByWireRandom-v1 --timesteps 120000 --seed 0 \\
-        --out agents/models/sac-plain [--residual] [--design subsampled] [--action-repeat 10] [--init DIR]
+        --out agents/models/sac-plain [--residual | --base lqr] [--decision-period 10] [--init DIR]
 
 The hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo
-format); command-line flags override them. The run's logs (TensorBoard, CSV),
+format, the zoo trains from the same file); command-line flags override them. The
+agent sees the env through the wrappers the YAML's ``env_wrapper`` names
+(:func:`sbw_gym.wrappers.wrap`: decision period, history features, residual base),
+applied here to a batched env (:class:`agents.vec_env.SB3VecEnv`). ``--timesteps``
+counts the agent's decisions summed over sub-envs, as the zoo's ``n_timesteps``
+counts steps of the wrapped env. The run's logs (TensorBoard, CSV),
 checkpoints and best network go to ``--log-dir`` (default ``runs/<name>``); the
 output folder gets what is shipped: ``model.zip`` (the final network, or the best
 with ``--keep best``), ``vecnormalize.pkl`` and ``metadata.json`` (command, seed,
@@ -17,7 +22,6 @@ the check episode that the tests replay).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import shlex
 import shutil
@@ -30,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from agents.hyperparams import ALGOS, Hyperparams, load_hyperparams
-from agents.observation import DESIGNS, ObservationDesign
+from sbw_gym.features import HistoryFeatures
 from sbw_gym.files import atomic_path, write_text_atomic
 
 __all__ = ["CHECK_SEED", "TRAINING_SEEDS", "build_env", "main", "package_versions", "seed_training_env", "train"]
@@ -59,7 +63,7 @@ def package_versions() -> dict[str, str]:
 def build_env(
     env_id: str,
     n_envs: int,
-    design: ObservationDesign,
+    features: HistoryFeatures,
     env_kwargs: dict[str, Any],
     residual_scale: float = 0.0,
     base: str | None = None,
@@ -74,7 +78,9 @@ def build_env(
 
     venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     controller = base_controller(venv, base) if base else None
-    env = SB3VecEnv(venv, design, base=controller, residual_scale=residual_scale, action_rate_weight=action_rate_weight)
+    env = SB3VecEnv(
+        venv, features, base=controller, residual_scale=residual_scale or 0.2, action_rate_weight=action_rate_weight
+    )
     if seed is not None:
         env.seed(seed)
     return env
@@ -98,14 +104,17 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--name", help="model name (default: <algo>-<plain|residual>-s<seed>)")
     parser.add_argument("--log-dir", type=Path, help="logs, checkpoints, best network (default: runs/<name>)")
     parser.add_argument("--hyperparams", type=Path, help="YAML file (default: agents/hyperparams/<algo>.yml)")
-    parser.add_argument("--design", choices=DESIGNS, help="observation design (default: the YAML's)")
-    parser.add_argument("--action-repeat", type=int, help="control periods per decision (default: the YAML's)")
+    parser.add_argument(
+        "--decision-period", type=int, help="control periods per decision (default: the YAML's env_wrapper, or 10)"
+    )
     parser.add_argument("--n-envs", type=int, help="sub-envs (default: the YAML's)")
     parser.add_argument("--residual", action="store_true", help="correct the paper's IMC (all-pole) instead")
     parser.add_argument(
         "--base", help="baselines policy a residual agent corrects (implies --residual; default: imc-allpole)"
     )
-    parser.add_argument("--residual-scale", type=float, default=0.2, help="bound of the correction (default: 0.2)")
+    parser.add_argument(
+        "--residual-scale", type=float, help="bound of the correction (default: the YAML's env_wrapper, or 0.2)"
+    )
     parser.add_argument(
         "--action-rate-weight", type=float, help="reward penalty on changes of the decision (default: the YAML's, or 0)"
     )
@@ -175,44 +184,33 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
 
     torch.set_num_threads(1)
     hp = load_hyperparams(args.algo, args.env, args.hyperparams)
-    agent_kwargs = dict(hp.agent_kwargs)
-    design = ObservationDesign(
-        name=args.design or agent_kwargs.get("design", "subsampled"),
-        history=int(agent_kwargs.get("history", 150)),
-        action_repeat=args.action_repeat or int(agent_kwargs.get("action_repeat", 10)),
+    wrapper = hp.wrapper
+    features = HistoryFeatures(
+        history=int(wrapper.get("history", 150)),
+        decision_period=args.decision_period or int(wrapper.get("decision_period", 10)),
     )
-    residual = args.residual or args.base is not None or bool(agent_kwargs.get("residual", False))
-    base = (args.base or agent_kwargs.get("base", DEFAULT_BASE)) if residual else None
-    residual_scale = float(agent_kwargs.get("residual_scale", args.residual_scale)) if residual else 0.0
-    if args.action_rate_weight is not None:
-        action_rate_weight = args.action_rate_weight
-    else:
-        action_rate_weight = float(agent_kwargs.get("action_rate_weight", 0.0))
+    base = _base_name(args.base or (DEFAULT_BASE if args.residual else None) or wrapper.get("residual"))
+    scale = args.residual_scale if args.residual_scale is not None else wrapper.get("residual_scale", 0.2)
+    residual_scale = float(scale) if base else 0.0
+    action_rate_weight = args.action_rate_weight or 0.0
     n_envs = args.n_envs or hp.n_envs
     timesteps = args.timesteps or hp.n_timesteps
-    log_std_final = agent_kwargs.get("log_std_final")
-    schedule = None
-    if log_std_final is not None:
-        from agents.exploration import ExplorationSchedule
-
-        schedule = ExplorationSchedule(hp.policy_kwargs.get("log_std_init", 0.0), log_std_final, timesteps)
-    kind = "residual" if residual else "plain"
+    kind = "residual" if base else "plain"
     name = args.name or (args.out.name if args.out else f"{args.algo}-{kind}-s{args.seed}")
     log_dir = args.log_dir or Path("runs") / name
     out = args.out or log_dir / "model"
     log_dir.mkdir(parents=True, exist_ok=True)
 
     agent = {
-        "design": dataclasses.asdict(design),
+        "design": _design_block(features),
         "base": base,
         "residual_scale": residual_scale,
         "action_rate_weight": action_rate_weight,
-        **({"log_std_final": schedule.final} if schedule is not None else {}),
         "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
     }
     init_meta = warm_start.check_compatible(args.init, args.algo, agent) if args.init else None
     env = build_env(
-        args.env, n_envs, design, hp.env_kwargs, residual_scale, base, action_rate_weight=action_rate_weight
+        args.env, n_envs, features, hp.env_kwargs, residual_scale, base, action_rate_weight=action_rate_weight
     )
     if hp.normalize and args.init:
         env = warm_start.load_normalization(args.init, env)
@@ -238,8 +236,9 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     env_kwargs = {**gym.spec(args.env).kwargs, **hp.env_kwargs}
 
     def make_policy(network: object, normalize: tuple | None) -> AgentPolicy:
-        factory = (lambda n: base_controller(design_env(args.env, hp.env_kwargs), base)) if base else None
-        return AgentPolicy(network, design, normalize, factory, residual_scale, name)
+        design = design_env(args.env, hp.env_kwargs)
+        controller = base_controller(design, base) if base else None
+        return AgentPolicy(network, features, normalize, design, controller, residual_scale or 0.2, name)
 
     seeds = VALIDATION_SEEDS[: args.eval_episodes]
     reference = None
@@ -258,8 +257,6 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
         save_vecnormalize=True,
     )
     callbacks = [validation, checkpoints]
-    if schedule is not None:
-        callbacks.append(schedule)
     if args.time_limit:
         callbacks.append(_wall_clock_limit(60.0 * args.time_limit))
     started = time.time()
@@ -318,6 +315,26 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     meta["validation"]["shipped"] = summarize(evaluate(shipped, seeds=seeds, env_kwargs=env_kwargs))
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
     return meta
+
+
+def _base_name(base: str | None) -> str | None:
+    """A residual base as the baselines' policy name where it is one (``"lqr"`` for ``"baselines.factories:lqr"``)."""
+    if base is None:
+        return None
+    from baselines import POLICIES
+
+    names = {entry: name for name, entry in POLICIES.items()}
+    return names.get(base, base)
+
+
+def _design_block(features: HistoryFeatures) -> dict[str, Any]:
+    """The metadata's ``agent.design`` block (the form :func:`agents.registry.design_features` reads)."""
+    return {
+        "name": "subsampled",
+        "history": features.history,
+        "action_repeat": features.decision_period,
+        "control_period": features.control_period,
+    }
 
 
 def _wall_clock_limit_class() -> type:

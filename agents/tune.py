@@ -40,7 +40,7 @@ def sample_params(trial: Any, algo: str) -> dict[str, Any]:
         params["n_epochs"] = trial.suggest_categorical("n_epochs", [5, 10, 20])
         params["gae_lambda"] = trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98])
         params["clip_range"] = trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3])
-    params["action_repeat"] = trial.suggest_categorical("action_repeat", [5, 10, 15])
+    params["decision_period"] = trial.suggest_categorical("decision_period", [5, 10, 15])
     return params
 
 
@@ -52,21 +52,19 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
 
     from agents.algorithms import algorithm_class
     from agents.hyperparams import load_hyperparams
-    from agents.observation import ObservationDesign
     from agents.policy import AgentPolicy
     from agents.train import _algo_kwargs, build_env, seed_training_env
     from agents.validation import VALIDATION_SEEDS, summarize
     from sbw_gym.evaluation import evaluate
+    from sbw_gym.features import HistoryFeatures
 
     torch.set_num_threads(1)
     hp = load_hyperparams(algo, env_id)
     params = sample_params(trial, algo)
-    action_repeat = params.pop("action_repeat")
-    history = int(hp.agent_kwargs.get("history", 150))
-    design = ObservationDesign(
-        hp.agent_kwargs.get("design", "subsampled"), history - history % action_repeat, action_repeat
-    )
-    env = build_env(env_id, hp.n_envs, design, hp.env_kwargs)
+    decision_period = params.pop("decision_period")
+    history = int(hp.wrapper.get("history", 150))
+    features = HistoryFeatures(history - history % decision_period, decision_period)
+    env = build_env(env_id, hp.n_envs, features, hp.env_kwargs)
     if hp.normalize:
         env = VecNormalize(env, gamma=params["gamma"], **hp.normalize)
     kwargs = {**_algo_kwargs(hp), **params}
@@ -83,7 +81,7 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     normalize = None
     if isinstance(env, VecNormalize):
         normalize = (env.obs_rms.mean, env.obs_rms.var, float(env.clip_obs), float(env.epsilon))
-    policy = AgentPolicy(model.policy, design, normalize)
+    policy = AgentPolicy(model.policy, features, normalize)
     env_kwargs = {**gym.spec(env_id).kwargs, **hp.env_kwargs}
     results = evaluate(policy, seeds=VALIDATION_SEEDS[:eval_episodes], env_kwargs=env_kwargs)
     return summarize(results)["mean_abs_error"]

@@ -7,18 +7,25 @@ with the last one in ``infos[i]["terminal_observation"]`` and
 ``infos[i]["TimeLimit.truncated"]`` telling a time limit from a failure. This
 adapter provides that, plus what the agents need on top:
 
-* action repeat: one SB3 step holds the agent's decision for
-  ``design.action_repeat`` control periods (rewards summed), the plant and its
-  1 ms samples unchanged; in one compiled call (``step_held`` of the project's
-  vector env) for a plain agent, whose command is its decision all through
-  the hold, and for a residual agent whose base controller is a linear law the
-  env can run (the IMC's ``feedback_loop``); otherwise one control step at a time;
+* the decision period: one SB3 step holds the agent's decision for
+  ``features.decision_period`` control periods (rewards summed), the plant and
+  its 1 ms samples unchanged; in one compiled call (``step_held`` of the
+  project's vector env) for a plain agent, whose command is its decision all
+  through the hold, and for a residual agent whose base controller is a linear
+  law the env can run (the IMC's ``feedback_loop``); otherwise one control step
+  at a time;
 * a residual mode: the decision corrects a base controller's command at every
-  control period (:class:`agents.agent_state.AgentState`);
-* the agent's features (:class:`agents.observation.ObservationDesign`) as observations;
+  control period (:func:`sbw_gym.residual.residual_command`);
+* the history features (:class:`sbw_gym.features.HistoryFeatures`) as observations;
 * an optional penalty on changes of the decision, ``action_rate_weight *
   (a_j - a_{j-1})^2`` subtracted from each decision's reward (reward shaping for
   training only: the scores are the paper's metrics, which never see it).
+
+These are the wrappers of :mod:`sbw_gym.wrappers` (decision period, history
+observation, residual action) over a batch: the same feature function, the same
+decision state (:class:`sbw_gym.wrapped_policy.DecisionState`) and the same
+residual composition, so an agent trained here acts the same through
+``sbw_gym.wrappers.wrap`` on one env and through the leaderboard.
 
 When an episode ends, the adapter spends one more control step so that the
 vector env resets it (that step's action is ignored for the ended sub-envs,
@@ -39,8 +46,9 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
-from agents.agent_state import AgentState
-from agents.observation import ObservationDesign
+from sbw_gym.features import HistoryFeatures
+from sbw_gym.residual import check_scale, residual_command
+from sbw_gym.wrapped_policy import DecisionState
 
 __all__ = ["SB3VecEnv"]
 
@@ -52,10 +60,10 @@ class SB3VecEnv(VecEnv):
     ----------
     venv
         The batched env, e.g. ``SteerByWireVectorEnv`` or ``gym.make_vec(..., "vector_entry_point")``.
-    design
-        The agent's observation design and action repeat.
+    features
+        The agent's history features (they fix the decision period).
     base
-        Base controller of a residual agent (see :class:`~agents.agent_state.AgentState`), or None.
+        Base controller of a residual agent (a batched ``PolicyPredictor``), or None.
     residual_scale
         Bound of the residual correction (fraction of the current limit).
     action_rate_weight
@@ -66,7 +74,7 @@ class SB3VecEnv(VecEnv):
     def __init__(
         self,
         venv: gym.vector.VectorEnv,
-        design: ObservationDesign | None = None,
+        features: HistoryFeatures | None = None,
         base: object | None = None,
         residual_scale: float = 0.0,
         action_rate_weight: float = 0.0,
@@ -78,15 +86,19 @@ class SB3VecEnv(VecEnv):
             raise ValueError(f"action_rate_weight must be a finite number >= 0, got {action_rate_weight!r}")
         self.action_rate_weight = float(action_rate_weight)
         self.venv = venv
-        self.design = design if design is not None else ObservationDesign()
+        self.features = features if features is not None else HistoryFeatures()
         n = venv.num_envs
-        self.state = AgentState(self.design, n, base=base, residual_scale=residual_scale)
-        observation_space = spaces.Box(-np.inf, np.inf, (self.design.size,), np.float32)
+        self.state = DecisionState(self.features, n)
+        self.base = base
+        self.residual_scale = check_scale(residual_scale) if base is not None else 0.0
+        self._base_state = None
+        self._fresh = np.ones(n, dtype=bool)
+        observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
         action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         super().__init__(n, observation_space, action_space)
         self._raw: np.ndarray | None = None
         self._actions: np.ndarray | None = None
-        self._sent: np.ndarray | None = None
+        self._sent = np.zeros((self.features.decision_period, n))
         self._returns = np.zeros(n)
         self._lengths = np.zeros(n, dtype=np.int64)
         self._start_time = time.time()
@@ -99,10 +111,10 @@ class SB3VecEnv(VecEnv):
         self._reset_seeds()
         self._reset_options()
         self._raw = raw
-        self.state.start(raw, np.ones(self.num_envs, dtype=bool))
+        self._start(raw, np.ones(self.num_envs, dtype=bool))
         self._returns[:] = 0.0
         self._lengths[:] = 0
-        return self.state.features(raw)
+        return self.state.observe(raw)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 1)
@@ -118,7 +130,7 @@ class SB3VecEnv(VecEnv):
         dones = np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         raw = self._raw
-        repeats = self.design.action_repeat
+        repeats = self.features.decision_period
         hold = self._step_hold(repeats) if hasattr(self.venv, "step_held") else None
         if hold is not None:
             raw, reward, terminated, truncated, vinfos, steps = hold
@@ -129,7 +141,7 @@ class SB3VecEnv(VecEnv):
                 self._finish(raw, terminated, truncated, vinfos, infos)
         else:
             for _ in range(repeats):
-                raw, reward, terminated, truncated, vinfos = self.venv.step(state.command(raw))
+                raw, reward, terminated, truncated, vinfos = self.venv.step(self._command(raw))
                 rewards += reward
                 self._lengths += 1
                 ended = terminated | truncated
@@ -139,12 +151,12 @@ class SB3VecEnv(VecEnv):
                     break
         if dones.any():
             # One more step resets the ended sub-envs (their action is ignored); the others keep holding.
-            raw_next, reward, _, _, _ = self.venv.step(state.command(raw))
+            raw_next, reward, _, _, _ = self.venv.step(self._command(raw))
             still = ~dones
             rewards[still] += reward[still]
             self._lengths[still] += 1
             raw = raw_next
-            state.start(raw, dones)
+            self._start(raw, dones)
         self._returns += rewards
         for i in np.flatnonzero(dones):
             infos[i]["episode"] = {
@@ -155,7 +167,26 @@ class SB3VecEnv(VecEnv):
             self._returns[i] = 0.0
             self._lengths[i] = 0
         self._raw = raw
-        return state.features(raw), rewards.astype(np.float32), dones, infos
+        return state.observe(raw), rewards.astype(np.float32), dones, infos
+
+    def _start(self, raw: np.ndarray, mask: np.ndarray) -> None:
+        """Begin new episodes in the rows of ``mask`` (decision state and, at its next call, the base)."""
+        self.state.start(raw, mask)
+        self._fresh |= mask
+
+    def _command(self, raw: np.ndarray) -> np.ndarray:
+        """Every row's command at this control step, shape (N, 1); advances the decision clocks."""
+        held = self.state.held
+        if self.base is None:
+            command = held.copy()
+        else:
+            base, self._base_state = self.base.predict(
+                raw, state=self._base_state, episode_start=self._fresh.copy(), deterministic=True
+            )
+            command = residual_command(np.asarray(base).reshape(-1), held, self.residual_scale)
+            self._fresh[:] = False
+        self.state.clock += 1
+        return command.reshape(self.num_envs, 1)
 
     def _step_hold(self, repeats: int) -> tuple | None:
         """The whole hold in one compiled call of the env, or None where the commands need Python each step.
@@ -164,17 +195,16 @@ class SB3VecEnv(VecEnv):
         residual agent's base runs inside the call when it is a linear law.
         """
         state = self.state
-        if state.holds:
+        if self.base is None:
             out = self.venv.step_held(state.held.reshape(self.num_envs, 1), repeats)
-            state.record_held(out[-1])
-            return out
-        loop = state.feedback_loop()
-        if loop is None:
-            return None
-        if self._sent is None:
-            self._sent = np.zeros((repeats, self.num_envs))
-        out = self.venv.step_held(state.correction, repeats, feedback=loop, sent=self._sent)
-        state.record(self._sent[: out[-1]])
+        else:
+            make_loop = getattr(self.base, "feedback_loop", None)
+            if make_loop is None:
+                return None
+            loop = make_loop(self.num_envs, self._fresh.copy())
+            self._fresh[:] = False
+            out = self.venv.step_held(self.residual_scale * state.held, repeats, feedback=loop, sent=self._sent)
+        state.clock += out[-1]
         return out
 
     def _finish(
@@ -187,7 +217,7 @@ class SB3VecEnv(VecEnv):
     ) -> None:
         """Fill the SB3 infos of the sub-envs whose episode ended on this control step."""
         ended = terminated | truncated
-        terminal = self.state.features(raw)
+        terminal = self.state.observe(raw)
         metrics = vinfos.get("episode_metrics", {})
         for i in np.flatnonzero(ended):
             infos[i]["terminal_observation"] = terminal[i]

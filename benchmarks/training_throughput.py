@@ -28,9 +28,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNorm
 
 import sbw_gym  # noqa: F401  (registers the ids)
 from agents.hyperparams import load_hyperparams
-from agents.observation import ObservationDesign
 from agents.residual import DEFAULT_BASE
 from agents.train import _algo_kwargs, build_env
+from sbw_gym.features import HistoryFeatures
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
 
@@ -82,12 +82,10 @@ def env_share(
     every control period (its time, inside the env's, then reported apart).
     """
     hp = load_hyperparams(algo, ENV_ID)
-    design = ObservationDesign(
-        **{k: hp.agent_kwargs[k] for k in ("history", "action_repeat")}, name=hp.agent_kwargs["design"]
-    )
-    adapter = build_env(ENV_ID, hp.n_envs, design, hp.env_kwargs, 0.2 if residual else 0.0,
+    features = HistoryFeatures(hp.wrapper.get("history", 150), hp.wrapper.get("decision_period", 10))
+    adapter = build_env(ENV_ID, hp.n_envs, features, hp.env_kwargs, 0.2 if residual else 0.0,
                         DEFAULT_BASE if residual else None, seed=0)  # fmt: skip
-    base = adapter.state.base = TimedController(adapter.state.base) if per_step else None
+    base = adapter.base = TimedController(adapter.base) if per_step else None
     timed = TimedVecEnv(adapter)
     # Warm up: the first calls load the compiled kernels from numba's cache, a one-time cost of the process.
     timed.reset()
@@ -151,7 +149,7 @@ def main() -> None:
     n = args.n_envs
     ours = SB3VecEnv(
         gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point"),
-        ObservationDesign("full", history=150, action_repeat=1),
+        HistoryFeatures(history=150, decision_period=1),
     )
     dummy = DummyVecEnv([lambda: gym.make(ENV_ID) for _ in range(n)])
     ours_fps, dummy_fps = ppo_fps(ours, args.fps_steps), ppo_fps(dummy, args.fps_steps)

@@ -14,14 +14,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
+from sbw_gym.feedback import FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
-__all__ = ["EpisodeResult", "PolicyPredictor", "Trajectory", "evaluate", "policy_actions"]
+__all__ = ["EpisodeResult", "Hold", "PolicyPredictor", "Trajectory", "evaluate", "policy_actions"]
 
 
 class PolicyPredictor(Protocol):
@@ -36,6 +37,21 @@ class PolicyPredictor(Protocol):
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Actions for a batch of observations."""
         ...
+
+
+class Hold(NamedTuple):
+    """What a policy's optional ``hold(observation, episode_start)`` returns: steps to run in one compiled call.
+
+    ``actions`` (N,) is the held action, or with ``feedback`` the offset added to
+    the loop's command; ``steps`` (>= 1) the control steps to hold it (the
+    evaluator may stop earlier when an episode ends). After the hold the
+    evaluator calls the policy's ``held(sent)`` with the commands applied,
+    shape (steps_taken, N), oldest first.
+    """
+
+    actions: np.ndarray
+    steps: int
+    feedback: FeedbackLoop | None = None
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-# PPO on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
+# PPO on the randomized-delay env, in rl-baselines3-zoo's format.
 sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 6e5
   policy: 'MlpPolicy'
@@ -15,10 +15,11 @@ sbw_gym/SteerByWireRandom-v1: &random
   ent_coef: 0.0
   max_grad_norm: 0.5
   env_kwargs: {}
-  agent_kwargs:
-    design: subsampled
-    history: 150
-    action_repeat: 10
+  # The agents' decision period (10 control periods) and history features (150 ms), as the zoo applies
+  # wrappers; sbw-train reads the same arguments for its batched env. Add `residual: baselines.factories:lqr`
+  # (and `residual_scale: 0.2`) for a residual agent.
+  env_wrapper:
+    - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
 
 # The randomized plant (domain randomization): the same settings, only the id differs.
 # Tried against them on held-out episodes (agents/experiments/): gamma 0.99, an annealed

@@ -1,4 +1,4 @@
-# TQC (sb3-contrib) on the randomized-delay env, in rl-baselines3-zoo's format (see sac.yml for agent_kwargs).
+# TQC (sb3-contrib) on the randomized-delay env, in rl-baselines3-zoo's format.
 sbw_gym/SteerByWireRandom-v1: &random
   n_timesteps: !!float 1.2e5
   policy: 'MlpPolicy'
@@ -15,10 +15,11 @@ sbw_gym/SteerByWireRandom-v1: &random
   tau: 0.01
   top_quantiles_to_drop_per_net: 2
   env_kwargs: {}
-  agent_kwargs:
-    design: subsampled
-    history: 150
-    action_repeat: 10
+  # The agents' decision period (10 control periods) and history features (150 ms), as the zoo applies
+  # wrappers; sbw-train reads the same arguments for its batched env. Add `residual: baselines.factories:lqr`
+  # (and `residual_scale: 0.2`) for a residual agent.
+  env_wrapper:
+    - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
 
 # The same on the randomized plant (domain randomization): only the id differs.
 sbw_gym/SteerByWireRandomPlant-v1:

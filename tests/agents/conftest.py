@@ -14,7 +14,7 @@ def write_yaml(tmp_path, log_std_init, history=150):
         "  normalize: \"{'norm_obs': True, 'norm_reward': True}\"\n"
         f'  policy_kwargs: "dict(net_arch=[16], log_std_init={log_std_init})"\n'
         "  env_kwargs: {episode_duration: 0.2}\n"
-        f"  agent_kwargs: {{design: subsampled, history: {history}, action_repeat: 10}}\n"
+        f"  env_wrapper: [{{sbw_gym.wrappers.wrap: {{decision_period: 10, history: {history}}}}}]\n"
         "  n_steps: 32\n  batch_size: 64\n  n_epochs: 2\n"
     )
     return path

@@ -36,7 +36,7 @@ def members(tmp_path_factory):
 
 def network_and_statistics(folder):
     policy = agents.load(str(folder))
-    return policy.network, policy.normalize
+    return policy.network, policy.statistics
 
 
 def test_ensemble_decision_is_the_mean_of_the_members(members):
@@ -51,11 +51,11 @@ def test_ensemble_decision_is_the_mean_of_the_members(members):
 def test_ensemble_of_one_acts_as_its_member(members):
     member = agents.load(str(members["s0"]))
     single = AgentPolicy(
-        NetworkEnsemble([(member.network, member.normalize)]),
-        member.design,
+        NetworkEnsemble([(member.network, member.statistics)]),
+        member.features,
         None,
-        member.base_factory,
-        member.residual_scale,
+        base=member.base,
+        residual_scale=member.residual_scale or 0.2,
     )
     kwargs = {**gym.spec("sbw_gym/SteerByWireRandom-v1").kwargs, "episode_duration": 0.3}
     a = evaluate(single, seeds=(3, 4), env_kwargs=kwargs)

@@ -20,8 +20,8 @@ def test_zoo_style_expressions_are_parsed_without_eval():
 def test_every_shipped_yaml_has_the_training_envs(algo, env_id):
     hp = load_hyperparams(algo, env_id)
     assert hp.n_timesteps > 0 and hp.n_envs >= 1
-    assert hp.agent_kwargs["action_repeat"] >= 1
-    assert "n_timesteps" not in hp.algo_kwargs and "agent_kwargs" not in hp.algo_kwargs
+    assert hp.wrapper["decision_period"] >= 1 and hp.wrapper["history"] >= hp.wrapper["decision_period"]
+    assert "n_timesteps" not in hp.algo_kwargs and "env_wrapper" not in hp.algo_kwargs
 
 
 def test_bad_algo_and_missing_file_are_named(tmp_path):

@@ -3,9 +3,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from agents.observation import ObservationDesign
 from agents.policy import AgentPolicy
 from sbw_gym.evaluation import evaluate
+from sbw_gym.features import HistoryFeatures
 
 KWARGS = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2}
 
@@ -25,8 +25,8 @@ class CountingNetwork:
 
 def test_holds_each_decision_for_action_repeat_steps_per_episode():
     network = CountingNetwork()
-    policy = AgentPolicy(network, ObservationDesign(action_repeat=10))
-    obs = np.zeros((2, 154))
+    policy = AgentPolicy(network, HistoryFeatures(decision_period=10))
+    obs = np.zeros((2, 204))
     actions = [policy.predict(obs, episode_start=np.array([k == 0, k in (0, 4)]))[0] for k in range(12)]
     actions = np.array(actions)[:, :, 0]
     # env 0 decides at steps 0 and 10; env 1 restarts its clock at step 4, deciding at 0, 4
@@ -38,8 +38,8 @@ def test_holds_each_decision_for_action_repeat_steps_per_episode():
 
 
 def test_single_observation_gives_a_single_action():
-    policy = AgentPolicy(CountingNetwork(), ObservationDesign())
-    action, state = policy.predict(np.zeros(154))
+    policy = AgentPolicy(CountingNetwork(), HistoryFeatures())
+    action, state = policy.predict(np.zeros(204))
     assert action.shape == (1,) and state is None
 
 
@@ -54,9 +54,7 @@ def test_residual_agent_with_a_zero_network_is_its_base_controller():
             return np.zeros((len(features), 1)), None
 
     design_env = gym.make_vec("sbw_gym/SteerByWireRandom-v1", num_envs=1, vectorization_mode="vector_entry_point")
-    policy = AgentPolicy(
-        Zero(), ObservationDesign(), base_factory=lambda n: make_policy("imc-allpole", design_env), residual_scale=0.2
-    )
+    policy = AgentPolicy(Zero(), HistoryFeatures(), env=design_env, base="baselines.factories:imc_allpole")
     seeds = (3, 4, 5)
     imc = evaluate(make_policy("imc-allpole", design_env), seeds=seeds, env_kwargs=KWARGS)
     agent = evaluate(policy, seeds=seeds, env_kwargs=KWARGS)
@@ -65,6 +63,6 @@ def test_residual_agent_with_a_zero_network_is_its_base_controller():
 
 
 def test_bad_observation_shape_is_refused():
-    policy = AgentPolicy(CountingNetwork(), ObservationDesign())
+    policy = AgentPolicy(CountingNetwork(), HistoryFeatures())
     with pytest.raises(ValueError, match="observation must have shape"):
         policy.predict(np.zeros((1, 2, 3)))

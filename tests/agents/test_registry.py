@@ -17,15 +17,15 @@ def model_dir(tmp_path_factory):
     from stable_baselines3 import SAC
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.observation import ObservationDesign
     from agents.vec_env import SB3VecEnv
     from sbw_gym import SteerByWireVectorEnv
+    from sbw_gym.features import HistoryFeatures
 
     torch.set_num_threads(1)
     root = tmp_path_factory.mktemp("models")
     folder = root / "tiny"
     folder.mkdir()
-    env = VecNormalize(SB3VecEnv(SteerByWireVectorEnv(num_envs=2, delay=0.05), ObservationDesign()), norm_reward=False)
+    env = VecNormalize(SB3VecEnv(SteerByWireVectorEnv(num_envs=2, delay=0.05), HistoryFeatures()), norm_reward=False)
     SAC("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, device="cpu", seed=0).save(folder / "model.zip")
     env.save(folder / "vecnormalize.pkl")
     meta = {
@@ -49,9 +49,9 @@ def test_available_lists_model_folders(model_dir):
 
 def test_loaded_model_acts_on_batches_and_single_observations(model_dir):
     policy = agents.load("tiny", models_dir=model_dir)
-    actions, _ = policy.predict(np.zeros((3, 154), np.float32), episode_start=np.ones(3, bool))
+    actions, _ = policy.predict(np.zeros((3, 204), np.float32), episode_start=np.ones(3, bool))
     assert actions.shape == (3, 1) and np.all(np.abs(actions) <= 1)
-    single, _ = agents.load("tiny", models_dir=model_dir).predict(np.zeros(154, np.float32))
+    single, _ = agents.load("tiny", models_dir=model_dir).predict(np.zeros(204, np.float32))
     np.testing.assert_allclose(single, actions[0], rtol=1e-6)
 
 

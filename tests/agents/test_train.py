@@ -27,7 +27,7 @@ def write_yaml(tmp_path, algo, extra=""):
         "  normalize: \"{'norm_obs': True, 'norm_reward': False}\"\n"
         '  policy_kwargs: "dict(net_arch=[16])"\n'
         "  env_kwargs: {episode_duration: 0.2}\n"
-        "  agent_kwargs: {design: subsampled, history: 150, action_repeat: 10}\n"
+        "  env_wrapper: [{sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}}]\n"
         f"  {TINY[algo]}\n{extra}"
     )
     return path
@@ -115,11 +115,11 @@ def test_training_episodes_start_from_seeds_apart_from_the_evaluation_seeds():
     import numpy as np
     from stable_baselines3 import PPO
 
-    from agents.observation import ObservationDesign
     from agents.train import TRAINING_SEEDS, build_env, seed_training_env
+    from sbw_gym.features import HistoryFeatures
     from sbw_gym.vector_env import SteerByWireVectorEnv
 
-    env = build_env("sbw_gym/SteerByWireRandom-v1", 3, ObservationDesign(), {})
+    env = build_env("sbw_gym/SteerByWireRandom-v1", 3, HistoryFeatures(), {})
     model = PPO("MlpPolicy", env, n_steps=16, batch_size=48, seed=2, device="cpu")
     seed_training_env(model, 2)
     model.get_env().reset()

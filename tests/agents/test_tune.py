@@ -12,4 +12,4 @@ def test_tune_with_the_sqlite_default_records_a_finished_trial(tmp_path, monkeyp
     (trial,) = study.trials
     assert trial.state == optuna.trial.TrialState.COMPLETE
     assert 0 < trial.value < 1  # a mean tracking error in rad
-    assert set(trial.params) >= {"learning_rate", "gamma", "action_repeat"}
+    assert set(trial.params) >= {"learning_rate", "gamma", "decision_period"}

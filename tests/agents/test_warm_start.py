@@ -31,10 +31,10 @@ def trained(tmp_path_factory):
 def fresh_model(net_arch=(16,)):
     from stable_baselines3 import PPO
 
-    from agents.observation import ObservationDesign
     from agents.train import build_env
+    from sbw_gym.features import HistoryFeatures
 
-    env = build_env("sbw_gym/SteerByWireRandom-v1", 4, ObservationDesign(), {"episode_duration": 0.2})
+    env = build_env("sbw_gym/SteerByWireRandom-v1", 4, HistoryFeatures(), {"episode_duration": 0.2})
     kwargs = {"net_arch": list(net_arch), "log_std_init": -3.0}
     return PPO("MlpPolicy", env, policy_kwargs=kwargs, seed=5, device="cpu")
 
@@ -58,13 +58,13 @@ def test_the_weights_carry_over_but_the_exploration_noise_starts_afresh(trained)
 
 
 def test_the_normalization_statistics_carry_over_and_keep_updating(trained):
-    from agents.observation import ObservationDesign
     from agents.train import build_env
+    from sbw_gym.features import HistoryFeatures
 
     _, first = trained
     with (first / "vecnormalize.pkl").open("rb") as handle:
         saved = pickle.load(handle)
-    env = load_normalization(first, build_env("sbw_gym/SteerByWireRandom-v1", 2, ObservationDesign(), {}))
+    env = load_normalization(first, build_env("sbw_gym/SteerByWireRandom-v1", 2, HistoryFeatures(), {}))
     np.testing.assert_array_equal(env.obs_rms.mean, saved.obs_rms.mean)
     assert env.training and env.num_envs == 2 and env.obs_rms.count == saved.obs_rms.count
 

@@ -112,9 +112,7 @@ def test_linearizing_the_aligning_remainder_per_control_period_costs_under_5_mic
     actions = _current_sequence(4, 3000, hold=50, amplitude=0.8)
     coarse = SteerByWireEnv(delay=0.09)
     _, _, infos = rollout(coarse, actions)
-    fine = SteerByWireEnv(
-        delay=0.09, control_period=1e-4, physics_step=1e-5, episode_duration=3.0, history_length=900
-    )
+    fine = SteerByWireEnv(delay=0.09, control_period=1e-4, physics_step=1e-5, episode_duration=3.0, history_length=900)
     _, _, fine_infos = rollout(fine, np.repeat(actions, 10))
     a = np.array([i["angle"] for i in infos])
     b = np.array([i["angle"] for i in fine_infos])[::10]

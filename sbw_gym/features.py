@@ -1,0 +1,122 @@
+"""The history features: what a learning policy that decides every few control periods sees.
+
+The delayed plant is Markov given the commands still in flight, which the
+env's observation holds at 1 ms (its ``commands`` field). A network that
+decides every ``decision_period`` control periods does better on a summary:
+the four leading fields scaled to a few units, the slopes of the reference and
+of the measured angle over the last decision period, and the command history
+averaged over blocks of ``decision_period`` commands (exact for a policy whose
+command is constant over a block; a low-pass summary for a residual one).
+
+One function computes them for a batch (:meth:`HistoryFeatures.__call__`); the
+single-env wrapper (:class:`sbw_gym.wrappers.HistoryObservation`), the batched
+policy adapter (:class:`sbw_gym.wrapped_policy.WrappedPolicy`) and the agents'
+training env all call it, so a network sees the same numbers wherever it runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sbw_gym.observation import ObservationLayout
+
+__all__ = ["LEADING", "HistoryFeatures"]
+
+_LAYOUT = ObservationLayout(history_length=1)
+LEADING = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
+"""Positions of the reference, angle, error and angle rate in every observation (fixed by the layout)."""
+_COMMANDS = _LAYOUT["commands"].start
+"""Where the command history starts in every observation."""
+
+# Feature scales: angles up to ~0.3 rad, angle rates up to a few rad/s. A
+# running normalization (SB3's VecNormalize) refines them; these only keep the
+# raw features within a few units.
+_ANGLE_SCALE = 0.3
+_RATE_SCALE = 3.0
+_LEADING_SCALES = np.array([_ANGLE_SCALE, _ANGLE_SCALE, _ANGLE_SCALE, _RATE_SCALE])
+
+
+def _whole(name: str, value: object) -> int:
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class HistoryFeatures:
+    """The features of a policy deciding every ``decision_period`` control periods.
+
+    Parameters
+    ----------
+    history
+        Commands summarized, in control periods (150 covers the longest delay
+        of the training ids at 1 ms); a multiple of ``decision_period`` and at
+        most the env's ``history_length``.
+    decision_period
+        Control periods between two decisions.
+    control_period
+        The env's control period (s).
+
+    Examples
+    --------
+    >>> features = HistoryFeatures(history=4, decision_period=2)
+    >>> obs = np.array([[0.3, 0.0, 0.3, 0.0, 1.0, 1.0, 0.5, 0.0]], dtype=np.float32)
+    >>> features(obs, np.array([0.3]), np.array([0.0])).round(3)
+    array([[1.  , 0.  , 1.  , 0.  , 0.  , 0.  , 1.  , 0.25]], dtype=float32)
+    """
+
+    history: int = 150
+    decision_period: int = 10
+    control_period: float = 1e-3
+
+    def __post_init__(self) -> None:
+        _whole("history", self.history)
+        _whole("decision_period", self.decision_period)
+        if self.history % self.decision_period:
+            raise ValueError(
+                f"history must be a multiple of decision_period, got history={self.history}, "
+                f"decision_period={self.decision_period}"
+            )
+        if not (isinstance(self.control_period, (int, float)) and np.isfinite(self.control_period)):
+            raise ValueError(f"control_period must be a finite number > 0 s, got {self.control_period!r}")
+        if self.control_period <= 0:
+            raise ValueError(f"control_period must be a finite number > 0 s, got {self.control_period!r}")
+
+    @property
+    def size(self) -> int:
+        """Number of features."""
+        return 6 + self.history // self.decision_period
+
+    def check_layout(self, layout: ObservationLayout) -> None:
+        """A ``ValueError`` unless observations of ``layout`` hold the ``history`` commands these features read."""
+        if layout.history_length < self.history:
+            raise ValueError(
+                f"history must be at most the env's history_length ({layout.history_length} commands), "
+                f"got {self.history}"
+            )
+
+    def __call__(
+        self, observation: np.ndarray, previous_reference: np.ndarray, previous_angle: np.ndarray
+    ) -> np.ndarray:
+        """Features of a batch, shape (N, size), float32.
+
+        Parameters
+        ----------
+        observation
+            The env's observations, shape (N, obs_dim).
+        previous_reference, previous_angle
+            Reference and measured angle at the previous decision, shape (N,)
+            (the current ones at the first decision of an episode).
+        """
+        obs = np.asarray(observation)
+        lead = obs[:, LEADING[0] : LEADING[0] + 4].astype(np.float64)
+        out = np.empty((len(obs), self.size), dtype=np.float32)
+        out[:, :4] = lead / _LEADING_SCALES
+        period = self.decision_period * self.control_period
+        out[:, 4] = (lead[:, 0] - previous_reference) / period / _RATE_SCALE
+        out[:, 5] = (lead[:, 1] - previous_angle) / period / _RATE_SCALE
+        commands = obs[:, _COMMANDS : _COMMANDS + self.history].astype(np.float64)
+        out[:, 6:] = commands.reshape(len(obs), -1, self.decision_period).mean(axis=2)
+        return out

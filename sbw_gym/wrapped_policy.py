@@ -1,0 +1,233 @@
+"""A model trained on the wrapped env, as a policy on the env's own observations.
+
+A network trained through :func:`sbw_gym.wrappers.wrap` decides every
+``decision_period`` control periods on :class:`~sbw_gym.features.HistoryFeatures`,
+possibly as a correction of a base controller. The benchmark scores policies
+on the raw env, one control period at a time, in batches
+(:func:`sbw_gym.evaluation.evaluate`, ``sbw-leaderboard``).
+:class:`WrappedPolicy` does in a batch what the wrappers do around one env::
+
+    from stable_baselines3 import PPO
+    from sbw_gym.wrapped_policy import WrappedPolicy
+
+    def factory(env):  # sbw-leaderboard --policy mine=mine:factory
+        return WrappedPolicy(PPO.load("mine.zip"), env=env, decision_period=10, history=150)
+
+:class:`DecisionState` is the per-episode state of such a policy (its clock,
+held decision and the angle at its last decision); the agents' batched
+training env steps the same class.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from sbw_gym.evaluation import Hold
+from sbw_gym.features import LEADING, HistoryFeatures
+from sbw_gym.nominal import nominal_model
+from sbw_gym.residual import check_scale, make_base, residual_command
+
+__all__ = ["DecisionState", "WrappedPolicy"]
+
+
+class DecisionState:
+    """Decision clock, held decision and last decision's reference and angle of ``num_envs`` episodes."""
+
+    def __init__(self, features: HistoryFeatures, num_envs: int) -> None:
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        self.features = features
+        self.num_envs = num_envs
+        self.clock = np.zeros(num_envs, dtype=np.int64)
+        self.held = np.zeros(num_envs)
+        self.previous_reference = np.zeros(num_envs)
+        self.previous_angle = np.zeros(num_envs)
+
+    def start(self, observation: np.ndarray, mask: np.ndarray) -> None:
+        """Begin new episodes in the rows of ``mask``, whose first observations are in ``observation``."""
+        if not mask.any():
+            return
+        self.clock[mask] = 0
+        self.held[mask] = 0.0
+        self.previous_reference[mask] = observation[mask, LEADING[0]]
+        self.previous_angle[mask] = observation[mask, LEADING[1]]
+
+    def due(self) -> np.ndarray:
+        """Rows that decide at this control step."""
+        return self.clock % self.features.decision_period == 0
+
+    def observe(self, observation: np.ndarray) -> np.ndarray:
+        """The features of every row, shape (num_envs, features.size)."""
+        return self.features(observation, self.previous_reference, self.previous_angle)
+
+    def decide(self, observation: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
+        """Hold ``decisions`` (one per row of ``mask``, clipped to [-1, 1]) from now on."""
+        self.held[mask] = np.clip(np.asarray(decisions, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        self.previous_reference[mask] = observation[mask, LEADING[0]]
+        self.previous_angle[mask] = observation[mask, LEADING[1]]
+
+
+class WrappedPolicy:
+    """A network of the wrapped env as a ``PolicyPredictor`` on raw observations, single or batched.
+
+    Parameters
+    ----------
+    model
+        What decides: anything with SB3's ``predict(features, deterministic=...)``
+        (a model or its ``policy``).
+    env
+        The env it will act in: gives the control period and the observation
+        layout, and is what a base controller named by a factory is designed for.
+    decision_period, history
+        As given to :func:`sbw_gym.wrappers.wrap` in training.
+    residual, residual_scale
+        The base controller (a ``PolicyPredictor``, a factory ``env -> policy`` or
+        a ``"module:factory"`` string) and the bound of the correction, as given to
+        :func:`~sbw_gym.wrappers.wrap`; None for a policy whose decision is the command.
+    normalize
+        Applied to the features before the network sees them (for instance SB3's
+        ``VecNormalize`` statistics), or None.
+    name
+        For messages.
+
+    Its state (clock, held decision, base controller) restarts for the rows
+    where ``episode_start`` is True, for every row when the batch size changes,
+    and with :meth:`reset`.
+    """
+
+    def __init__(
+        self,
+        model: object,
+        env: object | None = None,
+        decision_period: int = 10,
+        history: int = 150,
+        residual: object | None = None,
+        residual_scale: float = 0.2,
+        normalize: Callable[[np.ndarray], np.ndarray] | None = None,
+        name: str = "policy",
+    ) -> None:
+        if not hasattr(model, "predict"):
+            raise ValueError(f"model must have a predict(features, deterministic=...) method, got {model!r}")
+        control_period = nominal_model(env).control_period if env is not None else 1e-3
+        self.features = HistoryFeatures(history, decision_period, control_period)
+        if env is not None:
+            self.features.check_layout(nominal_model(env).layout)
+        self.model = model
+        self.base = make_base(residual, env) if residual is not None else None
+        self.residual_scale = check_scale(residual_scale) if self.base is not None else 0.0
+        self.normalize = normalize
+        self.name = name
+        self._state: DecisionState | None = None
+        self._fresh = np.zeros(0, dtype=bool)
+        self._base_state = None
+
+    def __repr__(self) -> str:
+        kind = "plain" if self.base is None else f"residual on {self.base!r}"
+        return f"{type(self).__name__}({self.name!r}, {kind}, every {self.features.decision_period} steps)"
+
+    def reset(self) -> None:
+        """Forget every episode: the next call starts all rows afresh."""
+        self._state = None
+        if self.base is not None and hasattr(self.base, "reset"):
+            self.base.reset()
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Commands for a batch (N, obs_dim) or a single observation (obs_dim,); ``state`` is not used."""
+        raw = np.asarray(observation)
+        single = raw.ndim == 1
+        if single:
+            raw = raw[None, :]
+        if raw.ndim != 2:
+            raise ValueError(f"observation must have shape (obs_dim,) or (N, obs_dim), got {np.shape(observation)}")
+        starts = self._begin(raw, episode_start)
+        decision = self._state
+        due = decision.due()
+        if due.any():
+            self._decide(raw, due, starts, deterministic)
+        if self.base is None:
+            command = decision.held.copy()
+        else:
+            base, self._base_state = self.base.predict(
+                raw, state=self._base_state, episode_start=self._fresh.copy(), deterministic=True
+            )
+            command = residual_command(np.asarray(base).reshape(-1), decision.held, self.residual_scale)
+            self._fresh[:] = False
+        decision.clock += 1
+        actions = command.reshape(-1, 1)
+        return (actions[0] if single else actions), None
+
+    def hold(self, observation: np.ndarray, episode_start: np.ndarray | None = None) -> Hold | None:
+        """The next ``decision_period`` steps in one compiled call (see :class:`sbw_gym.evaluation.Hold`).
+
+        None where the rows' clocks are not all at a decision, or where the base
+        controller is not a linear law the env can run (it has no ``feedback_loop``).
+        """
+        raw = np.asarray(observation)
+        if raw.ndim != 2:
+            return None
+        if self.base is not None and not hasattr(self.base, "feedback_loop"):
+            return None
+        starts = self._begin(raw, episode_start)
+        decision = self._state
+        if not decision.due().all():
+            return None
+        everyone = np.ones(len(raw), dtype=bool)
+        self._decide(raw, everyone, starts, deterministic=True)
+        steps = self.features.decision_period
+        if self.base is None:
+            return Hold(decision.held.copy(), steps)
+        loop = self.base.feedback_loop(len(raw), self._fresh.copy())
+        self._fresh[:] = False
+        return Hold(self.residual_scale * decision.held, steps, loop)
+
+    def held(self, sent: np.ndarray) -> None:
+        """After a :meth:`hold`: ``sent`` (steps_taken, N) were applied; the clocks move on."""
+        self._state.clock += np.asarray(sent).shape[0]
+
+    def _begin(self, raw: np.ndarray, episode_start: np.ndarray | None) -> np.ndarray:
+        """Start the rows of ``episode_start`` (every row on a new batch size); returns them."""
+        n = raw.shape[0]
+        if episode_start is None:
+            starts = np.zeros(n, dtype=bool)
+        else:
+            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+            if starts.shape != (n,):
+                raise ValueError(f"episode_start must have shape ({n},), got {np.shape(episode_start)}")
+        if self._state is None or self._state.num_envs != n:
+            if raw.shape[1] < 4 + self.features.history:
+                raise ValueError(
+                    f"observation must hold at least {4 + self.features.history} entries "
+                    f"(4 leading fields and {self.features.history} commands), got {raw.shape[1]}"
+                )
+            self._state = DecisionState(self.features, n)
+            self._fresh = np.ones(n, dtype=bool)
+            self._base_state = None
+            starts = np.ones(n, dtype=bool)
+            self._started(n)
+        self._state.start(raw, starts)
+        self._fresh |= starts
+        return starts
+
+    def _started(self, num_envs: int) -> None:
+        """Hook: a new batch of ``num_envs`` rows begins (a recurrent network resets its memory here)."""
+
+    def _decide(self, raw: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> None:
+        """The network's decisions for the rows of ``due``, held from now on."""
+        features = self._state.observe(raw)[due]
+        if self.normalize is not None:
+            features = self.normalize(features)
+        decisions = self._network(features, due, starts, deterministic)
+        self._state.decide(raw, due, decisions)
+
+    def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
+        """Hook: the network's decisions for ``features`` (the rows of ``due``)."""
+        decisions, _ = self.model.predict(features, deterministic=deterministic)
+        return np.asarray(decisions)
