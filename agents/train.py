@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from agents.hyperparams import ALGOS, Hyperparams, load_hyperparams
+from sbw_gym.cli import HelpFormatter
 from sbw_gym.features import HistoryFeatures
 from sbw_gym.files import atomic_path, write_text_atomic
 
@@ -95,11 +96,24 @@ def seed_training_env(model: Any, seed: int) -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sbw-train", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--algo", required=True, choices=ALGOS)
-    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1", help="env id (default: %(default)s)")
-    parser.add_argument("--timesteps", type=int, help="agent decisions summed over sub-envs (default: the YAML's)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser = argparse.ArgumentParser(
+        prog="sbw-train",
+        description=__doc__.split("\n\n")[0].replace("``", ""),
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("--algo", required=True, choices=ALGOS, help="the SB3 (or sb3-contrib) algorithm")
+    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1", help="the training env id")
+    parser.add_argument(
+        "--decisions",
+        "--timesteps",
+        dest="timesteps",
+        type=int,
+        metavar="N",
+        help="agent decisions to train for, summed over sub-envs (one decision holds decision-period control "
+        "steps; the zoo's n_timesteps counts the same); on-policy algorithms round it up to whole rollouts "
+        "(default: the YAML's n_timesteps)",
+    )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the networks and of the training episodes")
     parser.add_argument("--out", type=Path, help="folder of the shipped model (default: runs/<name>/model)")
     parser.add_argument("--name", help="model name (default: <algo>-<plain|residual>-s<seed>)")
     parser.add_argument("--log-dir", type=Path, help="logs, checkpoints, best network (default: runs/<name>)")
@@ -107,16 +121,18 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--decision-period", type=int, help="control periods per decision (default: the YAML's env_wrapper, or 10)"
     )
-    parser.add_argument("--n-envs", type=int, help="sub-envs (default: the YAML's)")
-    parser.add_argument("--residual", action="store_true", help="correct the paper's IMC (all-pole) instead")
+    parser.add_argument("--n-envs", type=int, help="sub-envs of the batched training env (default: the YAML's)")
+    parser.add_argument("--residual", action="store_true", help="correct the paper's IMC (all-pole)")
     parser.add_argument(
-        "--base", help="baselines policy a residual agent corrects (implies --residual; default: imc-allpole)"
+        "--base",
+        help="baselines policy name or module:factory a residual agent corrects (implies --residual; "
+        "default: the YAML's env_wrapper residual, if any)",
     )
     parser.add_argument(
         "--residual-scale", type=float, help="bound of the correction (default: the YAML's env_wrapper, or 0.2)"
     )
     parser.add_argument(
-        "--action-rate-weight", type=float, help="reward penalty on changes of the decision (default: the YAML's, or 0)"
+        "--action-rate-weight", type=float, help="reward penalty on changes of the decision (training only; default 0)"
     )
     parser.add_argument(
         "--init",
@@ -124,13 +140,15 @@ def _parser() -> argparse.ArgumentParser:
         help="go on from this trained model's network and normalization (its exploration std starts afresh "
         "at the YAML's log_std_init); same algorithm, design, base, correction bound and normalization",
     )
-    parser.add_argument("--eval-freq", type=int, default=20_000, help="timesteps between validations")
-    parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes (default: 50)")
-    parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="timesteps between checkpoints")
-    parser.add_argument("--keep", choices=("final", "best"), default="final", help="network to ship")
+    parser.add_argument("--eval-freq", type=int, default=20_000, help="decisions between validations")
+    parser.add_argument("--eval-episodes", type=int, default=50, help="validation episodes")
+    parser.add_argument("--checkpoint-freq", type=int, default=50_000, help="decisions between checkpoints")
+    parser.add_argument(
+        "--keep", choices=("final", "best"), default="final", help="network to ship: the last one or the best validated"
+    )
     parser.add_argument("--time-limit", type=float, help="stop training after this many minutes (then save as usual)")
-    parser.add_argument("--no-progress-bar", action="store_true")
-    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--no-progress-bar", action="store_true", help="no progress bar")
+    parser.add_argument("--device", default="cpu", help="torch device (the project's machines have CPUs only)")
     return parser
 
 
@@ -195,6 +213,8 @@ def train(args: argparse.Namespace, argv: list[str]) -> dict[str, Any]:
     action_rate_weight = args.action_rate_weight or 0.0
     n_envs = args.n_envs or hp.n_envs
     timesteps = args.timesteps or hp.n_timesteps
+    rollout = int(hp.algo_kwargs.get("n_steps", 1)) * n_envs if args.algo in ("ppo", "recurrentppo") else 1
+    timesteps = -(-timesteps // rollout) * rollout  # whole rollouts: the progress bar ends at its total
     kind = "residual" if base else "plain"
     name = args.name or (args.out.name if args.out else f"{args.algo}-{kind}-s{args.seed}")
     log_dir = args.log_dir or Path("runs") / name

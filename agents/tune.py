@@ -2,7 +2,7 @@
 
 ::
 
-    sbw-tune --algo sac --trials 20 [--timesteps 50000] [--storage sqlite:///runs/tune.db] [--study NAME]
+    sbw-tune --algo sac --trials 20 [--decisions 50000] [--storage sqlite:///runs/tune.db] [--study NAME]
 
 Each trial trains from the YAML defaults with a sampled subset of settings
 and scores the final network on the validation episodes (mean absolute
@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.hyperparams import ALGOS
+from sbw_gym.cli import HelpFormatter
 
 __all__ = ["DEFAULT_STORAGE", "main", "objective", "sample_params"]
 
@@ -88,15 +89,27 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sbw-tune", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--algo", required=True, choices=ALGOS)
-    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1")
+    parser = argparse.ArgumentParser(
+        prog="sbw-tune",
+        description=__doc__.split("\n\n")[0].replace("``", ""),
+        formatter_class=HelpFormatter,
+    )
+    parser.add_argument("--algo", required=True, choices=ALGOS, help="the algorithm to tune")
+    parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1", help="the training env id")
     parser.add_argument("--trials", type=int, required=True, help="trials this worker runs")
-    parser.add_argument("--timesteps", type=int, default=50_000, help="training timesteps per trial")
-    parser.add_argument("--eval-episodes", type=int, default=20)
-    parser.add_argument("--storage", default=DEFAULT_STORAGE, help="Optuna storage URL (default: %(default)s)")
+    parser.add_argument(
+        "--decisions",
+        "--timesteps",
+        dest="timesteps",
+        type=int,
+        default=50_000,
+        metavar="N",
+        help="training decisions per trial",
+    )
+    parser.add_argument("--eval-episodes", type=int, default=20, help="validation episodes that score a trial")
+    parser.add_argument("--storage", default=DEFAULT_STORAGE, help="Optuna storage URL")
     parser.add_argument("--study", help="study name (default: sbw-<algo>)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sampler and of each trial's training")
     return parser
 
 

@@ -40,4 +40,6 @@ def make_policy(name: str, env: object) -> Controller:
     if name not in POLICIES:
         raise ValueError(f"name must be one of {sorted(POLICIES)}, got {name!r}")
     module, _, factory = POLICIES[name].partition(":")
-    return getattr(importlib.import_module(module), factory)(env)
+    policy = getattr(importlib.import_module(module), factory)(env)
+    policy.name = name
+    return policy

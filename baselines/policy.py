@@ -166,6 +166,8 @@ class Controller:
 
     #: The observation fields :meth:`current` receives.
     fields: Sequence[str] = ("reference", "angle")
+    #: For messages and tables; :func:`baselines.make_policy` sets the policy's registered name.
+    name: str = "controller"
 
     def __init__(self, design: DesignInputs, initial_state: Mapping[str, np.ndarray] | None = None) -> None:
         self.design = design

@@ -21,11 +21,18 @@ def test_ci_runs_the_readme_test_command():
     assert tests in [line.strip() for line in ci]
 
 
-def test_python_examples_run(capsys):
+def test_python_examples_run_and_print_what_the_readme_says(capsys):
+    checked = 0
     for block in re.findall(r"```python\n(.*?)```", README, flags=re.S):
         exec(compile(block, "README.md", "exec"), {})
-    printed = capsys.readouterr().out
-    assert "mean_abs_error" in printed  # the baseline example printed its metrics
+        printed = capsys.readouterr().out
+        if "# prints:\n" in block:
+            expected = [line[2:] for line in block.split("# prints:\n")[1].strip().splitlines()]
+            assert printed.strip().splitlines() == expected
+            checked += 1
+        else:
+            assert "mean_abs_error" in printed  # the baseline example printed its metrics
+    assert checked == 2
 
 
 def test_baseline_tunings_in_the_readme_are_the_presets():
