@@ -1,13 +1,19 @@
-"""The leaderboard's figures (PNG).
+"""The leaderboard's figures (PNG), readable with any number of policies.
 
-- ``delay.png``: mean absolute tracking error against the delay for every
-  policy, on the paper's ramp (the paper's Fig. 4) and on the seeded random
-  references (mean and 95% interval over seeds), from the fixed-delay
-  scenarios on the simulation plant.
+- ``delay.png``: mean absolute tracking error against the delay, on the
+  paper's ramp (the paper's Fig. 4) and on the seeded random references
+  (mean and 95% interval over seeds), from the fixed-delay scenarios on the
+  simulation plant. One row of panels per family (classical baselines, SB3
+  agents, other policies), the rows sharing each column's error axis so the
+  families compare. The leaderboard's top policies, and the best of each
+  family, are highlighted, each with its own colour and marker and listed in
+  the legend; the rest are thin grey lines. Every line is labelled at its end
+  with its place in the leaderboard and its name.
 - ``tracking-<reference>.png``: the angle and the tracking error of the top
   policies on each named reference (:meth:`leaderboard.suite.Suite.tracking_scenarios`:
   the paper ramp on the sim plant at 90 ms, the bench references on the bench),
-  first seed, as the run recorded it (re-simulated when resumed).
+  first seed, as the run recorded it (re-simulated when resumed), each policy
+  in the colour and marker it has in ``delay.png``.
 """
 
 from __future__ import annotations
@@ -16,18 +22,61 @@ import os
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
 from leaderboard.aggregate import mean_interval
+from leaderboard.policies import AGENT_PREFIX
 from leaderboard.runner import record_trajectories
 from leaderboard.suite import Suite
 from sbw_gym.evaluation import Trajectory
 
-__all__ = ["delay_figure", "tracking_figures", "write_figures"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "FAMILIES",
+    "HIGHLIGHT",
+    "PolicyStyle",
+    "delay_figure",
+    "draw_delay_figure",
+    "highlighted_policies",
+    "policy_family",
+    "policy_styles",
+    "tracking_figures",
+    "write_figures",
+]
 
 _SWEEP_REFERENCES = {"paper-ramp": "paper ramp (0.25 rad/s for 1 s)", "random": "seeded random references"}
+
+FAMILIES = ("classical baselines", "SB3 agents", "other policies")
+"""The families the delay figure groups policies in, in the order of its rows."""
+
+
+class PolicyStyle(NamedTuple):
+    """How a highlighted policy is drawn: a colour and a marker of its own."""
+
+    color: str
+    marker: str
+
+
+# Okabe and Ito's colour-blind safe qualitative palette without its yellow,
+# which is too pale against white; each colour paired with its own marker so
+# that a policy stays recognizable in greyscale too.
+_STYLES = tuple(
+    PolicyStyle(c, m)
+    for c, m in zip(
+        ("#000000", "#E69F00", "#56B4E9", "#009E73", "#0072B2", "#D55E00", "#CC79A7"),
+        ("o", "s", "^", "D", "v", "P", "X"),
+        strict=True,
+    )
+)
+HIGHLIGHT = 5
+"""How many of the leaderboard's top policies the delay figure highlights by default."""
+_MAX_HIGHLIGHT = len(_STYLES) - (len(FAMILIES) - 1)
+_OTHERS_COLOR = "0.62"
+_LABEL_POINTS = 7.0
 
 
 def _pyplot():
@@ -37,6 +86,58 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
+
+
+def policy_family(entry: str) -> str:
+    """The family (one of :data:`FAMILIES`) of a policy, from its entry string.
+
+    >>> policy_family("baselines.factories:lqr"), policy_family("agent:ppo-plain"), policy_family("mine:make")
+    ('classical baselines', 'SB3 agents', 'other policies')
+    """
+    if entry.startswith(AGENT_PREFIX):
+        return FAMILIES[1]
+    if entry.partition(":")[0].split(".")[0] == "baselines":
+        return FAMILIES[0]
+    return FAMILIES[2]
+
+
+def highlighted_policies(families: Mapping[str, str], order: Sequence[str], highlight: int = HIGHLIGHT) -> list[str]:
+    """The first ``highlight`` policies of ``order`` and the best of every other family, in ``order``.
+
+    Parameters
+    ----------
+    families
+        Policy -> family (:func:`policy_family`); a policy missing here counts
+        as one of the "other policies".
+    order
+        The policies by leaderboard rank.
+    highlight
+        How many of the top policies to highlight, 1 to 5 (with the best of
+        up to two more families that makes at most 7, one per colour).
+    """
+    if not 1 <= highlight <= _MAX_HIGHLIGHT:
+        raise ValueError(f"highlight must be in [1, {_MAX_HIGHLIGHT}], got {highlight!r}")
+    chosen = list(order)[:highlight]
+    seen = {families.get(p, FAMILIES[2]) for p in chosen}
+    for policy in list(order)[highlight:]:
+        family = families.get(policy, FAMILIES[2])
+        if family not in seen:
+            seen.add(family)
+            chosen.append(policy)
+    return chosen
+
+
+def policy_styles(policies: Sequence[str]) -> dict[str, PolicyStyle]:
+    """A distinct (colour, marker) pair for each of up to 7 ``policies``, by position.
+
+    The i-th policy always gets the i-th pair, so a figure drawing the first
+    few policies of :func:`highlighted_policies` draws them as the delay figure does.
+    """
+    if len(policies) > len(_STYLES):
+        raise ValueError(f"policies must hold at most {len(_STYLES)} names (one per colour), got {len(policies)}")
+    if len(set(policies)) != len(policies):
+        raise ValueError(f"policies must not repeat a name, got {list(policies)}")
+    return dict(zip(policies, _STYLES, strict=False))
 
 
 def _sweep_scenarios(scenarios: Sequence[Mapping[str, Any]], reference: str) -> dict[str, float]:
@@ -51,59 +152,186 @@ def _sweep_scenarios(scenarios: Sequence[Mapping[str, Any]], reference: str) -> 
     }
 
 
-def delay_figure(document: Mapping[str, Any], path: str | os.PathLike, order: Sequence[str]) -> bool:
-    """Mean error against delay for every policy in ``order``; False if the suite has no delay sweep."""
+def _spread_labels(wanted: Sequence[float], gap: float, low: float, high: float) -> np.ndarray:
+    """Positions near ``wanted`` (any order), at least ``gap`` apart and within [low, high] where they fit."""
+    wanted = np.asarray(wanted, dtype=float)
+    order = np.argsort(wanted)
+    placed = wanted[order].copy()
+    for i in range(1, len(placed)):
+        placed[i] = max(placed[i], placed[i - 1] + gap)
+    overflow = placed[-1] - high if len(placed) else 0.0
+    if overflow > 0:
+        placed[-1] -= overflow
+        for i in range(len(placed) - 2, -1, -1):
+            placed[i] = min(placed[i], placed[i + 1] - gap)
+        placed = placed + max(0.0, low - placed[0])
+    result = np.empty_like(placed)
+    result[order] = placed
+    return result
+
+
+def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlight: int = HIGHLIGHT) -> Figure | None:
+    """The delay figure (see the module docstring) as a matplotlib Figure; None if the suite has no delay sweep.
+
+    Parameters
+    ----------
+    document
+        A results document (``results.json``).
+    order
+        The policies to draw, by leaderboard rank; each is numbered by its
+        place here.
+    highlight
+        How many of the top policies to highlight (:func:`highlighted_policies`).
+
+    Returns
+    -------
+    Figure or None
+        The caller saves and closes it. None when no reference has at least
+        two fixed delays.
+    """
+    order = list(order)
+    families = {p: policy_family(str(document["policies"].get(p, ""))) for p in order}
+    styles = policy_styles(highlighted_policies(families, order, highlight))
     scenarios = document["suite"]["scenarios"]
     panels = {r: _sweep_scenarios(scenarios, r) for r in _SWEEP_REFERENCES}
     panels = {r: names for r, names in panels.items() if len(set(names.values())) >= 2}
     if not panels:
-        return False
+        return None
     values: dict[tuple[str, str, float], list[float]] = defaultdict(list)
     for e in document["episodes"]:
         for reference, names in panels.items():
             if e["scenario"] in names:
                 values[(reference, e["policy"], names[e["scenario"]])].append(e["metrics"]["mean_abs_error"])
+    drawn = {p for (_, p, _) in values}
+    rows = [f for f in FAMILIES if any(families[p] == f and p in drawn for p in order)]
+    if not rows:
+        return None
     plt = _pyplot()
-    figure, axes = plt.subplots(1, len(panels), figsize=(5.6 * len(panels) + 1.4, 4.6), squeeze=False)
-    colors = plt.get_cmap("tab10")
-    for axis, (reference, names) in zip(axes[0], panels.items(), strict=True):
+    from matplotlib import ticker
+
+    # tall enough rows for every line's label to fit beside the others
+    crowd = max(sum(families[p] == f for p in order) for f in rows)
+    row_height = max(3.2, 0.9 + 1.25 * _LABEL_POINTS / 72 * crowd)
+    figure, axes = plt.subplots(
+        len(rows),
+        len(panels),
+        figsize=(6.6 * len(panels) + 0.4, row_height * len(rows) + 1.4),
+        squeeze=False,
+        sharex=True,
+        sharey="col",
+        layout="constrained",
+    )
+    labels: list[tuple[Any, float, float, str, str]] = []
+    for column, (reference, names) in enumerate(panels.items()):
         delays = sorted(set(names.values()))
+        delays_ms = np.array(delays) * 1e3
         seeds = max(len(v) for (r, _, _), v in values.items() if r == reference)
-        spread = 1.2 if seeds > 1 else 0.0
-        for index, policy in enumerate(order):
-            points = [
-                (d, mean_interval(values[(reference, policy, d)])) for d in delays if values[(reference, policy, d)]
-            ]
-            if not points:
-                continue
-            # offset the policies a little in delay so that their interval bars do not hide each other
-            x = np.array([d for d, _ in points]) * 1e3 + spread * (index - (len(order) - 1) / 2)
-            mean = np.array([i.mean for _, i in points]) * 1e3
-            color = colors(index % 10)
-            style = "-" if index < 10 else "--"
-            axis.plot(x, mean, style, marker="o", ms=4, color=color, label=policy)
-            low = np.array([i.low for _, i in points]) * 1e3
-            high = np.array([i.high for _, i in points]) * 1e3
-            if np.all(np.isfinite(low)):
-                below = mean - np.maximum(low, 1e-3)
-                axis.errorbar(
-                    x, mean, yerr=[below, high - mean], fmt="none", ecolor=color, elinewidth=0.8, capsize=2, alpha=0.7
-                )
-        axis.set_yscale("log")
-        axis.set_xlabel("delay τ (ms)")
-        axis.set_ylabel("mean |r − δ| (mrad)")
-        interval = f", mean and 95% interval over {seeds} seeds" if seeds > 1 else ""
-        axis.set_title(f"{_SWEEP_REFERENCES[reference]}{interval}", fontsize=10)
-        axis.grid(True, which="major", alpha=0.3)
-    axes[0][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+        step = float(np.min(np.diff(delays_ms)))
+        column_means: list[float] = []
+        for row, family in enumerate(rows):
+            axis = axes[row][column]
+            members = [p for p in order if families[p] == family]
+            bright = [p for p in members if p in styles]
+            for policy in members:
+                points = [
+                    (d, mean_interval(values[(reference, policy, d)])) for d in delays if values[(reference, policy, d)]
+                ]
+                if not points:
+                    continue
+                x = np.array([d for d, _ in points]) * 1e3
+                mean = np.array([i.mean for _, i in points]) * 1e3
+                column_means.extend(mean)
+                place = order.index(policy) + 1
+                if policy not in styles:
+                    axis.plot(x, mean, "-", lw=0.9, color=_OTHERS_COLOR, zorder=1)
+                    labels.append((axis, x[-1], mean[-1], f"{place} {policy}", _OTHERS_COLOR))
+                    continue
+                style = styles[policy]
+                if seeds > 1:
+                    # dodge the highlighted policies in delay so that their interval bars do not hide each other
+                    x = x + 0.5 * step * (bright.index(policy) - (len(bright) - 1) / 2) / len(bright)
+                axis.plot(x, mean, "-", lw=1.8, color=style.color, marker=style.marker, ms=5, zorder=3)
+                low = np.array([i.low for _, i in points]) * 1e3
+                high = np.array([i.high for _, i in points]) * 1e3
+                if np.all(np.isfinite(low)):
+                    # a lower end at or below zero cannot be drawn on the log axis: the bar runs off the bottom
+                    below = mean - np.maximum(low, 1e-6 * mean)
+                    axis.errorbar(
+                        x, mean, yerr=[below, high - mean], fmt="none", ecolor=style.color, elinewidth=1.0, capsize=2.5
+                    )
+                labels.append((axis, x[-1], mean[-1], f"{place} {policy}", style.color))
+            axis.set_yscale("log")
+            axis.yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+            axis.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+            axis.yaxis.set_minor_formatter(ticker.NullFormatter())
+            axis.tick_params(labelbottom=True)
+            axis.set_xlabel("delay τ (ms)")
+            axis.set_ylabel("mean |r − δ| (mrad)")
+            interval = f"; mean and 95% interval over {seeds} seeds" if seeds > 1 else ""
+            axis.set_title(f"{family}: {_SWEEP_REFERENCES[reference]}{interval}", fontsize=9, loc="left")
+            axis.grid(True, which="major", alpha=0.3)
+            axis.grid(True, which="minor", axis="y", alpha=0.12)
+            axis.set_xticks(delays_ms)
+        span = delays_ms[-1] - delays_ms[0]
+        # room on the right of each panel for the labels at the lines' ends
+        axes[0][column].set_xlim(delays_ms[0] - 0.3 * step, delays_ms[-1] + 0.6 * span)
+        if column_means:
+            bottom, top = min(column_means) / 1.5, max(column_means) * 1.5
+            axes[0][column].set_ylim(bottom, top)
+    handles = [
+        plt.Line2D([], [], color=s.color, marker=s.marker, lw=1.8, ms=5, label=f"{order.index(p) + 1}  {p}")
+        for p, s in styles.items()
+    ]
+    handles.append(plt.Line2D([], [], color=_OTHERS_COLOR, lw=0.9, label="others: thin grey, labelled at the end"))
+    figure.legend(
+        handles=handles,
+        loc="outside lower center",
+        ncols=min(len(handles), 4),
+        fontsize=8,
+        title="highlighted: leaderboard place, policy (the top ones and the best of each family)",
+        title_fontsize=8,
+        frameon=False,
+    )
     figure.suptitle(
         f"Mean tracking error against delay ({document['suite']['name']} v{document['suite']['version']}, "
         "sim plant, controllers designed for the true delay)",
         fontsize=10,
     )
-    figure.tight_layout()
+    _place_end_labels(figure, labels)
+    return figure
+
+
+def _place_end_labels(figure: Figure, labels: Sequence[tuple[Any, float, float, str, str]]) -> None:
+    """Write each line's label right of its end, nudged apart vertically so that none overlaps another."""
+    figure.canvas.draw()  # fixes the layout, so the axes' heights in points are known
+    by_axis: dict[Any, list[tuple[float, float, str, str]]] = defaultdict(list)
+    for axis, x, y, text, color in labels:
+        by_axis[axis].append((x, y, text, color))
+    for axis, entries in by_axis.items():
+        bottom, top = (np.log10(v) for v in axis.get_ylim())
+        height = axis.get_window_extent().height * 72 / figure.dpi
+        gap = (top - bottom) * 1.15 * _LABEL_POINTS / height
+        wanted = [np.log10(y) for _, y, _, _ in entries]
+        placed = _spread_labels(wanted, gap, bottom + gap / 2, top - gap / 2)
+        left, right = axis.get_xlim()
+        x_text = max(x for x, _, _, _ in entries) + 0.05 * (right - left)
+        for (x, y, text, color), where in zip(entries, placed, strict=True):
+            weight = "normal" if color == _OTHERS_COLOR else "bold"
+            axis.plot([x, x_text], [y, 10**where], "-", lw=0.5, color=color, alpha=0.6, zorder=0)
+            axis.text(
+                x_text, 10**where, f" {text}", fontsize=_LABEL_POINTS, color=color, va="center", fontweight=weight
+            )
+
+
+def delay_figure(
+    document: Mapping[str, Any], path: str | os.PathLike, order: Sequence[str], highlight: int = HIGHLIGHT
+) -> bool:
+    """Write :func:`draw_delay_figure` to ``path``; False (nothing written) if the suite has no delay sweep."""
+    figure = draw_delay_figure(document, order, highlight)
+    if figure is None:
+        return False
     figure.savefig(path, dpi=110)
-    plt.close(figure)
+    _pyplot().close(figure)
     return True
 
 
@@ -118,8 +346,11 @@ def tracking_figures(
     The scenarios are :meth:`Suite.tracking_scenarios`, at their first seed;
     ``trajectories`` ((policy, scenario) -> (seed, trajectory), as the run
     recorded them) are used where they hold that seed, the rest re-simulated.
+    ``top`` (at most 7) are the leaderboard's first policies in order: the
+    i-th is drawn in the i-th colour and marker, as in the delay figure.
     """
     out = Path(out)
+    styles = policy_styles(list(top))
     plt = _pyplot()
     written, warnings = [], []
     trajectories = trajectories or {}
@@ -138,25 +369,29 @@ def tracking_figures(
         if not curves:
             continue
         figure, (angle_axis, error_axis) = plt.subplots(
-            2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
+            2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}, layout="constrained"
         )
         first = next(iter(curves.values()))
-        angle_axis.plot(first.time, first.reference, "k--", lw=1.2, label="reference r")
+        angle_axis.plot(first.time, first.reference, "--", color="0.45", lw=2.0, label="reference r", zorder=0)
         for policy, trajectory in curves.items():
-            angle_axis.plot(trajectory.time, trajectory.angle, lw=1.2, label=policy)
-            error_axis.plot(trajectory.time, (trajectory.reference - trajectory.angle) * 1e3, lw=1.0, label=policy)
+            style = styles[policy]
+            label = f"{list(top).index(policy) + 1}  {policy}"
+            # markers thinned out and staggered between policies, so that they mark the lines without hiding them
+            every = (list(top).index(policy) * max(len(trajectory.time) // 60, 1), max(len(trajectory.time) // 12, 1))
+            line = {"color": style.color, "marker": style.marker, "ms": 5, "markevery": every}
+            angle_axis.plot(trajectory.time, trajectory.angle, lw=1.2, label=label, **line)
+            error_axis.plot(trajectory.time, (trajectory.reference - trajectory.angle) * 1e3, lw=1.0, **line)
         angle_axis.set_ylabel("front-wheel angle δ (rad)")
         angle_axis.set_title(
-            f"{scenario.reference}: top {len(curves)} policies, {scenario.plant} plant, "
+            f"{scenario.reference}: the leaderboard's top {len(curves)}, {scenario.plant} plant, "
             f"τ = {scenario.fixed_delay * 1e3:.0f} ms, seed {seed}",
             fontsize=10,
         )
-        angle_axis.legend(fontsize=8)
+        angle_axis.legend(fontsize=8, title="leaderboard place, policy", title_fontsize=8)
         error_axis.set_ylabel("error r − δ (mrad)")
         error_axis.set_xlabel("time t (s)")
         for axis in (angle_axis, error_axis):
             axis.grid(True, alpha=0.3)
-        figure.tight_layout()
         path = out / f"tracking-{scenario.reference}.png"
         figure.savefig(path, dpi=110)
         plt.close(figure)
@@ -171,11 +406,13 @@ def write_figures(
     top: int = 3,
     trajectories: Mapping[tuple[str, str], tuple[int, Trajectory]] | None = None,
 ) -> tuple[list[Path], list[str]]:
-    """Every figure into ``out``; (paths written, warnings). ``order``: policies by rank."""
+    """Every figure into ``out``; (paths written, warnings). ``order``: policies by rank; ``top``: 1 to 5."""
+    if not 1 <= top <= _MAX_HIGHLIGHT:
+        raise ValueError(f"top must be in [1, {_MAX_HIGHLIGHT}], got {top!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    if delay_figure(document, out / "delay.png", order):
+    if delay_figure(document, out / "delay.png", order, highlight=max(top, HIGHLIGHT)):
         written.append(out / "delay.png")
     paths, warnings = tracking_figures(document, out, list(order)[:top], trajectories)
     return written + paths, warnings
