@@ -29,7 +29,7 @@ import numpy as np
 from leaderboard.aggregate import mean_interval
 from leaderboard.policies import AGENT_PREFIX
 from leaderboard.runner import record_trajectories
-from leaderboard.suite import Suite
+from leaderboard.suite import Scenario, Suite
 from sbw_gym.evaluation import Trajectory
 
 if TYPE_CHECKING:
@@ -41,6 +41,7 @@ __all__ = [
     "PolicyStyle",
     "delay_figure",
     "draw_delay_figure",
+    "draw_tracking_figure",
     "highlighted_policies",
     "policy_family",
     "policy_styles",
@@ -217,7 +218,7 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
         len(panels),
         figsize=(6.6 * len(panels) + 0.4, row_height * len(rows) + 1.4),
         squeeze=False,
-        sharex=True,
+        sharex="col",
         sharey="col",
         layout="constrained",
     )
@@ -243,14 +244,14 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
                 column_means.extend(mean)
                 place = order.index(policy) + 1
                 if policy not in styles:
-                    axis.plot(x, mean, "-", lw=0.9, color=_OTHERS_COLOR, zorder=1)
+                    axis.plot(x, mean, "-", lw=0.9, color=_OTHERS_COLOR, zorder=1, gid=policy)
                     labels.append((axis, x[-1], mean[-1], f"{place} {policy}", _OTHERS_COLOR))
                     continue
                 style = styles[policy]
                 if seeds > 1:
                     # dodge the highlighted policies in delay so that their interval bars do not hide each other
                     x = x + 0.5 * step * (bright.index(policy) - (len(bright) - 1) / 2) / len(bright)
-                axis.plot(x, mean, "-", lw=1.8, color=style.color, marker=style.marker, ms=5, zorder=3)
+                axis.plot(x, mean, "-", lw=1.8, color=style.color, marker=style.marker, ms=5, zorder=3, gid=policy)
                 low = np.array([i.low for _, i in points]) * 1e3
                 high = np.array([i.high for _, i in points]) * 1e3
                 if np.all(np.isfinite(low)):
@@ -275,8 +276,9 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
         span = delays_ms[-1] - delays_ms[0]
         # room on the right of each panel for the labels at the lines' ends
         axes[0][column].set_xlim(delays_ms[0] - 0.3 * step, delays_ms[-1] + 0.6 * span)
-        if column_means:
-            bottom, top = min(column_means) / 1.5, max(column_means) * 1.5
+        positive = [m for m in column_means if m > 0]
+        if positive:
+            bottom, top = min(positive) / 1.5, max(positive) * 1.5
             axes[0][column].set_ylim(bottom, top)
     handles = [
         plt.Line2D([], [], color=s.color, marker=s.marker, lw=1.8, ms=5, label=f"{order.index(p) + 1}  {p}")
@@ -311,7 +313,7 @@ def _place_end_labels(figure: Figure, labels: Sequence[tuple[Any, float, float, 
         bottom, top = (np.log10(v) for v in axis.get_ylim())
         height = axis.get_window_extent().height * 72 / figure.dpi
         gap = (top - bottom) * 1.15 * _LABEL_POINTS / height
-        wanted = [np.log10(y) for _, y, _, _ in entries]
+        wanted = np.log10(np.clip([y for _, y, _, _ in entries], 10**bottom, 10**top))
         placed = _spread_labels(wanted, gap, bottom + gap / 2, top - gap / 2)
         left, right = axis.get_xlim()
         x_text = max(x for x, _, _, _ in entries) + 0.05 * (right - left)
@@ -335,6 +337,54 @@ def delay_figure(
     return True
 
 
+def draw_tracking_figure(scenario: Scenario, seed: int, curves: Mapping[str, Trajectory]) -> Figure:
+    """The angle and the tracking error of each policy in ``curves`` on one scenario, as a matplotlib Figure.
+
+    Parameters
+    ----------
+    scenario, seed
+        What the curves are an episode of (for the title).
+    curves
+        Policy -> trajectory, the leaderboard's first policies in order (at
+        most 7): the i-th is drawn in the i-th colour and marker
+        (:func:`policy_styles`), as in the delay figure.
+
+    Returns
+    -------
+    Figure
+        The caller saves and closes it.
+    """
+    if not curves:
+        raise ValueError("curves must hold at least one policy's trajectory, got none")
+    styles = policy_styles(list(curves))
+    plt = _pyplot()
+    figure, (angle_axis, error_axis) = plt.subplots(
+        2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}, layout="constrained"
+    )
+    first = next(iter(curves.values()))
+    angle_axis.plot(first.time, first.reference, "--", color="0.45", lw=2.0, label="reference r", zorder=0)
+    for place, (policy, trajectory) in enumerate(curves.items(), start=1):
+        style = styles[policy]
+        samples = len(trajectory.time)
+        # markers thinned out and staggered between policies, so that they mark the lines without hiding them
+        every = ((place - 1) * max(samples // 60, 1), max(samples // 12, 1))
+        line = {"color": style.color, "marker": style.marker, "ms": 5, "markevery": every, "gid": policy}
+        angle_axis.plot(trajectory.time, trajectory.angle, lw=1.2, label=f"{place}  {policy}", **line)
+        error_axis.plot(trajectory.time, (trajectory.reference - trajectory.angle) * 1e3, lw=1.0, **line)
+    angle_axis.set_ylabel("front-wheel angle δ (rad)")
+    angle_axis.set_title(
+        f"{scenario.reference}: the leaderboard's top {len(curves)}, {scenario.plant} plant, "
+        f"τ = {scenario.fixed_delay * 1e3:.0f} ms, seed {seed}",
+        fontsize=10,
+    )
+    angle_axis.legend(fontsize=8, title="leaderboard place, policy", title_fontsize=8)
+    error_axis.set_ylabel("error r − δ (mrad)")
+    error_axis.set_xlabel("time t (s)")
+    for axis in (angle_axis, error_axis):
+        axis.grid(True, alpha=0.3)
+    return figure
+
+
 def tracking_figures(
     document: Mapping[str, Any],
     out: str | os.PathLike,
@@ -346,11 +396,11 @@ def tracking_figures(
     The scenarios are :meth:`Suite.tracking_scenarios`, at their first seed;
     ``trajectories`` ((policy, scenario) -> (seed, trajectory), as the run
     recorded them) are used where they hold that seed, the rest re-simulated.
-    ``top`` (at most 7) are the leaderboard's first policies in order: the
-    i-th is drawn in the i-th colour and marker, as in the delay figure.
+    ``top``: the leaderboard's first policies, in order (at most 7; see
+    :func:`draw_tracking_figure`).
     """
     out = Path(out)
-    styles = policy_styles(list(top))
+    policy_styles(list(top))  # refuses too many or repeated names before anything is simulated
     plt = _pyplot()
     written, warnings = [], []
     trajectories = trajectories or {}
@@ -368,30 +418,7 @@ def tracking_figures(
                 warnings.append(f"tracking plot: {policy} on {scenario.name}: {type(error).__name__}: {error}")
         if not curves:
             continue
-        figure, (angle_axis, error_axis) = plt.subplots(
-            2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}, layout="constrained"
-        )
-        first = next(iter(curves.values()))
-        angle_axis.plot(first.time, first.reference, "--", color="0.45", lw=2.0, label="reference r", zorder=0)
-        for policy, trajectory in curves.items():
-            style = styles[policy]
-            label = f"{list(top).index(policy) + 1}  {policy}"
-            # markers thinned out and staggered between policies, so that they mark the lines without hiding them
-            every = (list(top).index(policy) * max(len(trajectory.time) // 60, 1), max(len(trajectory.time) // 12, 1))
-            line = {"color": style.color, "marker": style.marker, "ms": 5, "markevery": every}
-            angle_axis.plot(trajectory.time, trajectory.angle, lw=1.2, label=label, **line)
-            error_axis.plot(trajectory.time, (trajectory.reference - trajectory.angle) * 1e3, lw=1.0, **line)
-        angle_axis.set_ylabel("front-wheel angle δ (rad)")
-        angle_axis.set_title(
-            f"{scenario.reference}: the leaderboard's top {len(curves)}, {scenario.plant} plant, "
-            f"τ = {scenario.fixed_delay * 1e3:.0f} ms, seed {seed}",
-            fontsize=10,
-        )
-        angle_axis.legend(fontsize=8, title="leaderboard place, policy", title_fontsize=8)
-        error_axis.set_ylabel("error r − δ (mrad)")
-        error_axis.set_xlabel("time t (s)")
-        for axis in (angle_axis, error_axis):
-            axis.grid(True, alpha=0.3)
+        figure = draw_tracking_figure(scenario, seed, curves)
         path = out / f"tracking-{scenario.reference}.png"
         figure.savefig(path, dpi=110)
         plt.close(figure)

@@ -2,7 +2,16 @@ from __future__ import annotations
 
 import pytest
 
-from leaderboard.plots import delay_figure, tracking_figures, write_figures
+from leaderboard.plots import (
+    delay_figure,
+    draw_delay_figure,
+    draw_tracking_figure,
+    highlighted_policies,
+    policy_family,
+    policy_styles,
+    tracking_figures,
+    write_figures,
+)
 from leaderboard.runner import run_suite
 from leaderboard.suite import Scenario, Suite
 from tests.leaderboard.conftest import P, tiny_suite
@@ -47,3 +56,161 @@ def test_no_delay_figure_without_two_fixed_delays(run, tmp_path):
     document = {**summary.document, "suite": one.to_dict()}
     assert delay_figure(document, tmp_path / "delay.png", ["prop"]) is False
     assert not (tmp_path / "delay.png").exists()
+
+
+# A crowd of policies: two fixed-delay sweeps (one seed on the paper ramp, two on the random references),
+# 12 classical baselines and 12 SB3 agents made by copying one run policy with its errors scaled.
+SWEEP = Suite(
+    "sweep",
+    "t1",
+    tuple(
+        Scenario(f"{group}/{reference}/{ms}ms", group, "sim", reference, ms / 1e3, seeds=seeds, episode_duration=0.2)
+        for group, reference, seeds in (("paper", "paper-ramp", (0,)), ("delay-sweep", "random", (0, 1)))
+        for ms in (30, 90)
+    ),
+)
+CLASSICAL = [f"imc-{k}" for k in range(12)]
+AGENTS = [f"sb3-ppo-{k}" for k in range(12)]
+# the agents hold the first six places, so the best classical baseline (7th) is highlighted as its family's best
+ORDER = [*AGENTS[:6], *(p for pair in zip(CLASSICAL[:6], AGENTS[6:], strict=True) for p in pair), *CLASSICAL[6:]]
+HIGHLIGHTED = [*ORDER[:5], CLASSICAL[0]]
+
+
+@pytest.fixture(scope="module")
+def crowd(tmp_path_factory):
+    summary = run_suite(
+        SWEEP, {"prop": f"{P}:proportional"}, tmp_path_factory.mktemp("crowd"), progress=False, record=True
+    )
+    document = summary.document
+    policies = {p: f"baselines.factories:{p.replace('-', '_')}" for p in CLASSICAL}
+    policies |= {p: f"agent:{p.removeprefix('sb3-')}" for p in AGENTS}
+    episodes = []
+    for place, policy in enumerate(ORDER):
+        for e in document["episodes"]:
+            scaled = {k: v * 1.1**place if k.endswith("error") else v for k, v in e["metrics"].items()}
+            episodes.append({**e, "policy": policy, "metrics": scaled})
+    (((_, scenario), recorded),) = summary.trajectories.items()
+    crowd = {**document, "policies": policies, "episodes": episodes}
+    return crowd, {(p, scenario): recorded for p in ORDER}
+
+
+def _drawn_styles(figure) -> dict[str, set[tuple[str, str]]]:
+    """Policy -> the (colour, marker) pairs of its data lines in every panel (the lines carry the policy as gid)."""
+    from matplotlib.colors import to_hex
+
+    styles: dict[str, set[tuple[str, str]]] = {}
+    for axis in figure.axes:
+        for line in axis.get_lines():
+            if line.get_gid():
+                styles.setdefault(line.get_gid(), set()).add((to_hex(line.get_color()), str(line.get_marker())))
+    return styles
+
+
+def test_every_figure_is_written_for_24_policies(crowd, tmp_path):
+    document, trajectories = crowd
+    assert len(document["policies"]) == 24 and sorted(ORDER) == sorted(document["policies"])
+    paths, warnings = write_figures(document, tmp_path, ORDER, trajectories=trajectories)
+    assert warnings == []
+    assert sorted(p.name for p in paths) == ["delay.png", "tracking-paper-ramp.png"]
+    assert all(p.read_bytes().startswith(PNG) and p.stat().st_size > 10_000 for p in paths)
+
+
+def test_the_highlighted_policies_each_have_their_own_colour_and_marker_and_the_legend_lists_them(crowd):
+    from matplotlib.colors import to_hex
+
+    document, _ = crowd
+    figure = draw_delay_figure(document, ORDER)
+    drawn = _drawn_styles(figure)
+    assert set(drawn) == set(ORDER)
+    # one pair per highlighted policy across all its panels, and no two alike
+    assert all(len(drawn[p]) == 1 for p in HIGHLIGHTED)
+    pairs = [next(iter(drawn[p])) for p in HIGHLIGHTED]
+    assert len(set(pairs)) == len(HIGHLIGHTED) and all(marker != "None" for _, marker in pairs)
+    # the rest one grey, without markers, no colour of the highlighted ones
+    others = set().union(*(drawn[p] for p in ORDER if p not in HIGHLIGHTED))
+    assert len(others) == 1 and next(iter(others))[1] == "None" and others.isdisjoint(pairs)
+    (legend,) = figure.legends
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert texts[:-1] == [f"{ORDER.index(p) + 1}  {p}" for p in HIGHLIGHTED] and texts[-1].startswith("others")
+    handles = [(to_hex(h.get_color()), str(h.get_marker())) for h in legend.legend_handles]
+    assert handles[:-1] == pairs and handles[-1] in others
+    figure.clear()
+
+
+def test_each_family_has_a_row_and_every_line_a_label_at_its_end_that_overlaps_no_other(crowd):
+    document, _ = crowd
+    figure = draw_delay_figure(document, ORDER)
+    assert len(figure.axes) == 4  # two families x two references
+    figure.canvas.draw()
+    for axis in figure.axes:
+        family = "classical baselines" if axis.get_title(loc="left").startswith("classical baselines") else "SB3 agents"
+        assert axis.get_title(loc="left").startswith(family)
+        assert axis.get_xlabel() == "delay τ (ms)" and axis.get_ylabel() == "mean |r − δ| (mrad)"
+        members = CLASSICAL if family == "classical baselines" else AGENTS
+        assert {line.get_gid() for line in axis.get_lines() if line.get_gid()} == set(members)
+        texts = [t for t in axis.texts if t.get_text().strip()]
+        assert sorted(t.get_text().strip() for t in texts) == sorted(f"{ORDER.index(p) + 1} {p}" for p in members)
+        boxes = [t.get_window_extent() for t in texts]
+        assert all(boxes[i].y1 <= boxes[j].y0 or boxes[j].y1 <= boxes[i].y0 for i in range(12) for j in range(i))
+        assert all(axis.get_window_extent().y0 <= (b.y0 + b.y1) / 2 <= axis.get_window_extent().y1 for b in boxes)
+    figure.clear()
+
+
+def test_the_tracking_figure_draws_the_top_policies_as_the_delay_figure_does(crowd):
+    document, trajectories = crowd
+    ((_, name), (seed, trajectory)) = next(iter(trajectories.items()))
+    curves = {p: trajectory for p in ORDER[:3]}
+    tracking = draw_tracking_figure(SWEEP.scenario(name), seed, curves)
+    delay = draw_delay_figure(document, ORDER)
+    drawn, expected = _drawn_styles(tracking), _drawn_styles(delay)
+    assert drawn == {p: expected[p] for p in ORDER[:3]}
+    legend = tracking.axes[0].get_legend()
+    assert [t.get_text() for t in legend.get_texts()] == ["reference r"] + [
+        f"{i}  {p}" for i, p in enumerate(ORDER[:3], 1)
+    ]
+    tracking.clear()
+    delay.clear()
+
+
+def test_the_families_and_the_highlights():
+    assert [policy_family(e) for e in ("baselines.factories:lqr", "baselines:x", "agent:ppo-plain")] == [
+        "classical baselines",
+        "classical baselines",
+        "SB3 agents",
+    ]
+    assert [policy_family(e) for e in ("baselines_extra.mod:f", "my.baselines:f", "tests.policies:zero")] == [
+        "other policies"
+    ] * 3
+    families = {
+        "a": "SB3 agents",
+        "b": "SB3 agents",
+        "c": "classical baselines",
+        "d": "other policies",
+        "e": "SB3 agents",
+    }
+    assert highlighted_policies(families, ["a", "b", "e", "c", "d"], 2) == ["a", "b", "c", "d"]
+    assert highlighted_policies(families, ["c", "a", "d", "b"], 3) == ["c", "a", "d"]
+    # a policy the mapping does not know counts as "other": the known "other" after it is no family best
+    assert highlighted_policies(families, ["a", "x", "d"], 1) == ["a", "x"]
+
+
+@pytest.mark.parametrize("highlight", [0, 6])
+def test_a_highlight_out_of_range_is_refused(highlight):
+    with pytest.raises(ValueError, match=rf"highlight must be in \[1, 5\], got {highlight}"):
+        highlighted_policies({}, ["a"], highlight)
+
+
+@pytest.mark.parametrize("top", [0, 6])
+def test_a_top_out_of_range_is_refused(run, tmp_path, top):
+    summary, _ = run
+    with pytest.raises(ValueError, match=rf"top must be in \[1, 5\], got {top}"):
+        write_figures(summary.document, tmp_path, ["prop", "zero"], top=top)
+    assert not any(tmp_path.iterdir())
+
+
+def test_policy_styles_refuse_more_names_than_pairs_and_repeated_names():
+    assert len(set(policy_styles([str(i) for i in range(7)]).values())) == 7
+    with pytest.raises(ValueError, match="at most 7 names"):
+        policy_styles([str(i) for i in range(8)])
+    with pytest.raises(ValueError, match="must not repeat a name"):
+        policy_styles(["a", "a"])
