@@ -125,7 +125,9 @@ def test_the_highlighted_policies_each_have_their_own_colour_and_marker_and_the_
     # one pair per highlighted policy across all its panels, and no two alike
     assert all(len(drawn[p]) == 1 for p in HIGHLIGHTED)
     pairs = [next(iter(drawn[p])) for p in HIGHLIGHTED]
-    assert len(set(pairs)) == len(HIGHLIGHTED) and all(marker != "None" for _, marker in pairs)
+    # a colour and a marker of its own each, not only a pair of its own
+    assert len({color for color, _ in pairs}) == len({marker for _, marker in pairs}) == len(HIGHLIGHTED)
+    assert "None" not in {marker for _, marker in pairs}
     # the rest one grey, without markers, no colour of the highlighted ones
     others = set().union(*(drawn[p] for p in ORDER if p not in HIGHLIGHTED))
     assert len(others) == 1 and next(iter(others))[1] == "None" and others.isdisjoint(pairs)
@@ -209,7 +211,8 @@ def test_a_top_out_of_range_is_refused(run, tmp_path, top):
 
 
 def test_policy_styles_refuse_more_names_than_pairs_and_repeated_names():
-    assert len(set(policy_styles([str(i) for i in range(7)]).values())) == 7
+    styles = policy_styles([str(i) for i in range(7)]).values()
+    assert len({s.color for s in styles}) == len({s.marker for s in styles}) == 7
     with pytest.raises(ValueError, match="at most 7 names"):
         policy_styles([str(i) for i in range(8)])
     with pytest.raises(ValueError, match="must not repeat a name"):
