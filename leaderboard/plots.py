@@ -158,6 +158,8 @@ def _spread_labels(wanted: Sequence[float], gap: float, low: float, high: float)
     wanted = np.asarray(wanted, dtype=float)
     order = np.argsort(wanted)
     placed = wanted[order].copy()
+    if len(placed):
+        placed[0] = max(placed[0], low)
     for i in range(1, len(placed)):
         placed[i] = max(placed[i], placed[i - 1] + gap)
     overflow = placed[-1] - high if len(placed) else 0.0
@@ -433,13 +435,30 @@ def write_figures(
     top: int = 3,
     trajectories: Mapping[tuple[str, str], tuple[int, Trajectory]] | None = None,
 ) -> tuple[list[Path], list[str]]:
-    """Every figure into ``out``; (paths written, warnings). ``order``: policies by rank; ``top``: 1 to 5."""
-    if not 1 <= top <= _MAX_HIGHLIGHT:
-        raise ValueError(f"top must be in [1, {_MAX_HIGHLIGHT}], got {top!r}")
+    """Every figure into ``out``; (paths written, warnings).
+
+    Parameters
+    ----------
+    document
+        A results document (``results.json``).
+    out
+        The folder to write into (made if missing).
+    order
+        The policies by leaderboard rank.
+    top
+        How many of the first policies the tracking figures show, 1 to 5; the
+        delay figure highlights :data:`HIGHLIGHT` of them, so that each of
+        these keeps its colour and marker from one figure to the other.
+    trajectories
+        (policy, scenario) -> (seed, trajectory) as the run recorded them;
+        the tracking figures re-simulate what is missing.
+    """
+    if not 1 <= top <= HIGHLIGHT:
+        raise ValueError(f"top must be in [1, {HIGHLIGHT}], got {top!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    if delay_figure(document, out / "delay.png", order, highlight=max(top, HIGHLIGHT)):
+    if delay_figure(document, out / "delay.png", order):
         written.append(out / "delay.png")
     paths, warnings = tracking_figures(document, out, list(order)[:top], trajectories)
     return written + paths, warnings
