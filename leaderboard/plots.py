@@ -212,17 +212,17 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
     plt = _pyplot()
     from matplotlib import ticker
 
-    # tall enough rows for every line's label to fit beside the others
-    crowd = max(sum(families[p] == f for p in order) for f in rows)
-    row_height = max(3.2, 0.9 + 1.25 * _LABEL_POINTS / 72 * crowd)
+    # each row tall enough for its family's line labels to fit beside one another
+    heights = [max(3.2, 0.9 + 1.25 * _LABEL_POINTS / 72 * sum(families[p] == f for p in order)) for f in rows]
     figure, axes = plt.subplots(
         len(rows),
         len(panels),
-        figsize=(6.6 * len(panels) + 0.4, row_height * len(rows) + 1.4),
+        figsize=(6.6 * len(panels) + 0.4, sum(heights) + 1.4),
         squeeze=False,
         sharex="col",
         sharey="col",
         layout="constrained",
+        gridspec_kw={"height_ratios": heights},
     )
     labels: list[tuple[Any, float, float, str, str]] = []
     for column, (reference, names) in enumerate(panels.items()):
