@@ -5,13 +5,11 @@ from __future__ import annotations
 from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-__all__ = ["OFF_POLICY", "algorithm_class"]
-
-OFF_POLICY = ("sac", "td3", "tqc")
+__all__ = ["algorithm_class"]
 
 
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
-    """The class of ``algo`` (one of ``agents.hyperparams.ALGOS``)."""
+    """The class of ``algo`` (one of ``agents.training.hyperparams.ALGOS``)."""
     if algo == "ppo":
         return PPO
     if algo == "sac":

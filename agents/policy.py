@@ -34,8 +34,7 @@ class AgentPolicy(WrappedPolicy):
     Parameters
     ----------
     network
-        An SB3 policy (``model.policy``): ``predict(features, deterministic=True)``,
-        or several with their own statistics (:class:`agents.ensemble.NetworkEnsemble`).
+        An SB3 policy (``model.policy``): ``predict(features, deterministic=True)``.
     features
         The history features the network was trained on (they fix the decision period).
     normalize

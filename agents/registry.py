@@ -7,14 +7,10 @@ A model lives in ``agents/models/<name>/``:
 ``vecnormalize.pkl``
     SB3's ``VecNormalize`` statistics, when the agent was trained with them,
 ``metadata.json``
-    how it was made and what it scored (see :func:`agents.train.main`), including
+    how it was made and what it scored (see :func:`agents.training.train.main`), including
     the ``agent`` block that :func:`load` needs: algorithm, observation design,
     action repeat, residual mode.
 
-An ensemble (:mod:`agents.make_ensemble`) holds instead one such folder per
-member (``member-0/``, ``member-1/``, ...), listed under ``members`` in its
-``metadata.json``; it loads as one agent whose decision is the members' mean
-(:class:`agents.ensemble.NetworkEnsemble`).
 
 The leaderboard finds policies by "module:factory" strings; for the agents
 that is ``agents:make`` with the model's name, ``make(env, name=...)``, or
@@ -32,7 +28,6 @@ from typing import Any
 
 import numpy as np
 
-from agents.ensemble import NetworkEnsemble
 from agents.policy import AgentPolicy
 from sbw_gym.features import HistoryFeatures
 
@@ -61,7 +56,7 @@ def available(models_dir: str | Path | None = None) -> list[str]:
     root = Path(models_dir) if models_dir is not None else MODELS_DIR
     if not root.is_dir():
         return []
-    # Hidden folders are ones being written (an ensemble is built beside its target).
+    # Hidden folders are ones being written.
     return sorted(p.name for p in root.iterdir() if not p.name.startswith(".") and (p / "metadata.json").is_file())
 
 
@@ -173,12 +168,7 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     meta = read_metadata(name, models_dir)
     agent = meta["agent"]
     features = design_features(agent["design"])
-    if "members" in meta:
-        paths = [folder / member["folder"] for member in meta["members"]]
-        network: object = NetworkEnsemble([_network(path, read_metadata(str(path))) for path in paths])
-        normalize = None  # each member normalizes its features with its own statistics
-    else:
-        network, normalize = _network(folder, meta)
+    network, normalize = _network(folder, meta)
     base = None
     if agent.get("base"):
         from agents.residual import base_controller, design_env

@@ -1,9 +1,9 @@
 """Training throughput: the environment's share of SB3 training time, and SB3 fps per env backend.
 
-Prints, for PPO and SAC with the shipped settings (``agents/hyperparams``,
+Prints, for PPO and SAC with the shipped settings (``agents/training/hyperparams``,
 action repeat 10, the subsampled observation design), plain and residual, the
 fraction of the training wall time spent stepping the environment (the
-project's vector env behind :class:`agents.vec_env.SB3VecEnv`; target under
+project's vector env behind :class:`agents.training.vec_env.SB3VecEnv`; target under
 10%). For a residual agent that includes its IMC base controller: as training
 runs it, the IMC's linear law inside the env's compiled hold, and for
 comparison stepped by its own ``predict`` at every control period (its share
@@ -27,9 +27,9 @@ from stable_baselines3 import PPO, SAC
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
 
 import sbw_gym  # noqa: F401  (registers the ids)
-from agents.hyperparams import load_hyperparams
 from agents.residual import DEFAULT_BASE
-from agents.train import _algo_kwargs, build_env
+from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
+from agents.training.train import build_env
 from sbw_gym.features import HistoryFeatures
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
@@ -94,7 +94,7 @@ def env_share(
     if base:
         base.seconds = 0.0
     env = VecNormalize(timed, **hp.normalize) if hp.normalize else timed
-    kwargs = _algo_kwargs(hp)
+    kwargs = algorithm_kwargs(hp)
     if "learning_starts" in kwargs:
         kwargs["learning_starts"] = min(kwargs["learning_starts"], timesteps // 5)
     model = {"ppo": PPO, "sac": SAC}[algo](
@@ -144,7 +144,7 @@ def main() -> None:
                 f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time{base}"
             )
 
-    from agents.vec_env import SB3VecEnv
+    from agents.training.vec_env import SB3VecEnv
 
     n = args.n_envs
     ours = SB3VecEnv(

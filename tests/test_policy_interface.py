@@ -1,5 +1,5 @@
 """One policy interface: every kind of policy the project hands out acts the same in the plain loop and in SB3's
-evaluate_policy."""
+evaluate_policy (ensembles were retired: no shipped model was one)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 
 import agents
-from agents.ensemble import NetworkEnsemble
-from agents.policy import AgentPolicy
 from baselines import POLICIES, make_policy
 from sbw_gym.wrapped_policy import WrappedPolicy
 
@@ -24,17 +22,11 @@ class Linear:
         return np.tanh(np.asarray(features, np.float64).sum(axis=1, keepdims=True) * 0.1), None
 
 
-def _ensemble(env):
-    members = [agents.load(name, env) for name in ("ppo-residual-lqr", "ppo-residual-robust")]
-    network = NetworkEnsemble([(m.network, m.statistics) for m in members])
-    return AgentPolicy(network, members[0].features, None, env, "baselines.factories:lqr", 0.2, "ensemble")
-
-
 KINDS = {
     **{name: (lambda env, name=name: make_policy(name, env)) for name in POLICIES},
     "agent-plain": lambda env: agents.load("ppo-plain", env),
     "agent-residual": lambda env: agents.load("ppo-residual-lqr", env),
-    "ensemble": _ensemble,
+    "agent-sac": lambda env: agents.load("sac-residual", env),
     "wrapped": lambda env: WrappedPolicy(Linear(), env=env, residual="baselines.factories:imc_allpole"),
 }
 

@@ -17,7 +17,7 @@ def model_dir(tmp_path_factory):
     from stable_baselines3 import SAC
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.vec_env import SB3VecEnv
+    from agents.training.vec_env import SB3VecEnv
     from sbw_gym import SteerByWireVectorEnv
     from sbw_gym.features import HistoryFeatures
 

@@ -1,0 +1,32 @@
+# PPO on the randomized-delay env, in rl-baselines3-zoo's format.
+sbw_gym/SteerByWireRandom-v1: &random
+  n_timesteps: !!float 6e5
+  policy: 'MlpPolicy'
+  n_envs: 16
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  policy_kwargs: "dict(net_arch=dict(pi=[64, 64], vf=[64, 64]), log_std_init=-1.0)"
+  n_steps: 500
+  batch_size: 400
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  env_kwargs: {}
+  # The agents' decision period (10 control periods) and history features (150 ms), as the zoo applies
+  # wrappers; sbw-train reads the same arguments for its batched env. Add `residual: baselines.factories:lqr`
+  # (and `residual_scale: 0.2`) for a residual agent.
+  env_wrapper:
+    - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
+
+# The randomized plant (domain randomization): the same settings, only the id differs.
+# Tried against them on held-out episodes (research/experiments/): gamma 0.99, an annealed
+# learning rate (lin_3e-4, 6M decisions), the error-integral (annealed and constant rate), fine-error
+# and errors designs, an action-rate penalty, a correction bound of 0.1 or 0.4, 128x128 networks, training
+# delays of 5-165 ms, less exploration noise (log_std_init -2 or -3, from scratch or refining trained
+# seeds with --init, or a schedule from -1 to -3 within one run), gSDE exploration; none did better. A residual on the LQR (--base lqr) did, in
+# the mean over three seeds (ppo-residual-lqr).
+sbw_gym/SteerByWireRandomPlant-v1:
+  <<: *random

@@ -1,0 +1,143 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.training.vec_env import SB3VecEnv
+from baselines import IMC2DOF
+from sbw_gym import SteerByWireVectorEnv
+from sbw_gym.features import HistoryFeatures
+
+KWARGS = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.1}
+
+
+def test_action_repeat_sums_the_raw_env_rewards_and_holds_the_command():
+    env = SB3VecEnv(SteerByWireVectorEnv(num_envs=3, **KWARGS), HistoryFeatures(decision_period=10))
+    raw = SteerByWireVectorEnv(num_envs=3, **KWARGS)
+    env.seed(5)
+    env.reset()
+    raw.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        action = rng.uniform(-1, 1, (3, 1))
+        features, reward, done, _ = env.step(action)
+        expected = np.zeros(3)
+        for _ in range(10):
+            obs, r, *_ = raw.step(action)
+            expected += r
+        np.testing.assert_allclose(reward, expected, rtol=1e-6)
+        assert not done.any()
+    # the env's record holds each decision for 10 control periods; its block mean is the last feature block
+    np.testing.assert_array_equal(obs[:, 4:14], np.repeat(np.clip(action, -1, 1), 10, axis=1).astype(np.float32))
+    np.testing.assert_allclose(features[:, 6], np.clip(action[:, 0], -1, 1), rtol=1e-6)
+
+
+def test_episode_end_follows_sb3_conventions():
+    features = HistoryFeatures(decision_period=10)
+    venv = SteerByWireVectorEnv(num_envs=2, **KWARGS)  # 100 control steps: 10 decisions
+    env = SB3VecEnv(venv, features)
+    env.seed(1)
+    first = env.reset()
+    for step in range(10):
+        obs, _, done, infos = env.step(np.full((2, 1), 0.2))
+        if step < 9:
+            assert not done.any()
+    assert done.all()
+    for info in infos:
+        assert info["TimeLimit.truncated"] is True
+        assert info["terminal_observation"].shape == (features.size,)
+        assert info["episode"]["l"] == 100
+        assert set(info["episode_metrics"]) >= {"mean_abs_error", "max_abs_error"}
+    # the returned observation is the next episode's first one: no command in the record yet
+    assert np.all(obs[:, 6:] == 0)
+    assert not np.allclose(infos[0]["terminal_observation"][6:], 0)
+    assert first.shape == obs.shape
+
+
+def test_seeded_reset_is_reproducible():
+    envs = [SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS)) for _ in range(2)]
+    outs = []
+    for env in envs:
+        env.seed(3)
+        env.reset()
+        outs.append(env.step(np.full((2, 1), -0.3))[0])
+    np.testing.assert_array_equal(outs[0], outs[1])
+
+
+def test_single_sub_env_methods_are_refused():
+    env = SB3VecEnv(SteerByWireVectorEnv(num_envs=1, **KWARGS))
+    with pytest.raises(AttributeError, match="cannot set"):
+        env.set_attr("x", 1)
+    assert env.get_attr("num_envs") == [1]
+
+
+class _StepOnly:
+    """The vector env without its ``step_held``: the adapter then steps every control period."""
+
+    def __init__(self, venv):
+        self._venv = venv
+
+    def __getattr__(self, name):
+        if name == "step_held":
+            raise AttributeError(name)
+        return getattr(self._venv, name)
+
+
+def _pair(residual: bool, **kwargs) -> tuple[SB3VecEnv, SB3VecEnv]:
+    """The adapter over the vector env, and over the same env without ``step_held``."""
+    envs = []
+    for wrap in (lambda v: v, _StepOnly):
+        venv = SteerByWireVectorEnv(num_envs=3, **kwargs)
+        base = IMC2DOF.from_env(venv) if residual else None
+        envs.append(SB3VecEnv(wrap(venv), HistoryFeatures(decision_period=10), base, 0.2))
+    return envs[0], envs[1]
+
+
+@pytest.mark.parametrize("residual", [False, True])
+def test_a_hold_in_one_call_has_the_same_result(residual):
+    """The one-call hold (plain, or residual on the IMC's law) equals stepping each control period.
+
+    Across episode ends, and bit for bit: the IMC's own steps and the env's
+    run of its law are the same compiled arithmetic.
+    """
+    kwargs = {**KWARGS, "episode_duration": 0.075}  # 75 steps: the 8th hold of 10 ends after 5
+    fast, slow = _pair(residual, **kwargs)
+    assert hasattr(fast.venv, "step_held") and not hasattr(slow.venv, "step_held")
+    holds = []
+    step_held = fast.venv.step_held
+    fast.venv.step_held = lambda *args, **kwargs: holds.append(kwargs) or step_held(*args, **kwargs)
+    for env in (fast, slow):
+        env.seed(4)
+    np.testing.assert_array_equal(fast.reset(), slow.reset())
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        action = rng.uniform(-1, 1, (3, 1))
+        a, b = fast.step(action), slow.step(action)
+        np.testing.assert_array_equal(a[0], b[0])
+        np.testing.assert_array_equal(a[1], b[1])
+        np.testing.assert_array_equal(a[2], b[2])
+        for info_a, info_b in zip(a[3], b[3], strict=True):
+            assert info_a.keys() == info_b.keys()
+            if "episode" in info_a:
+                assert info_a["episode"]["l"] == info_b["episode"]["l"]
+                np.testing.assert_array_equal(info_a["terminal_observation"], info_b["terminal_observation"])
+    assert len(holds) == 20 and all(("feedback" in kwargs) == residual for kwargs in holds)
+
+
+def test_the_action_rate_penalty_is_subtracted_from_each_decision_reward():
+    """Reward shaping: w * (a_j - a_{j-1})^2 off each decision's summed reward, from 0 at the episode start."""
+    design = HistoryFeatures(decision_period=10)
+    shaped = SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design, action_rate_weight=0.5)
+    plain = SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design)
+    for env in (shaped, plain):
+        env.seed(1)
+        env.reset()
+    previous = np.zeros(2)
+    for action in ([0.2, -0.4], [0.2, 0.6], [-1.0, 0.6]):
+        action = np.array(action).reshape(2, 1)
+        a, b = shaped.step(action), plain.step(action)
+        np.testing.assert_allclose(a[1], b[1] - 0.5 * (action[:, 0] - previous) ** 2, rtol=1e-6)
+        previous = action[:, 0]
+    for bad in (-0.1, np.nan):
+        with pytest.raises(ValueError, match="action_rate_weight must be a finite number >= 0"):
+            SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design, action_rate_weight=bad)
