@@ -36,6 +36,22 @@ ENV_KWARGS: dict[str, dict] = {
             "current_gain": (0.9, 1.1),
         },
     },
+    # Every randomized condition at once, for agents that must hold up under all of them: the base
+    # delay drawn per episode (20-150 ms), the plant drawn per episode (as SteerByWireRandomPlant-v1)
+    # and each command's delay jittered by up to +-30 ms (as SteerByWireJitter-v1).
+    "SteerByWireRandomAll-v1": {
+        "params": "sim",
+        "delay": (0.02, 0.15),
+        "delay_jitter": 0.03,
+        "reference": "random",
+        "randomize_params": {
+            "mass": (0.75, 1.25),
+            "damping": (0.75, 1.25),
+            "aligning_coefficient": (0.7, 1.3),
+            "friction_torque": (0.7, 1.3),
+            "current_gain": (0.9, 1.1),
+        },
+    },
     # The bench (section 5): 45 ms transport delay, a noisy sensor behind a 35 ms low-pass.
     "SteerByWireBench-v1": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
     # Network-like time-varying delay: 90 ms +- 30 ms per command.

@@ -30,3 +30,10 @@ sbw_gym/SteerByWireRandom-v1: &random
 # the mean over three seeds (ppo-residual-lqr).
 sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random
+
+# Every randomized condition at once (delay, plant, per-command jitter): delays up to 150 + 30 ms, so the
+# features summarize the whole 200-command history.
+sbw_gym/SteerByWireRandomAll-v1:
+  <<: *random
+  env_wrapper:
+    - sbw_gym.wrappers.wrap: {decision_period: 10, history: 200}
