@@ -21,7 +21,7 @@ from baselines.pid import PID
 from baselines.policy import Controller
 from baselines.smith import SmithPID
 
-__all__ = ["IMC2DOF", "PID", "POLICIES", "Controller", "PredictorLQR", "SmithPID", "make_policy"]
+__all__ = ["IMC2DOF", "PID", "POLICIES", "PRIVILEGED", "Controller", "PredictorLQR", "SmithPID", "make_policy"]
 
 #: Stable policy name -> "module:factory"; ``factory(env)`` returns a fresh Controller.
 POLICIES: dict[str, str] = {
@@ -32,7 +32,12 @@ POLICIES: dict[str, str] = {
     "pid": "baselines.factories:pid",
     "smith-pid": "baselines.factories:smith_pid",
     "lqr": "baselines.factories:lqr",
+    "lqr-delay-estimate": "baselines.factories:lqr_delay_estimate",
+    "lqr-delay-oracle": "baselines.factories:lqr_delay_oracle",
 }
+
+#: Policies that read privileged information (the env built for them with ``observe_delay=True``).
+PRIVILEGED: frozenset[str] = frozenset({"lqr-delay-oracle"})
 
 
 def make_policy(name: str, env: object) -> Controller:

@@ -17,7 +17,18 @@ from baselines.policy import Controller
 from baselines.presets import preset_for
 from sbw_gym.nominal import nominal_model
 
-__all__ = ["imc_allpole", "imc_nodelay", "imc_pade", "imc_taylor", "is_bench", "lqr", "pid", "smith_pid"]
+__all__ = [
+    "imc_allpole",
+    "imc_nodelay",
+    "imc_pade",
+    "imc_taylor",
+    "is_bench",
+    "lqr",
+    "lqr_delay_estimate",
+    "lqr_delay_oracle",
+    "pid",
+    "smith_pid",
+]
 
 
 def is_bench(env: object) -> bool:
@@ -62,3 +73,23 @@ def smith_pid(env: object) -> Controller:
 def lqr(env: object) -> Controller:
     """The predictor-based discrete LQR with a disturbance observer (ours, beyond the paper)."""
     return _build("lqr", env)
+
+
+def _scheduled(env: object, schedule: str) -> Controller:
+    from baselines.scheduled_lqr import DelayScheduledLQR
+
+    return DelayScheduledLQR.from_env(env, schedule=schedule, **preset_for("lqr", is_bench(env)).kwargs)
+
+
+def lqr_delay_oracle(env: object) -> Controller:
+    """The LQR told each episode's true base delay (privileged: it needs the env's ``observe_delay=True``)."""
+    return _scheduled(env, "oracle")
+
+
+#: The leaderboard builds this policy's envs with ``observe_delay=True``: it reads the true delay.
+lqr_delay_oracle.observe_delay = True
+
+
+def lqr_delay_estimate(env: object) -> Controller:
+    """The LQR scheduled on an online estimate of the delay from its commands and the measured angle."""
+    return _scheduled(env, "estimate")

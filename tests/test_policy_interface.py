@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import agents
-from baselines import POLICIES, make_policy
+from baselines import POLICIES, PRIVILEGED, make_policy
 from sbw_gym.wrapped_policy import WrappedPolicy
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
@@ -23,7 +23,8 @@ class Linear:
 
 
 KINDS = {
-    **{name: (lambda env, name=name: make_policy(name, env)) for name in POLICIES},
+    **{name: (lambda env, name=name: make_policy(name, env)) for name in POLICIES if name not in PRIVILEGED},
+    "lqr-delay-oracle": lambda env: make_policy("lqr-delay-oracle", env),
     "agent-plain": lambda env: agents.load("ppo-plain", env),
     "agent-residual": lambda env: agents.load("ppo-residual-lqr", env),
     "agent-sac": lambda env: agents.load("sac-residual", env),
@@ -53,13 +54,14 @@ def test_every_policy_acts_the_same_in_the_plain_loop_and_in_evaluate_policy(kin
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    env = gym.make(ENV_ID, **SHORT)
+    kwargs = {**SHORT, "observe_delay": kind in PRIVILEGED}
+    env = gym.make(ENV_ID, **kwargs)
     policy = KINDS[kind](env)
     parameters = list(inspect.signature(policy.predict).parameters)
     assert parameters == ["observation", "state", "episode_start", "deterministic"]
     assert callable(policy.reset)
     loop = _plain_loop(policy, env, seed=11)
-    vec = DummyVecEnv([lambda: Monitor(gym.make(ENV_ID, **SHORT))])
+    vec = DummyVecEnv([lambda: Monitor(gym.make(ENV_ID, **kwargs))])
     vec.seed(11)
     rewards, _ = evaluate_policy(policy, vec, n_eval_episodes=2, return_episode_rewards=True, warn=False)
     assert rewards == pytest.approx(loop, rel=1e-6)

@@ -10,7 +10,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import sbw_gym
-from baselines import POLICIES, make_policy
+from baselines import POLICIES, PRIVILEGED, make_policy
 from baselines.imc import IMC2DOF
 from baselines.policy import design_inputs
 from baselines.presets import BENCH
@@ -22,14 +22,15 @@ SHORT = {"episode_duration": 0.5}  # 500 steps: the paper ramp's first half seco
 @pytest.mark.parametrize("name", sorted(POLICIES))
 def test_evaluate_policy_single_and_batched_identical(name):
     # Monitor (as make_vec_env wraps each env) so both report the same, Monitor-rounded, episode rewards.
-    env = Monitor(gym.make("sbw_gym/SteerByWire-v1", max_episode_steps=500, **SHORT))
+    short = {**SHORT, "observe_delay": name in PRIVILEGED}
+    env = Monitor(gym.make("sbw_gym/SteerByWire-v1", max_episode_steps=500, **short))
     single, _ = evaluate_policy(make_policy(name, env), env, n_eval_episodes=2, return_episode_rewards=True)
-    vec = make_vec_env("sbw_gym/SteerByWire-v1", n_envs=3, env_kwargs={"max_episode_steps": 500, **SHORT})
+    vec = make_vec_env("sbw_gym/SteerByWire-v1", n_envs=3, env_kwargs={"max_episode_steps": 500, **short})
     batched, _ = evaluate_policy(make_policy(name, vec.envs[0]), vec, n_eval_episodes=3, return_episode_rewards=True)
     assert len(single) == 2 and len(batched) == 3
     np.testing.assert_array_equal(np.r_[single, batched], single[0])
     # Same episode through the project's own batched evaluation: reward = -10 * sum |error| over t_1..t_end.
-    result = evaluate(make_policy(name, env), seeds=[0], env_kwargs=SHORT, record=True)[0].trajectory
+    result = evaluate(make_policy(name, env), seeds=[0], env_kwargs=short, record=True)[0].trajectory
     assert single[0] == pytest.approx(
         -10 * np.sum(np.abs(result.reference[1:] - result.angle[1:])), rel=1e-6
     )  # Monitor rounds to 1e-6
@@ -39,6 +40,7 @@ def test_evaluate_policy_single_and_batched_identical(name):
 def test_batch_equals_single(name):
     """Three envs with different delays in one batch act exactly as three single envs."""
     kwargs = {"delay": (0.03, 0.15), "reference": "random", "params": "bench", **SHORT}
+    kwargs["observe_delay"] = name in PRIVILEGED
     venv = sbw_gym.SteerByWireVectorEnv(num_envs=3, **kwargs)
     batched = evaluate(make_policy(name, venv), env=venv, seeds=[5, 6, 7], record=True)
     for seed, result in zip([5, 6, 7], batched, strict=True):

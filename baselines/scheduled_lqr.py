@@ -1,0 +1,165 @@
+"""The predictor LQR scheduled on the delay: told it (an oracle), or estimating it online.
+
+:class:`~baselines.lqr.PredictorLQR` carries its state estimate over a fixed
+design delay N. Here N is per row and per step:
+
+``schedule="oracle"``
+    N = the episode's true base delay, read from the observation's ``delay``
+    field (the env's ``observe_delay=True``). Privileged information: no real
+    car knows its delay; this controller shows how much of the gap between the
+    LQR designed for the nominal delay and a perfectly informed one is there to
+    be closed. It knows the base delay, not each command's jitter.
+``schedule="estimate"``
+    N = the lag that best explains how the measured angle answered the
+    commands sent, among 20 to 150 ms (or the range given): one observer per
+    candidate lag runs beside the others (the predictor LQR's steady-state
+    Kalman filter, fed with the command that lag ago), each keeps a running mean
+    square of its innovations (time constant ``estimator_time``), and the
+    controller follows the candidate with the least, switching only when it is
+    under ``hysteresis`` times the current one's (a multiple-model estimate).
+    The switch costs no transient: the chosen candidate's observer has tracked
+    the plant all along. No privileged information: the commands are the
+    controller's own, the angle the measured one.
+
+The gain K, the observer and the feedforward are the predictor LQR's (its
+tuning, the presets' ``lqr``); only the observer's input lag and the prediction
+horizon follow N.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from baselines.lqr import PredictorLQR
+from baselines.policy import positive
+from baselines.state_space import row_products
+
+__all__ = ["SCHEDULES", "DelayScheduledLQR"]
+
+SCHEDULES = ("oracle", "estimate")
+
+
+class DelayScheduledLQR(PredictorLQR):
+    """:class:`~baselines.lqr.PredictorLQR` whose prediction horizon follows the true or an estimated delay.
+
+    Parameters
+    ----------
+    schedule
+        ``"oracle"`` (read the true base delay from the observation's ``delay``
+        field) or ``"estimate"`` (estimate it online); see the module docstring.
+    delay_range
+        (low, high) s: the candidate delays of the estimate, and the range the
+        oracle's delay is clipped to (default 0.02-0.15 s, the randomized ids').
+    estimator_time
+        Time constant (s) of the estimate's running means (default 0.5 s).
+    **kwargs
+        The predictor LQR's tuning and design inputs (see :class:`~baselines.lqr.PredictorLQR`);
+        ``delay`` is the nominal delay the estimate starts from.
+    """
+
+    def __init__(
+        self,
+        schedule: str = "estimate",
+        delay_range: tuple[float, float] = (0.02, 0.15),
+        estimator_time: float = 0.5,
+        hysteresis: float = 0.5,
+        **kwargs: object,
+    ) -> None:
+        if schedule not in SCHEDULES:
+            raise ValueError(f"schedule must be one of {SCHEDULES}, got {schedule!r}")
+        self.fields = ("reference", "angle", "commands") + (("delay",) if schedule == "oracle" else ())
+        try:
+            super().__init__(**kwargs)
+        except ValueError as error:
+            if schedule == "oracle" and "'delay'" in str(error):
+                raise ValueError(
+                    "schedule 'oracle' reads the true delay: build it for an env made with observe_delay=True"
+                ) from error
+            raise
+        design = self.design
+        low, high = (positive("delay_range low", delay_range[0]), positive("delay_range high", delay_range[1]))
+        T = design.control_period
+        self.schedule = schedule
+        self.lags = np.arange(max(1, round(low / T)), round(high / T) + 1)
+        if self.lags[-1] + 2 > design.layout.history_length:
+            raise ValueError(
+                f"delay_range high must leave two commands of the observation's history_length "
+                f"({design.layout.history_length} x {T:g} s), got {high!r}"
+            )
+        self._leak = T / positive("estimator_time", estimator_time)
+        self.hysteresis = positive("hysteresis", hysteresis)
+        longest = int(self.lags[-1])
+        powers = [np.eye(2)]
+        for _ in range(longest):
+            powers.append(self._phi @ powers[-1])
+        self._powers = np.stack(powers)  # Phi^j, j = 0 .. longest
+        self._spreads = np.stack([p @ self._gamma for p in powers[:longest]])  # Phi^j Gamma, j < longest
+        nominal = int(np.clip(self._lag, self.lags[0], self.lags[-1]))
+        candidates = len(self.lags) if schedule == "estimate" else 0
+        self._initial.update(
+            commands=np.zeros(longest + 1),
+            lag=np.array([float(nominal)]),
+            # One observer per candidate lag (the estimate's bank), and each one's innovation score;
+            # a small prior for the nominal lag wins until the angle has answered some command.
+            priors=np.zeros((candidates, len(self._c))),
+            score=1e-18 * ((self.lags[:candidates] - nominal) / max(candidates, 1)) ** 2,
+        )
+
+    def compiled_kernel(self) -> None:
+        """No compiled fast path: the array code is this controller's only law."""
+        return None
+
+    def _lag_of(self, fields, state) -> np.ndarray:
+        """Each row's lag N (control periods) for this step; the estimate also measures its bank."""
+        if self.schedule == "oracle":
+            lag = np.rint(fields["delay"] / self.control_period)
+            return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
+        priors, score = state["priors"], state["score"]
+        innovation = fields["angle"][:, None] - (priors * self._c).sum(axis=-1)
+        score += self._leak * (innovation**2 - score)
+        state["estimates"] = priors + innovation[:, :, None] * self.observer_gain
+        best = np.argmin(score, axis=1)
+        rows = np.arange(len(best))
+        current = np.searchsorted(self.lags, state["lag"][:, 0].astype(np.int64))
+        switch = score[rows, best] < self.hysteresis * score[rows, current]
+        chosen = np.where(switch, best, current)
+        # The controller's own observer is the chosen candidate's, which has tracked the plant all along.
+        state["prior"][:] = priors[rows, chosen]
+        return self.lags[chosen]
+
+    def current(self, fields, state):
+        lag = self._lag_of(fields, state)
+        r, y = fields["reference"], fields["angle"]
+        prior = state["prior"]
+        estimate = prior + np.outer(y - (prior * self._c).sum(axis=-1), self.observer_gain)
+        state["estimate"][:] = estimate
+        x, d = estimate[:, :2], estimate[:, -1]
+        state["lag"][:, 0] = lag
+        inflight = state["commands"][:, : self._spreads.shape[0]] + d[:, None]
+        inflight = np.where(np.arange(inflight.shape[1]) < lag[:, None], inflight, 0.0)
+        # Elementwise products summed along the last axis (not BLAS): a batch is exactly its rows run alone.
+        p = (self._powers[lag] * x[:, None, :]).sum(axis=-1) + row_products(inflight, self._spreads.T)
+        previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)
+        rate = (r - previous) / self.control_period if self.extrapolate else np.zeros_like(r)
+        state["reference"][:, 0], state["started"][:, 0] = r, 1.0
+        target = r + (lag + 1) * self.control_period * rate
+        params = self.design.params
+        feedforward = (params.stiffness * target + params.damping * rate) / params.input_gain
+        if self.friction_compensation:
+            feedforward = feedforward + params.friction_current * np.sign(rate)
+        error = p - np.stack([target, rate], axis=1)
+        return feedforward - d - (error * self.gain).sum(axis=-1)
+
+    def applied(self, current, state):
+        commands = state["commands"]
+        commands[:, 1:] = commands[:, :-1]
+        commands[:, 0] = current
+        lag = state["lag"][:, 0].astype(np.int64)
+        delayed = commands[np.arange(len(lag)), lag]
+        state["prior"][:] = row_products(state["estimate"], self._a) + delayed[:, None] * self._b
+        if self.schedule == "estimate":
+            bank = (state.pop("estimates")[:, :, None, :] * self._a).sum(axis=-1)
+            state["priors"][:] = bank + commands[:, self.lags, None] * self._b
+
+    def __repr__(self) -> str:
+        return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"

@@ -1,0 +1,54 @@
+"""The LQR scheduled on the delay: the oracle is the LQR designed for the true delay; the estimate finds it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from baselines import make_policy
+from baselines.lqr import PredictorLQR
+from baselines.presets import preset_for
+from baselines.scheduled_lqr import DelayScheduledLQR
+from sbw_gym.evaluation import evaluate
+from sbw_gym.vector_env import SteerByWireVectorEnv
+
+TUNING = preset_for("lqr", False).kwargs
+SHORT = {"reference": "random", "episode_duration": 1.0}
+
+
+def test_the_oracle_on_a_fixed_delay_is_the_lqr_designed_for_it():
+    kwargs = {**SHORT, "delay": 0.12}
+    env = SteerByWireVectorEnv(num_envs=3, observe_delay=True, **kwargs)
+    oracle = evaluate(DelayScheduledLQR.from_env(env, schedule="oracle", **TUNING), env=env, seeds=[0, 1, 2])
+    plain = SteerByWireVectorEnv(num_envs=3, **kwargs)
+    lqr = evaluate(PredictorLQR.from_env(plain, **TUNING), env=plain, seeds=[0, 1, 2])
+    for a, b in zip(oracle, lqr, strict=True):
+        assert a.metrics._asdict() == pytest.approx(b.metrics._asdict(), rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("delay", [0.04, 0.1, 0.14])
+def test_the_estimate_finds_the_delay_of_the_linear_plant(delay):
+    """Friction off and the aligning torque linear: the model is exact, and its right lag explains the angle."""
+    env = SteerByWireVectorEnv(num_envs=2, friction=False, aligning="linear", delay=delay, **SHORT)
+    policy = DelayScheduledLQR.from_env(env, schedule="estimate", delay_range=(0.02, 0.15), **TUNING)
+    evaluate(policy, env=env, seeds=[3, 4])
+    np.testing.assert_array_equal(policy._state["lag"][:, 0], round(delay / 1e-3))
+
+
+def test_the_estimate_lowers_the_lqr_error_on_random_delays():
+    env = SteerByWireVectorEnv(num_envs=8, delay=(0.02, 0.15), reference="random")
+    seeds = list(range(8))
+    lqr = np.mean([r.metrics.mean_abs_error for r in evaluate(make_policy("lqr", env), env=env, seeds=seeds)])
+    policy = make_policy("lqr-delay-estimate", env)
+    estimate = np.mean([r.metrics.mean_abs_error for r in evaluate(policy, env=env, seeds=seeds)])
+    assert estimate < 0.9 * lqr
+
+
+def test_bad_arguments_are_named():
+    with pytest.raises(ValueError, match=r"schedule must be one of \('oracle', 'estimate'\), got 'x'"):
+        DelayScheduledLQR("x")
+    env = SteerByWireVectorEnv(num_envs=1)
+    with pytest.raises(ValueError, match=r"schedule 'oracle' reads the true delay: .*observe_delay=True"):
+        make_policy("lqr-delay-oracle", env)
+    with pytest.raises(ValueError, match=r"delay_range high must leave two commands"):
+        DelayScheduledLQR.from_env(env, delay_range=(0.02, 0.25), **TUNING)
