@@ -7,10 +7,10 @@ project's vector env behind :class:`agents.training.vec_env.SB3VecEnv`; target u
 10%). For a residual agent that includes its IMC base controller: as training
 runs it, the IMC's linear law inside the env's compiled hold, and for
 comparison stepped by its own ``predict`` at every control period (its share
-then printed apart). Then SB3's fps
-(1 ms control steps per second, action repeat 1, raw observations) with the
-project's vector env against SB3's ``DummyVecEnv`` of single envs made with
-``gym.make``.
+then printed apart); and the residual on the LQR (the best shipped agent's
+base). Then SB3 PPO's decisions per second on the same agent two ways: the
+project's batched training env against SB3's ``DummyVecEnv`` of
+``sbw_gym.wrappers.wrap(gym.make(id))`` single envs.
 
     python benchmarks/training_throughput.py [--ppo-steps 20000] [--sac-steps 3000] [--n-envs 8]
 """
@@ -31,6 +31,7 @@ from agents.residual import DEFAULT_BASE
 from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
 from agents.training.train import build_env
 from sbw_gym.features import HistoryFeatures
+from sbw_gym.wrappers import wrap
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
 
@@ -73,26 +74,26 @@ class TimedController:
 
 
 def env_share(
-    algo: str, timesteps: int, residual: bool = False, per_step: bool = False
+    algo: str, timesteps: int, base: str | None = None, per_step: bool = False
 ) -> tuple[float, float, float, float]:
     """(env seconds, base controller seconds, total seconds, timesteps/s) of training ``algo``.
 
-    With the shipped settings; ``residual`` corrects the paper's IMC, run as
-    its law inside the env's hold, or with ``per_step`` by its ``predict`` at
-    every control period (its time, inside the env's, then reported apart).
+    With the shipped settings; ``base`` names the baseline a residual agent
+    corrects (the IMC runs as its law inside the env's hold), or with
+    ``per_step`` by its ``predict`` at every control period (its time, inside
+    the env's, then reported apart).
     """
     hp = load_hyperparams(algo, ENV_ID)
     features = HistoryFeatures(hp.wrapper.get("history", 150), hp.wrapper.get("decision_period", 10))
-    adapter = build_env(ENV_ID, hp.n_envs, features, hp.env_kwargs, 0.2 if residual else 0.0,
-                        DEFAULT_BASE if residual else None, seed=0)  # fmt: skip
-    base = adapter.base = TimedController(adapter.base) if per_step else None
+    adapter = build_env(ENV_ID, hp.n_envs, features, hp.env_kwargs, 0.2 if base else 0.0, base, seed=0)
+    timer = adapter.base = TimedController(adapter.base) if per_step else None
     timed = TimedVecEnv(adapter)
     # Warm up: the first calls load the compiled kernels from numba's cache, a one-time cost of the process.
     timed.reset()
     timed.step(np.zeros((hp.n_envs, 1)))
     timed.seconds = 0.0
-    if base:
-        base.seconds = 0.0
+    if timer:
+        timer.seconds = 0.0
     env = VecNormalize(timed, **hp.normalize) if hp.normalize else timed
     kwargs = algorithm_kwargs(hp)
     if "learning_starts" in kwargs:
@@ -103,7 +104,7 @@ def env_share(
     start = time.perf_counter()
     model.learn(timesteps)
     total = time.perf_counter() - start
-    return timed.seconds, base.seconds if base else 0.0, total, model.num_timesteps / total
+    return timed.seconds, timer.seconds if timer else 0.0, total, model.num_timesteps / total
 
 
 def ppo_fps(venv, timesteps: int) -> float:
@@ -133,37 +134,29 @@ def main() -> None:
     torch.set_num_threads(1)
 
     for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
-        for residual, per_step in ((False, False), (True, False), (True, True)):
-            env_seconds, base_seconds, total, rate = env_share(algo, steps, residual, per_step)
-            kind = "residual" if residual else "plain"
+        for base_name, per_step in ((None, False), (DEFAULT_BASE, False), (DEFAULT_BASE, True), ("lqr", False)):
+            env_seconds, base_seconds, total, rate = env_share(algo, steps, base_name, per_step)
+            kind = f"residual on {base_name}" if base_name else "plain"
             if per_step:
-                kind += " (IMC stepped every control period)"
-            base = f", of which the IMC base controller {100 * base_seconds / total:.1f}%" if per_step else ""
+                kind += " (stepped every control period)"
+            base = f", of which the base controller {100 * base_seconds / total:.1f}%" if per_step else ""
             print(
                 f"{algo.upper()} {kind}: {steps} timesteps (10 ms decisions) in {total:.1f} s = {rate:.0f}/s; "
                 f"env {env_seconds:.2f} s = {100 * env_seconds / total:.1f}% of training time{base}"
             )
 
-    from agents.training.vec_env import SB3VecEnv
-
+    # The same agent two ways: sbw-train's batched env, and what a user builds with SB3 alone, a
+    # DummyVecEnv of wrap(gym.make(id)) (decision period, history features, residual base as wrappers).
     n = args.n_envs
-    ours = SB3VecEnv(
-        gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point"),
-        HistoryFeatures(history=150, decision_period=1),
-    )
-    dummy = DummyVecEnv([lambda: gym.make(ENV_ID) for _ in range(n)])
-    ours_fps, dummy_fps = ppo_fps(ours, args.fps_steps), ppo_fps(dummy, args.fps_steps)
-    print(
-        f"SB3 PPO fps, {n} envs, 1 ms steps: project vector env {ours_fps:.0f}, DummyVecEnv of gym.make envs "
-        f"{dummy_fps:.0f} ({ours_fps / dummy_fps:.2f}x)"
-    )
-    for label, venv in (("project vector env", ours), ("DummyVecEnv", dummy)):
-        venv.reset()
-        actions = np.zeros((n, 1), np.float32)
-        start = time.perf_counter()
-        for _ in range(2000):
-            venv.step(actions)
-        print(f"raw VecEnv.step, {n} envs: {label} {2000 * n / (time.perf_counter() - start):.0f} env-steps/s")
+    for residual in (None, "baselines.factories:lqr"):
+        ours = build_env(ENV_ID, n, HistoryFeatures(), {}, 0.2 if residual else 0.0, residual, seed=0)
+        dummy = DummyVecEnv([lambda residual=residual: wrap(gym.make(ENV_ID), residual=residual) for _ in range(n)])
+        ours_fps, dummy_fps = ppo_fps(ours, args.fps_steps), ppo_fps(dummy, args.fps_steps)
+        kind = "residual on the LQR" if residual else "plain"
+        print(
+            f"SB3 PPO decisions/s, {kind}, {n} envs: sbw-train's batched env {ours_fps:.0f}, DummyVecEnv of "
+            f"wrap(gym.make) {dummy_fps:.0f} ({ours_fps / dummy_fps:.2f}x)"
+        )
 
 
 if __name__ == "__main__":
