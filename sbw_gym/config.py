@@ -21,6 +21,7 @@ from sbw_gym.references import RandomReference, Reference, make_reference
 __all__ = [
     "DEFAULT_HISTORY_LENGTH",
     "DEFAULT_MAX_CURRENT",
+    "FRICTION_LAWS",
     "RANDOMIZABLE_PARAMS",
     "EnvConfig",
     "history_steps",
@@ -64,6 +65,25 @@ def non_negative(name: str, value: object) -> float:
     if not math.isfinite(value) or value < 0:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return value
+
+
+# The friction laws the plant offers (see :mod:`sbw_gym.plant`), the default first;
+# True and False are accepted as aliases of "stick-slip" and "none".
+FRICTION_LAWS = ("stick-slip", "coulomb", "none")
+
+
+def _friction(value: object) -> str:
+    """``friction`` as one of :data:`FRICTION_LAWS`, or a ``ValueError`` naming the accepted values."""
+    if value is True:
+        return "stick-slip"
+    if value is False:
+        return "none"
+    if isinstance(value, str) and value in FRICTION_LAWS:
+        return value
+    raise ValueError(
+        f"friction must be one of {', '.join(repr(law) for law in FRICTION_LAWS)} "
+        f"(or True / False for 'stick-slip' / 'none'), got {value!r}"
+    )
 
 
 def _max_angle(value: object) -> float:
@@ -121,7 +141,7 @@ class EnvConfig:
     episode_steps: int
     max_current: float
     max_angle: float
-    friction: bool
+    friction: str
     aligning: str
     layout: ObservationLayout
     error_weight: float
@@ -141,7 +161,7 @@ class EnvConfig:
         episode_duration: float = 5.0,
         max_current: float = DEFAULT_MAX_CURRENT,
         max_angle: float = 1.0,
-        friction: bool = True,
+        friction: str | bool = "stick-slip",
         aligning: str = "tanh",
         history_length: int | None = None,
         preview_steps: int = 0,
@@ -168,8 +188,6 @@ class EnvConfig:
                 f"episode_duration must be a whole number (>= 1) of control periods, "
                 f"got episode_duration={episode_duration!r}, control_period={control_period!r}"
             )
-        if not isinstance(friction, bool):
-            raise TypeError(f"friction must be True or False, got {friction!r}")
         if aligning not in ("tanh", "linear"):
             raise ValueError(f"aligning must be 'tanh' or 'linear', got {aligning!r}")
         if history_length is None:
@@ -198,7 +216,7 @@ class EnvConfig:
             episode_steps=episode_steps,
             max_current=positive("max_current", max_current),
             max_angle=_max_angle(max_angle),
-            friction=friction,
+            friction=_friction(friction),
             aligning=aligning,
             layout=ObservationLayout(history_length, preview_steps, observe_delay),
             error_weight=non_negative("error_weight", error_weight),

@@ -46,10 +46,30 @@ class SteerByWireEnv(gym.Env):
         M_r \ddot\delta + B_r \dot\delta + \frac{K_0 \rho_f}{L_s}\tanh\delta
         + \frac{K_0 \xi_f}{L_s}\operatorname{sign}\dot\delta = K_0 K_{eq}\, i(t - \tau)
 
-    with stick-slip Coulomb friction. The goal is to make :math:`\delta`
-    follow a reference angle (a ramp, sine, chirp, step, random or your own
-    signal). Parameters come from the paper's Tables 1-2
-    (:class:`sbw_gym.params.SteerByWireParams`).
+    The goal is to make :math:`\delta` follow a reference angle (a ramp,
+    sine, chirp, step, random or your own signal). Parameters come from the
+    paper's Tables 1-2 (:class:`sbw_gym.params.SteerByWireParams`).
+
+    Friction, the ``friction`` argument (details in :mod:`sbw_gym.plant`):
+
+    - ``"stick-slip"`` (default): a wheel at rest stays at rest while the
+      drive :math:`|K_0 K_{eq} i - (K_0\rho_f/L_s)\tanh\delta|` is inside
+      the friction band :math:`K_0\xi_f/L_s` (about 1.64 A of current), and a
+      step in which the velocity would reverse is split where it reaches
+      zero, so friction alone never reverses the wheel. This is the
+      equation's (Filippov) solution; halving ``physics_step`` changes a
+      trajectory at second order.
+    - ``"coulomb"``: the paper's eq. (2) as written, sign(0) = 0, with the
+      sign taken at the start of each physics step h and held over it. A
+      wheel at rest feels no friction, so any drive moves it: inside the band
+      the velocity chatters around zero (amplitude of order
+      :math:`(K_0\xi_f/L_s M_r) h`) and the wheel creeps towards the
+      frictionless balance at a speed proportional to h (half the friction
+      current from rest: 0.49 mrad after 1 s at h = 0.1 ms, 0.25 at 0.05 ms,
+      0.13 at 0.025 ms). The scheme is first order in h and converges, as h
+      shrinks, to the ``"stick-slip"`` solution: the law models the paper's
+      fixed-step simulation of eq. (2), not a different continuous plant.
+    - ``"none"``: no friction.
 
     Timing: observation k is taken at :math:`t_k = k T` (T the control
     period); action k is the command over :math:`[t_k, t_{k+1})` and reaches
@@ -135,7 +155,7 @@ class SteerByWireEnv(gym.Env):
     | `episode_duration` | float | `5.0` | episode length (s) |
     | `max_current` | float | `60.0` | current (A) at action 1; an assumption, the paper gives none |
     | `max_angle` | float | `1.0` | safety limit (rad) beyond which the episode terminates |
-    | `friction` | bool | `True` | Coulomb friction on or off |
+    | `friction` | str or bool | `"stick-slip"` | `"stick-slip"` (stiction, the Filippov solution), `"coulomb"` (the paper's eq. 2 with sign(0) = 0 at each physics step: no stiction, creeps inside the band at a speed proportional to `physics_step`) or `"none"`; `True` / `False` mean `"stick-slip"` / `"none"` |
     | `aligning` | str | `"tanh"` | `"tanh"` aligning torque or `"linear"` (tanh(d) = d, the design model) |
     | `history_length` | int or None | `None` | past commands in the observation (default 200, shared by every id); must cover the longest delay |
     | `preview_steps` | int | `0` | future reference samples in the observation |
@@ -153,7 +173,9 @@ class SteerByWireEnv(gym.Env):
     - v1: one observation space for every id: the command history is 200
       entries long whatever the delay (it was ``ceil(max_delay / T)``), and the
       ``delay`` field's upper bound is the history's span. Dynamics and reward
-      unchanged.
+      unchanged. Later in v1: ``friction`` also takes ``"coulomb"`` (the
+      paper's sign(0) = 0 law) and names its laws; the default's dynamics are
+      unchanged, bit for bit.
     - v0: initial version.
     """
 

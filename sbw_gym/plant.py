@@ -17,18 +17,35 @@ its start and evaluated from that line at every physics step: one tanh per
 control period instead of one per physics step, which is what makes the
 batched env fast, at an error second order in the angle's change over a
 period; the convergence tests bound what this costs. With
-``friction=False, aligning="linear"`` the integration is the exact sampled
+``friction="none", aligning="linear"`` the integration is the exact sampled
 linear model, so it agrees with python-control's simulation of G_i(s) to
 rounding.
 
-Coulomb friction is a stick-slip model. A wheel at rest stays at rest while
-the drive (everything but damping and friction) is inside the friction band
+Friction (``friction=``, the env's argument) follows one of three laws.
+
+``"stick-slip"`` (the default): a wheel at rest stays at rest while the drive
+(everything but damping and friction) is inside the friction band
 ``|b i - k tanh(delta)| <= f``; otherwise it breaks away against friction
 opposing the drive. A moving wheel feels friction opposing its velocity, and a
 step in which the velocity would change sign ends at rest instead, so friction
 alone can never reverse the wheel (no chattering around zero velocity). When
 the velocity reaches zero inside a step, the step is split there: the wheel
-sticks, or reverses under the drive for the rest of the step.
+sticks, or reverses under the drive for the rest of the step. This is the
+Filippov solution of the equation, resolved to the physics step.
+
+``"coulomb"``: the paper's eq. (2) as written, ``f sign(delta')`` with
+sign(0) = 0, evaluated at the start of every physics step and held over it
+(no splitting, no stiction). A wheel at rest feels no friction, so any drive
+moves it; inside the friction band the next step's friction then overshoots
+and the velocity chatters around zero with an amplitude of order ``f h`` (h
+the physics step), so the wheel creeps towards the frictionless balance
+``b i = k tanh(delta)`` at a speed of order h. A velocity reversal is seen one
+step late. The scheme is first order in h, and as h shrinks it converges to
+the same Filippov solution as ``"stick-slip"`` (the equation's only solution
+through a sticking phase), the creep vanishing with h:
+``tests/sbw_gym/test_friction.py`` measures both.
+
+``"none"``: f = 0.
 """
 
 from __future__ import annotations
@@ -44,9 +61,10 @@ from sbw_gym.params import SteerByWireParams
 
 __all__ = ["COEFFICIENTS", "PlantCoefficients", "aligning_remainder", "plant_substep"]
 
-# Indices into the coefficient vector that the compiled step reads.
-A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION, PHYSICS_STEP = range(11)
-COEFFICIENTS = 11
+# Indices into the coefficient vector that the compiled step reads. STICTION
+# is 1 for the stick-slip law and 0 for the paper's sign(0) = 0 law.
+A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION, PHYSICS_STEP, STICTION = range(12)
+COEFFICIENTS = 12
 
 
 @dataclass(frozen=True)
@@ -57,12 +75,25 @@ class PlantCoefficients:
 
     @classmethod
     def discretize(
-        cls, params: SteerByWireParams, physics_step: float, friction: bool, aligning: str
+        cls, params: SteerByWireParams, physics_step: float, friction: str, aligning: str
     ) -> PlantCoefficients:
+        """The coefficients of ``params`` at ``physics_step`` (s) under a friction law and an aligning torque.
+
+        Parameters
+        ----------
+        params
+            The plant's physical parameters.
+        physics_step
+            The integration step h (s).
+        friction
+            ``"stick-slip"``, ``"coulomb"`` or ``"none"`` (see the module docstring).
+        aligning
+            ``"tanh"`` or ``"linear"``.
+        """
         a = params.damping / params.mass
         k = params.stiffness / params.mass
         b = params.input_gain / params.mass
-        f = params.friction_force / params.mass if friction else 0.0
+        f = params.friction_force / params.mass if friction != "none" else 0.0
         continuous = np.array([[0.0, 1.0, 0.0], [-k, -a, 1.0], [0.0, 0.0, 0.0]])
         discrete = scipy.linalg.expm(continuous * physics_step)
         vector = np.array(
@@ -78,6 +109,7 @@ class PlantCoefficients:
                 k if aligning == "tanh" else 0.0,
                 f,
                 physics_step,
+                1.0 if friction == "stick-slip" else 0.0,
             ]
         )
         return cls(vector)
@@ -105,7 +137,8 @@ def plant_substep(delta, rate, current, anchor, remainder, slope, c):
     remainder += slope * (delta + 0.5 * c[PHYSICS_STEP] * rate - anchor)
     drive = c[INPUT_GAIN] * current - remainder
     friction = c[FRICTION]
-    if friction > 0.0:
+    sticks = friction > 0.0 and c[STICTION] > 0.0
+    if sticks:
         if rate == 0.0:
             total = drive - c[STIFFNESS] * delta
             if abs(total) <= friction:
@@ -113,9 +146,12 @@ def plant_substep(delta, rate, current, anchor, remainder, slope, c):
             drive -= friction if total > 0.0 else -friction
         else:
             drive -= friction if rate > 0.0 else -friction
+    elif friction > 0.0 and rate != 0.0:
+        # The paper's sign(0) = 0 law: held over the step at the sign the rate starts it with.
+        drive -= friction if rate > 0.0 else -friction
     new_delta = c[A00] * delta + c[A01] * rate + c[G0] * drive
     new_rate = c[A10] * delta + c[A11] * rate + c[G1] * drive
-    if friction > 0.0 and new_rate * rate < 0.0:
+    if sticks and new_rate * rate < 0.0:
         # The velocity reaches zero inside the step, at the fraction theta
         # (linear interpolation). From there the wheel sticks if the drive is
         # inside the friction band, or sets off the other way with friction

@@ -34,7 +34,7 @@ from sbw_gym.observation import ObservationLayout
         ({"reference": "zigzag"}, ValueError, r"reference must be one of \[.*'paper-ramp'.*\], got 'zigzag'"),
         ({"reference": 1.5}, TypeError, r"reference must be a preset name"),
         ({"aligning": "cubic"}, ValueError, r"aligning must be 'tanh' or 'linear', got 'cubic'"),
-        ({"friction": "yes"}, TypeError, r"friction must be True or False"),
+        ({"friction": "yes"}, ValueError, r"friction must be one of 'stick-slip', 'coulomb', 'none'"),
         ({"history_length": 0}, ValueError, r"history_length must be an integer >= 1"),
         ({"preview_steps": -1}, ValueError, r"preview_steps must be an integer >= 0"),
         ({"observe_delay": 1}, TypeError, r"observe_delay must be True or False"),

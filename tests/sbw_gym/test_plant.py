@@ -20,10 +20,20 @@ def _current_sequence(seed, n, hold=20, amplitude=0.5):
     return np.repeat(rng.uniform(-amplitude, amplitude, n // hold), hold).astype(np.float32)
 
 
+NO_FRICTION_TORQUE = SteerByWireParams(friction_torque=0.0)
+
+
 @pytest.mark.parametrize("delay", [0.0, 0.03, 0.09, 0.0855])
-def test_linear_plant_matches_python_control(quiet_env, delay):
-    """friction=False, aligning='linear': the angle is G_i(s) e^{-tau s} driven by the commanded current."""
-    env = quiet_env(friction=False, aligning="linear", delay=delay)
+@pytest.mark.parametrize(
+    ("friction", "params"),
+    [("none", P), (False, P), ("stick-slip", NO_FRICTION_TORQUE), ("coulomb", NO_FRICTION_TORQUE)],
+)
+def test_linear_plant_matches_python_control(quiet_env, delay, friction, params):
+    """Friction off, aligning='linear': the angle is G_i(s) e^{-tau s} driven by the commanded current.
+
+    Off means the law ``"none"`` (or its alias False), or either other law with no friction torque.
+    """
+    env = quiet_env(friction=friction, params=params, aligning="linear", delay=delay)
     actions = _current_sequence(1, 800)
     _, _, infos = rollout(env, actions)
     angle = np.array([i["angle"] for i in infos])
@@ -112,9 +122,7 @@ def test_linearizing_the_aligning_remainder_per_control_period_costs_under_5_mic
     actions = _current_sequence(4, 3000, hold=50, amplitude=0.8)
     coarse = SteerByWireEnv(delay=0.09)
     _, _, infos = rollout(coarse, actions)
-    fine = SteerByWireEnv(
-        delay=0.09, control_period=1e-4, physics_step=1e-5, episode_duration=3.0, history_length=900
-    )
+    fine = SteerByWireEnv(delay=0.09, control_period=1e-4, physics_step=1e-5, episode_duration=3.0, history_length=900)
     _, _, fine_infos = rollout(fine, np.repeat(actions, 10))
     a = np.array([i["angle"] for i in infos])
     b = np.array([i["angle"] for i in fine_infos])[::10]
