@@ -1,4 +1,4 @@
-"""The steer-by-wire plant: its equation, discretized once, and one physics step.
+"""The steer-by-wire plant: its equation, discretized once, and its integration over a control period.
 
 The equation (paper eqs. 1-9), divided by Mr::
 
@@ -7,45 +7,63 @@ The equation (paper eqs. 1-9), divided by Mr::
 with a = Br/Mr, k = K0 rho_f/(Ls Mr), b = K0 Keq/Mr, f = K0 xi_f/(Ls Mr), and
 k_nl = k for the tanh aligning torque (0 for the linear design model).
 
-Integration: the linear part is integrated exactly over a physics step h
-(zero-order hold, the matrix exponential), with the current and the friction
-held over the step; the current switches and the friction is decided at every
-physics step. The aligning torque's nonlinear remainder k_nl (tanh(delta) -
-delta), a smooth term (about k delta^3 / 3, under 2% of the linear spring
-below 0.25 rad), is linearized once per control period about the angle at
-its start and evaluated from that line at every physics step: one tanh per
-control period instead of one per physics step, which is what makes the
-batched env fast, at an error second order in the angle's change over a
-period; the convergence tests bound what this costs. With
-``friction="none", aligning="linear"`` the integration is the exact sampled
-linear model, so it agrees with python-control's simulation of G_i(s) to
-rounding.
+The aligning torque's nonlinear remainder k_nl (tanh(delta) - delta), a
+smooth term (about k delta^3 / 3, under 2% of the linear spring below 0.25
+rad), is linearized once per control period about the angle at its start:
+one tanh per control period, at an error second order in the angle's change
+over a period; the convergence tests bound what this costs.
+
+Integration (``"stick-slip"`` and ``"none"`` friction). Over a control
+period the current is piecewise constant, switching only where a delayed
+command arrives (a whole physics step h), and so is the friction while the
+velocity keeps its sign. Between those instants the equation, with its
+remainder linearized, is linear with constant coefficients, and it is
+integrated exactly: the state after m physics steps is a tabulated matrix
+exponential (zero-order hold), the remainder's slope entering through the
+exponential's Taylor series in the stiffness to second order (Van Loan's
+block exponential), which leaves an error of order (slope m h^2)^3, under
+1e-11 of the state over a control period. The period is split only where a command
+arrives and where the velocity reaches zero; between such instants the
+velocity, a solution of a damped oscillator, has at most one zero while the
+span is under half its period, so a zero is present exactly when the
+velocity's sign differs at the span's ends. It is then located by Newton's
+method on the span's Taylor series (exact to rounding over spans of
+``rho h m <= 0.5``, rho = sqrt(k) + a), and the wheel sticks there or
+reverses under the drive for the rest of the span. With ``friction="none",
+aligning="linear"`` the integration is the exact sampled linear model, so it
+agrees with python-control's simulation of G_i(s) to rounding.
 
 Friction (``friction=``, the env's argument) follows one of three laws.
 
 ``"stick-slip"`` (the default): a wheel at rest stays at rest while the drive
 (everything but damping and friction) is inside the friction band
 ``|b i - k tanh(delta)| <= f``; otherwise it breaks away against friction
-opposing the drive. A moving wheel feels friction opposing its velocity, and a
-step in which the velocity would change sign ends at rest instead, so friction
-alone can never reverse the wheel (no chattering around zero velocity). When
-the velocity reaches zero inside a step, the step is split there: the wheel
-sticks, or reverses under the drive for the rest of the step. This is the
-Filippov solution of the equation, resolved to the physics step.
+opposing the drive. A moving wheel feels friction opposing its velocity;
+where the velocity reaches zero the wheel sticks, if the drive is inside the
+band, or sets off the other way, so friction alone can never reverse the
+wheel (no chattering around zero velocity). This is the equation's Filippov
+solution.
 
 ``"coulomb"``: the paper's eq. (2) as written, ``f sign(delta')`` with
 sign(0) = 0, evaluated at the start of every physics step and held over it
-(no splitting, no stiction). A wheel at rest feels no friction, so any drive
+(no splitting, no stiction; integrated in fixed physics steps, each exact for
+its held current and friction, the remainder evaluated at the step's
+predicted midpoint angle). A wheel at rest feels no friction, so any drive
 moves it; inside the friction band the next step's friction then overshoots
-and the velocity chatters around zero with an amplitude of order ``f h`` (h
-the physics step), so the wheel creeps towards the frictionless balance
-``b i = k tanh(delta)`` at a speed of order h. A velocity reversal is seen one
-step late. The scheme is first order in h, and as h shrinks it converges to
-the same Filippov solution as ``"stick-slip"`` (the equation's only solution
-through a sticking phase), the creep vanishing with h:
-``tests/sbw_gym/test_friction.py`` measures both.
+and the velocity chatters around zero with an amplitude of order ``f h``, so
+the wheel creeps towards the frictionless balance ``b i = k tanh(delta)`` at
+a speed of order h. A velocity reversal is seen one step late. The scheme is
+first order in h, and as h shrinks it converges to the same Filippov solution
+as ``"stick-slip"`` (the equation's only solution through a sticking phase),
+the creep vanishing with h: ``tests/sbw_gym/test_friction.py`` measures both.
+Exact splitting makes no sense for it: splitting at a zero of the velocity
+would make it stick, which is the stick-slip law.
 
 ``"none"``: f = 0.
+
+The fixed-step scheme (:func:`plant_substep`) also serves a plant whose
+table would span too much (``rho h > 0.5``, a physics step over 10 ms for
+the paper's plant).
 """
 
 from __future__ import annotations
@@ -54,17 +72,121 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 from numba import njit
 
 from sbw_gym.params import SteerByWireParams
 
-__all__ = ["COEFFICIENTS", "PlantCoefficients", "aligning_remainder", "plant_substep"]
+__all__ = [
+    "PlantCoefficients",
+    "aligning_remainder",
+    "coefficient_count",
+    "plant_segment",
+    "plant_substep",
+    "table_length",
+]
 
-# Indices into the coefficient vector that the compiled step reads. STICTION
-# is 1 for the stick-slip law and 0 for the paper's sign(0) = 0 law.
-A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION, PHYSICS_STEP, STICTION = range(12)
-COEFFICIENTS = 12
+# Indices into the coefficient vector that the compiled steps read: the
+# one-step discretization, the equation's coefficients, the law (STICTION 1
+# for stick-slip, 0 for the paper's sign(0) = 0 law), whether the period is
+# integrated exactly (EXACT) and the table's length.
+A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION, PHYSICS_STEP = range(11)
+STICTION, DAMPING, EXACT, TABLE_LENGTH = range(11, 15)
+TABLE_AT = 15
+# A row of the table, for a span of m physics steps: the transition Phi and
+# the input column Gamma, then the first and half the second derivative of
+# each in the stiffness (the coefficients of its Taylor series in the slope).
+PHI00, PHI01, PHI10, PHI11, GAMMA0, GAMMA1 = range(6)
+FIRST, SECOND = 6, 12
+TABLE_ROW = 18
+# Spans are tabulated up to this many physics steps; a longer span is split.
+MAX_TABLE_LENGTH = 64
+# rho h m (rho = sqrt(k) + a) bounds how far a span reaches: the table is as
+# long as keeps it under SPAN for the given plant, and a plant drawn per
+# episode is integrated exactly while its span stays under 2 SPAN.
+SPAN = 0.25
+# Terms of the Taylor series that locates a zero of the velocity: exact to
+# rounding for spans up to 2 SPAN (0.5^18 / 18! ~ 6e-22).
+TAYLOR_TERMS = 18
+
+
+def table_length(params: SteerByWireParams, physics_step: float, substeps: int) -> int:
+    """How many span lengths (1 .. m physics steps) to tabulate for ``params``.
+
+    Parameters
+    ----------
+    params
+        The plant.
+    physics_step
+        The physics step h (s).
+    substeps
+        Physics steps per control period: a span never needs more.
+
+    Returns
+    -------
+    int
+        At least 1, at most ``substeps`` and :data:`MAX_TABLE_LENGTH`, and
+        with ``rho h m <= SPAN`` where that allows more than 1.
+    """
+    rho = math.sqrt(params.stiffness / params.mass) + params.damping / params.mass
+    return max(1, min(substeps, MAX_TABLE_LENGTH, math.floor(SPAN / (rho * physics_step))))
+
+
+def coefficient_count(length: int) -> int:
+    """The size of a coefficient vector whose table spans ``length`` physics steps."""
+    return TABLE_AT + TABLE_ROW * length
+
+
+@njit(cache=True)
+def _expm(m):
+    """The matrix exponential by scaling and squaring of its Taylor series (exact to rounding)."""
+    n = m.shape[0]
+    norm = 0.0
+    for i in range(n):
+        row = 0.0
+        for j in range(n):
+            row += abs(m[i, j])
+        norm = max(norm, row)
+    squarings = max(0, math.ceil(math.log2(norm / 0.25))) if norm > 0.25 else 0
+    scaled = m / 2.0**squarings
+    result = np.eye(n)
+    term = np.eye(n)
+    for order in range(1, 20):
+        term = term @ scaled / order
+        result = result + term
+    for _ in range(squarings):
+        result = result @ result
+    return result
+
+
+@njit(cache=True)
+def _discretization(k, a, h, length):
+    """The one-step transition (3 x 3, the input as a third state) and the table of spans 1 .. ``length``.
+
+    Van Loan: the exponential of [[A, E, 0], [0, A, E], [0, 0, A]] h holds
+    the exponential of A h and, along its first row, its first and half its
+    second derivative along E, here the stiffness's.
+    """
+    block = np.zeros((9, 9))
+    for offset in (0, 3, 6):
+        block[offset, offset + 1] = h
+        block[offset + 1, offset] = -k * h
+        block[offset + 1, offset + 1] = -a * h
+        block[offset + 1, offset + 2] = h
+    block[1, 3] = -h
+    block[4, 6] = -h
+    step = _expm(block)
+    table = np.empty((length, TABLE_ROW))
+    power = step.copy()
+    for m in range(length):
+        for d, column in ((0, 0), (FIRST, 3), (SECOND, 6)):
+            table[m, d + PHI00] = power[0, column]
+            table[m, d + PHI01] = power[0, column + 1]
+            table[m, d + PHI10] = power[1, column]
+            table[m, d + PHI11] = power[1, column + 1]
+            table[m, d + GAMMA0] = power[0, column + 2]
+            table[m, d + GAMMA1] = power[1, column + 2]
+        power = power @ step
+    return step[:3, :3], table
 
 
 @dataclass(frozen=True)
@@ -75,7 +197,7 @@ class PlantCoefficients:
 
     @classmethod
     def discretize(
-        cls, params: SteerByWireParams, physics_step: float, friction: str, aligning: str
+        cls, params: SteerByWireParams, physics_step: float, friction: str, aligning: str, length: int = 1
     ) -> PlantCoefficients:
         """The coefficients of ``params`` at ``physics_step`` (s) under a friction law and an aligning torque.
 
@@ -89,30 +211,24 @@ class PlantCoefficients:
             ``"stick-slip"``, ``"coulomb"`` or ``"none"`` (see the module docstring).
         aligning
             ``"tanh"`` or ``"linear"``.
+        length
+            Span lengths to tabulate (:func:`table_length`), the same for
+            every plant a simulator steps.
         """
         a = params.damping / params.mass
         k = params.stiffness / params.mass
         b = params.input_gain / params.mass
         f = params.friction_force / params.mass if friction != "none" else 0.0
-        continuous = np.array([[0.0, 1.0, 0.0], [-k, -a, 1.0], [0.0, 0.0, 0.0]])
-        discrete = scipy.linalg.expm(continuous * physics_step)
-        vector = np.array(
-            [
-                discrete[0, 0],
-                discrete[0, 1],
-                discrete[1, 0],
-                discrete[1, 1],
-                discrete[0, 2],
-                discrete[1, 2],
-                b,
-                k,
-                k if aligning == "tanh" else 0.0,
-                f,
-                physics_step,
-                1.0 if friction == "stick-slip" else 0.0,
-            ]
-        )
-        return cls(vector)
+        step, table = _discretization(k, a, physics_step, length)
+        rho = math.sqrt(k) + a
+        # Without a friction torque the laws coincide, and the spans are exact for each.
+        exact = (friction != "coulomb" or f == 0.0) and rho * physics_step * length <= 2 * SPAN
+        head = [
+            step[0, 0], step[0, 1], step[1, 0], step[1, 1], step[0, 2], step[1, 2],
+            b, k, k if aligning == "tanh" else 0.0, f, physics_step,
+            1.0 if friction == "stick-slip" else 0.0, a, 1.0 if exact else 0.0, float(length),
+        ]  # fmt: skip
+        return cls(np.concatenate([head, table.reshape(-1)]))
 
 
 @njit(cache=True, inline="always")
@@ -128,7 +244,7 @@ def aligning_remainder(delta, c):
 
 @njit(cache=True, inline="always")
 def plant_substep(delta, rate, current, anchor, remainder, slope, c):
-    """Advance (angle rad, rate rad/s) by one physics step under ``current`` (A).
+    """Advance (angle rad, rate rad/s) by one physics step under ``current`` (A): the fixed-step scheme.
 
     ``remainder`` and ``slope`` linearize the aligning torque's nonlinear
     remainder about the angle ``anchor`` (see :func:`aligning_remainder`);
@@ -165,3 +281,115 @@ def plant_substep(delta, rate, current, anchor, remainder, slope, c):
         acceleration = total - (friction if total > 0.0 else -friction)
         return stop + 0.5 * acceleration * rest * rest, acceleration * rest
     return new_delta, new_rate
+
+
+@njit(cache=True, inline="always")
+def _series(delta, rate, acceleration, stiffness, damping, t):
+    """Angle, rate and acceleration after ``t`` s of delta'' = -damping delta' - stiffness delta + const.
+
+    From the Taylor series at the start, each derivative from the two before
+    it: d_{n+3} = -damping d_{n+2} - stiffness d_{n+1}.
+    """
+    # (d_n, d_{n+1}, d_{n+2}) and t^n / n!, from n = 0
+    p, q, r = delta, rate, acceleration
+    angle = velocity = accel = 0.0
+    term = 1.0
+    for n in range(TAYLOR_TERMS):
+        angle += p * term
+        velocity += q * term
+        accel += r * term
+        p, q, r = q, r, -damping * r - stiffness * q
+        term *= t / (n + 1)
+    return angle, velocity, accel
+
+
+@njit(cache=True, inline="always")
+def _stop_within(delta, rate, force, direction, span, stiffness, c):
+    """The span's end when its velocity (sign ``direction`` at the start) reaches zero inside it.
+
+    ``force`` is the drive without the spring and friction; the zero is found
+    by safeguarded Newton's method on the Taylor series, and from there the
+    wheel sticks or reverses for the rest of the span (no second zero fits).
+    """
+    damping = c[DAMPING]
+    friction = c[FRICTION]
+    acceleration = force - friction * direction - stiffness * delta - damping * rate
+    low, high = 0.0, span
+    t = min(span, max(0.0, -rate / acceleration)) if acceleration != 0.0 else 0.5 * span
+    for _ in range(60):
+        _, velocity, change = _series(delta, rate, acceleration, stiffness, damping, t)
+        if velocity * direction > 0.0:
+            low = t
+        else:
+            high = t
+        following = t - velocity / change if change != 0.0 else 0.5 * (low + high)
+        if not low <= following <= high:
+            following = 0.5 * (low + high)
+        if abs(following - t) <= 1e-15 * span:
+            t = following
+            break
+        t = following
+    stop, _, _ = _series(delta, rate, acceleration, stiffness, damping, t)
+    total = force - stiffness * stop
+    if abs(total) <= friction:
+        return stop, 0.0
+    acceleration = total - (friction if total > 0.0 else -friction)
+    angle, velocity, _ = _series(stop, 0.0, acceleration, stiffness, damping, span - t)
+    return angle, velocity
+
+
+@njit(cache=True, inline="always")
+def _exact_span(delta, rate, current, steps, anchor, remainder, slope, c):
+    """Advance over ``steps`` (1 .. table length) physics steps under ``current``, exactly (module docstring)."""
+    # The drive without spring and friction, with the remainder's line folded
+    # in: force - (k + slope) delta. Each tabulated coefficient is taken to
+    # second order in the slope (the error is of order (slope m h^2)^3).
+    force = c[INPUT_GAIN] * current - remainder + slope * anchor
+    stiffness = c[STIFFNESS] + slope
+    friction = c[FRICTION]
+    direction = 0.0
+    if friction > 0.0:
+        if rate != 0.0:
+            direction = 1.0 if rate > 0.0 else -1.0
+        else:
+            total = force - stiffness * delta
+            if abs(total) <= friction:
+                return delta, 0.0
+            direction = 1.0 if total > 0.0 else -1.0
+    drive = force - friction * direction
+    j = TABLE_AT + TABLE_ROW * (steps - 1)
+    d, e = j + FIRST, j + SECOND
+    new_delta = (
+        (c[j + PHI00] + slope * (c[d + PHI00] + slope * c[e + PHI00])) * delta
+        + (c[j + PHI01] + slope * (c[d + PHI01] + slope * c[e + PHI01])) * rate
+        + (c[j + GAMMA0] + slope * (c[d + GAMMA0] + slope * c[e + GAMMA0])) * drive
+    )
+    new_rate = (
+        (c[j + PHI10] + slope * (c[d + PHI10] + slope * c[e + PHI10])) * delta
+        + (c[j + PHI11] + slope * (c[d + PHI11] + slope * c[e + PHI11])) * rate
+        + (c[j + GAMMA1] + slope * (c[d + GAMMA1] + slope * c[e + GAMMA1])) * drive
+    )
+    if friction > 0.0 and new_rate * direction <= 0.0:
+        return _stop_within(delta, rate, force, direction, steps * c[PHYSICS_STEP], stiffness, c)
+    return new_delta, new_rate
+
+
+@njit(cache=True, inline="always")
+def plant_segment(delta, rate, current, steps, anchor, remainder, slope, c):
+    """Advance (angle rad, rate rad/s) by ``steps`` physics steps under a constant ``current`` (A).
+
+    Exactly for the stick-slip law and without friction, a span of at most
+    the table's length at a time; in fixed physics steps for the paper's
+    sign(0) = 0 law (see the module docstring). ``anchor``, ``remainder`` and
+    ``slope`` linearize the aligning torque's remainder (see
+    :func:`aligning_remainder`).
+    """
+    if c[EXACT] == 0.0:
+        for _ in range(steps):
+            delta, rate = plant_substep(delta, rate, current, anchor, remainder, slope, c)
+        return delta, rate
+    length = int(c[TABLE_LENGTH])
+    while steps > length:
+        delta, rate = _exact_span(delta, rate, current, length, anchor, remainder, slope, c)
+        steps -= length
+    return _exact_span(delta, rate, current, steps, anchor, remainder, slope, c)

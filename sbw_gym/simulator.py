@@ -39,7 +39,7 @@ from sbw_gym.config import EnvConfig
 from sbw_gym.delay import DelayModel, next_arrival, pop_arrived, push_command
 from sbw_gym.feedback import FeedbackLoop, advance_row, command_row
 from sbw_gym.metrics import EpisodeMetrics
-from sbw_gym.plant import COEFFICIENTS, PlantCoefficients, aligning_remainder, plant_substep
+from sbw_gym.plant import PlantCoefficients, aligning_remainder, coefficient_count, plant_segment, table_length
 from sbw_gym.references import RandomReference, make_reference, sample_reference
 
 __all__ = ["Simulator"]
@@ -60,15 +60,15 @@ FLOAT_COLUMNS = 9
 # length), and the write position of the command history ring.
 STEP, QUEUE, HISTORY = 0, 1, 3
 INT_COLUMNS = 4
-# Entries of the settings vector, after the plant coefficients.
-PERIOD, MAX_CURRENT, FILTER_GAIN, ERROR_WEIGHT, EFFORT_WEIGHT, SUBSTEP_SECONDS = range(COEFFICIENTS, COEFFICIENTS + 6)
-PARAMETERS = COEFFICIENTS + 6
-# The header of the int64 buffer: sizes, then where each array starts in its
-# buffer (the settings vector starts the float64 buffer).
+# Entries of the settings vector, which starts the float64 buffer; the
+# plant's coefficients (:mod:`sbw_gym.plant`, ``PLANT_SIZE`` of them) follow it.
+PERIOD, MAX_CURRENT, FILTER_GAIN, ERROR_WEIGHT, EFFORT_WEIGHT, SUBSTEP_SECONDS = range(6)
+SETTINGS = 6
+# The header of the int64 buffer: sizes, then where each array starts in its buffer.
 ROWS, CAPACITY, HISTORY_LENGTH, PREVIEW, WITH_DELAY, SUBSTEPS = range(6)
-REF_ROWS, NOISE_ROWS, DELAY_ROWS, PLANT_ROWS = range(6, 10)
-ACTIONS_AT, OUT_AT, X_AT, QUEUE_AT, REF_AT, NOISE_AT, PLANTS_AT, IX_AT, DELAYS_AT = range(10, 19)
-HEADER = 19
+REF_ROWS, NOISE_ROWS, DELAY_ROWS, PLANT_ROWS, PLANT_SIZE = range(6, 11)
+ACTIONS_AT, OUT_AT, X_AT, QUEUE_AT, REF_AT, NOISE_AT, PLANTS_AT, IX_AT, DELAYS_AT = range(11, 20)
+HEADER = 20
 _NEVER = np.iinfo(np.int64).max
 
 
@@ -93,17 +93,19 @@ def _views(fa, ia):
     """The named arrays, as views into the float64 and int64 buffers."""
     n = ia[ROWS]
     capacity = ia[CAPACITY]
-    p = fa[:PARAMETERS]
+    size = ia[PLANT_SIZE]
+    p = fa[:SETTINGS]
+    plant = fa[SETTINGS : SETTINGS + size]
     actions = fa[ia[ACTIONS_AT] : ia[ACTIONS_AT] + n]
     out = fa[ia[OUT_AT] : ia[OUT_AT] + OUTCOME * n].reshape((OUTCOME, n))
     x = fa[ia[X_AT] : ia[X_AT] + n * FLOAT_COLUMNS].reshape((n, FLOAT_COLUMNS))
     queue = fa[ia[QUEUE_AT] : ia[QUEUE_AT] + n * capacity * 2].reshape((n, capacity, 2))
     ref = fa[ia[REF_AT] : ia[REF_AT] + ia[REF_ROWS] * n].reshape((ia[REF_ROWS], n))
     noise = fa[ia[NOISE_AT] : ia[NOISE_AT] + ia[NOISE_ROWS] * n].reshape((ia[NOISE_ROWS], n))
-    plants = fa[ia[PLANTS_AT] : ia[PLANTS_AT] + ia[PLANT_ROWS] * COEFFICIENTS].reshape((ia[PLANT_ROWS], COEFFICIENTS))
+    plants = fa[ia[PLANTS_AT] : ia[PLANTS_AT] + ia[PLANT_ROWS] * size].reshape((ia[PLANT_ROWS], size))
     ix = ia[ia[IX_AT] : ia[IX_AT] + n * INT_COLUMNS].reshape((n, INT_COLUMNS))
     delays = ia[ia[DELAYS_AT] : ia[DELAYS_AT] + ia[DELAY_ROWS] * n].reshape((ia[DELAY_ROWS], n))
-    return p, actions, out, x, queue, ref, noise, plants, ix, delays
+    return p, plant, actions, out, x, queue, ref, noise, plants, ix, delays
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -137,7 +139,7 @@ def _advance(fa, ia, hist, obs):
     Inlined into both step kernels, so that neither calls the other: a kernel
     that calls another compiled kernel is not found in numba's cache again.
     """
-    p, actions, out, x, queue, ref, noise, plants, ix, delays = _views(fa, ia)
+    p, plant, actions, out, x, queue, ref, noise, plants, ix, delays = _views(fa, ia)
     history = ia[HISTORY_LENGTH]
     preview = ia[PREVIEW]
     with_delay = ia[WITH_DELAY] != 0
@@ -171,14 +173,19 @@ def _advance(fa, ia, hist, obs):
         lag = delays[k, i] if jitter else delays[0, i]
         length = push_command(queue, i, head, length, current, start + lag)
         arrival = next_arrival(queue, i, head, length, _NEVER)
-        c = plants[i] if randomized else p
+        c = plants[i] if randomized else plant
         anchor = delta
         remainder, slope = aligning_remainder(anchor, c)
-        for s in range(substeps):
+        # The period in spans of constant applied current, split where a command arrives.
+        s = 0
+        while s < substeps:
             if start + s >= arrival:
                 head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
                 arrival = next_arrival(queue, i, head, length, _NEVER)
-            delta, rate = plant_substep(delta, rate, applied, anchor, remainder, slope, c)
+            # (arrival times are whole physics steps held as floats in the queue)
+            end = substeps if arrival - start >= substeps else int(arrival - start)
+            delta, rate = plant_segment(delta, rate, applied, end - s, anchor, remainder, slope, c)
+            s = end
         k += 1
         # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
         if start + substeps >= arrival:
@@ -235,7 +242,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """Write row ``i``'s observation for its current step."""
         if fingerprint < 0:
             return
-        p, _, _, x, _, ref, _, _, ix, _ = _views(fa, ia)
+        p, _, _, _, x, _, ref, _, _, ix, _ = _views(fa, ia)
         k = ix[i, STEP]
         _write_observation(
             i, k, ref[k, i], x[i, MEASURED], x[i, PREVIOUS], x[i, BASE_DELAY], hist, ia[HISTORY_LENGTH],
@@ -258,7 +265,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """
         if fingerprint < 0:
             return 0
-        _, _, out, _, _, _, _, _, ix, _ = _views(fa, ia)
+        _, _, _, out, _, _, _, _, _, ix, _ = _views(fa, ia)
         for step in range(repeats):
             _advance(fa, ia, hist, obs)
             if _collect(out, ix, rewards, max_angle, episode_steps):
@@ -277,7 +284,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
             return 0
         A, B, C, D, limit, ri, yi = law
         z, commands, scratch = loop
-        _, actions, out, _, _, _, _, _, ix, _ = _views(fa, ia)
+        _, _, actions, out, _, _, _, _, _, ix, _ = _views(fa, ia)
         for step in range(repeats):
             for i in range(actions.shape[0]):
                 r = np.float64(obs[i, ri])
@@ -314,7 +321,12 @@ class Simulator:
         c = config
         n = num_envs
         steps = c.episode_steps
-        coefficients = PlantCoefficients.discretize(c.params, c.physics_step, c.friction, c.aligning).vector
+        # Every plant's table spans the same lengths, those the configured plant needs.
+        self._table_length = table_length(c.params, c.physics_step, c.substeps)
+        size = coefficient_count(self._table_length)
+        coefficients = PlantCoefficients.discretize(
+            c.params, c.physics_step, c.friction, c.aligning, self._table_length
+        ).vector
         tf = c.params.sensor_filter_time_constant
         settings = [
             c.control_period,
@@ -335,9 +347,9 @@ class Simulator:
         delay_rows = steps + 1 if c.delay.jitter > 0 else 1
         # Each row's own plant coefficients only when the plant is drawn per episode.
         plant_rows = n if c.randomize_params else 0
-        floats = {"params": PARAMETERS, "actions": n, "outcome": OUTCOME * n, "x": n * FLOAT_COLUMNS,
+        floats = {"settings": SETTINGS, "plant": size, "actions": n, "outcome": OUTCOME * n, "x": n * FLOAT_COLUMNS,
                   "queue": n * capacity * 2, "ref": ref_rows * n, "noise": noise_rows * n,
-                  "plants": plant_rows * COEFFICIENTS}  # fmt: skip
+                  "plants": plant_rows * size}  # fmt: skip
         ints = {"header": HEADER, "ix": n * INT_COLUMNS, "delays": delay_rows * n}
         self._floats, float_views = _buffer(floats, np.float64)
         self._ints, int_views = _buffer(ints, np.int64)
@@ -345,6 +357,7 @@ class Simulator:
             ROWS: n, CAPACITY: capacity, HISTORY_LENGTH: history, SUBSTEPS: c.substeps,
             PREVIEW: c.layout.preview_steps, WITH_DELAY: int(c.layout.observe_delay),
             REF_ROWS: ref_rows, NOISE_ROWS: noise_rows, DELAY_ROWS: delay_rows, PLANT_ROWS: plant_rows,
+            PLANT_SIZE: size,
             ACTIONS_AT: float_views["actions"].start, OUT_AT: float_views["outcome"].start,
             X_AT: float_views["x"].start,
             QUEUE_AT: float_views["queue"].start, REF_AT: float_views["ref"].start,
@@ -353,7 +366,9 @@ class Simulator:
         }  # fmt: skip
         for index, value in header.items():
             self._ints[index] = value
-        self.params = self._floats[float_views["params"]]
+        self.settings = self._floats[float_views["settings"]]
+        # The plant's coefficients (every row's unless drawn per episode).
+        self.plant = self._floats[float_views["plant"]]
         self.actions = self._floats[float_views["actions"]]
         self.outcome = self._floats[float_views["outcome"]].reshape(OUTCOME, n)
         self.x = self._floats[float_views["x"]].reshape(n, FLOAT_COLUMNS)
@@ -361,12 +376,13 @@ class Simulator:
         self.queue = self._floats[float_views["queue"]].reshape(n, capacity, 2)
         self.ref = self._floats[float_views["ref"]].reshape(ref_rows, n)
         self.noise = self._floats[float_views["noise"]].reshape(noise_rows, n)
-        self.plants = self._floats[float_views["plants"]].reshape(plant_rows, COEFFICIENTS)
+        self.plants = self._floats[float_views["plants"]].reshape(plant_rows, size)
         # The plant each row's episode simulates (drawn at reset with ``randomize_params``).
         self.row_params = [c.params] * n
         self.ix = self._ints[int_views["ix"]].reshape(n, INT_COLUMNS)
         self.delays = self._ints[int_views["delays"]].reshape(delay_rows, n)
-        self.params[:] = np.concatenate([coefficients, settings])
+        self.settings[:] = settings
+        self.plant[:] = coefficients
         # The command history, a ring of each row's last actions (float32 like
         # the observation), newest at ``ix[:, HISTORY]``.
         self.hist = np.zeros((n, 2 * history), dtype=np.float32)
@@ -407,12 +423,12 @@ class Simulator:
             # Drawn last, so that the other draws of a seed do not depend on whether the plant is randomized.
             self.row_params[i] = c.draw_params(rng)
             self.plants[i] = PlantCoefficients.discretize(
-                self.row_params[i], c.physics_step, c.friction, c.aligning
+                self.row_params[i], c.physics_step, c.friction, c.aligning, self._table_length
             ).vector
         x = self.x[i]
         x[:] = 0.0
         x[BASE_DELAY] = base
-        x[MEASURED] = x[PREVIOUS] = 0.0 if self.params[FILTER_GAIN] > 0 else self.noise[0, i]
+        x[MEASURED] = x[PREVIOUS] = 0.0 if self.settings[FILTER_GAIN] > 0 else self.noise[0, i]
         error = abs(self.ref[0, i])
         x[SUM_ABS] = x[MAX_ABS] = error
         x[SUM_SQ] = error * error

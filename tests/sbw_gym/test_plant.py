@@ -10,6 +10,7 @@ import pytest
 
 from sbw_gym.env import SteerByWireEnv
 from sbw_gym.params import SteerByWireParams
+from sbw_gym.plant import EXACT
 from tests.sbw_gym.conftest import rollout
 
 P = SteerByWireParams()
@@ -98,22 +99,49 @@ def test_steady_state_without_friction_is_the_aligning_torque_balance(quiet_env)
     assert infos[-1]["angle"] == pytest.approx(expected, rel=1e-6)
 
 
-def test_halving_the_physics_step_changes_a_trajectory_by_under_two_microradians():
-    """Random currents up to 48 A with friction and tanh: the integration converges at second order.
+def _angles(env, actions):
+    return np.array([i["angle"] for i in rollout(env, actions)[2]])
 
-    The stated tolerance, 2e-6 rad, is three orders of magnitude below the tracking errors the
-    benchmark ranks (1e-3 rad and more).
-    """
+
+def _fixed_step(env):
+    """``env`` integrating in fixed physics steps (the scheme of the sign(0) = 0 law) instead of exact spans."""
+    env._sim.plant[EXACT] = 0.0
+    return env
+
+
+def test_halving_the_physics_step_changes_an_exact_trajectory_only_by_rounding():
+    """Random currents up to 48 A with friction and tanh, a delay on the step grid: the spans are exact,
+    so the physics step matters only through the delay's resolution."""
     actions = _current_sequence(3, 3000, hold=50, amplitude=0.8)
-    angles = {}
-    for h in (1e-4, 5e-5, 2.5e-5):
-        env = SteerByWireEnv(physics_step=h, delay=0.09, reference="paper-ramp")
-        _, _, infos = rollout(env, actions)
-        angles[h] = np.array([i["angle"] for i in infos])
-    first = np.max(np.abs(angles[1e-4] - angles[5e-5]))
-    second = np.max(np.abs(angles[5e-5] - angles[2.5e-5]))
+    angles = [_angles(SteerByWireEnv(physics_step=h, delay=0.0855), actions) for h in (1e-4, 5e-5, 2.5e-5)]
+    assert np.max(np.abs(angles[0])) > 0.1
+    # rad: measured 1.5e-14
+    assert np.max(np.abs(angles[0] - angles[1])) < 1e-12
+    assert np.max(np.abs(angles[1] - angles[2])) < 1e-12
+
+
+def test_the_fixed_step_scheme_converges_at_second_order():
+    """The fixed-step scheme (the sign(0) = 0 law's, and the reference below) with stick-slip friction."""
+    actions = _current_sequence(3, 3000, hold=50, amplitude=0.8)
+    angles = [_angles(_fixed_step(SteerByWireEnv(physics_step=h, delay=0.09)), actions) for h in (1e-4, 5e-5, 2.5e-5)]
+    first = np.max(np.abs(angles[0] - angles[1]))
+    second = np.max(np.abs(angles[1] - angles[2]))
     assert first < 2e-6
     assert second < first / 3  # second order: halving the step quarters the change
+
+
+@pytest.mark.parametrize("amplitude", [0.8, 0.08])
+def test_exact_spans_agree_with_fixed_steps_of_a_fortieth_of_the_step(amplitude):
+    """Stop and reversal instants found exactly: the default step's trajectory is the fixed-step scheme's
+    limit. Up to 48 A (the wheel reverses) and up to 4.8 A (it sticks and breaks away, mrad moves)."""
+    actions = _current_sequence(3, 3000, hold=50, amplitude=amplitude)
+    exact = _angles(SteerByWireEnv(delay=0.0855), actions)
+    fine = _angles(_fixed_step(SteerByWireEnv(physics_step=2.5e-6, delay=0.0855)), actions)
+    coarse = _angles(_fixed_step(SteerByWireEnv(delay=0.0855)), actions)
+    # rad, measured: 5.5e-10 (4e-11 for the small currents), the fine reference's own error by its second order;
+    # the fixed step at the default step is 1.1e-6 (6.8e-8) away
+    assert np.max(np.abs(exact - fine)) < 3e-9 * amplitude / 0.8
+    assert np.max(np.abs(coarse - fine)) > 100 * np.max(np.abs(exact - fine))
 
 
 def test_linearizing_the_aligning_remainder_per_control_period_costs_under_5_microradians():
