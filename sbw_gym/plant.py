@@ -90,8 +90,8 @@ __all__ = [
 # for stick-slip, 0 for the paper's sign(0) = 0 law), whether the period is
 # integrated exactly (EXACT) and the table's length.
 A00, A01, A10, A11, G0, G1, INPUT_GAIN, STIFFNESS, NONLINEAR_STIFFNESS, FRICTION, PHYSICS_STEP = range(11)
-STICTION, DAMPING, EXACT, TABLE_LENGTH = range(11, 15)
-TABLE_AT = 15
+STICTION, DAMPING, EXACT, TABLE_LENGTH, SERIES_TERMS = range(11, 16)
+TABLE_AT = 16
 # A row of the table, for a span of m physics steps: the transition Phi and
 # the input column Gamma, then the first and half the second derivative of
 # each in the stiffness (the coefficients of its Taylor series in the slope).
@@ -104,9 +104,10 @@ MAX_TABLE_LENGTH = 64
 # long as keeps it under SPAN for the given plant, and a plant drawn per
 # episode is integrated exactly while its span stays under 2 SPAN.
 SPAN = 0.25
-# Terms of the Taylor series that locates a zero of the velocity: exact to
-# rounding for spans up to 2 SPAN (0.5^18 / 18! ~ 6e-22).
-TAYLOR_TERMS = 18
+# The Taylor series that locates a zero of the velocity has as many terms as
+# make the next one, (rho L)^n / n!, negligible (``SERIES_TOLERANCE``) for the
+# plant's longest span L: 10 for the paper's plant, 19 at 2 SPAN.
+SERIES_TOLERANCE = 1e-18
 
 
 def table_length(params: SteerByWireParams, physics_step: float, substeps: int) -> int:
@@ -221,12 +222,17 @@ class PlantCoefficients:
         f = params.friction_force / params.mass if friction != "none" else 0.0
         step, table = _discretization(k, a, physics_step, length)
         rho = math.sqrt(k) + a
+        reach = rho * physics_step * length
+        terms, term = 1, 1.0
+        while term > SERIES_TOLERANCE:
+            term *= reach / terms
+            terms += 1
         # Without a friction torque the laws coincide, and the spans are exact for each.
         exact = (friction != "coulomb" or f == 0.0) and rho * physics_step * length <= 2 * SPAN
         head = [
             step[0, 0], step[0, 1], step[1, 0], step[1, 1], step[0, 2], step[1, 2],
             b, k, k if aligning == "tanh" else 0.0, f, physics_step,
-            1.0 if friction == "stick-slip" else 0.0, a, 1.0 if exact else 0.0, float(length),
+            1.0 if friction == "stick-slip" else 0.0, a, 1.0 if exact else 0.0, float(length), float(terms),
         ]  # fmt: skip
         return cls(np.concatenate([head, table.reshape(-1)]))
 
@@ -284,7 +290,7 @@ def plant_substep(delta, rate, current, anchor, remainder, slope, c):
 
 
 @njit(cache=True, inline="always")
-def _series(delta, rate, acceleration, stiffness, damping, t):
+def _series(delta, rate, acceleration, stiffness, damping, t, terms):
     """Angle, rate and acceleration after ``t`` s of delta'' = -damping delta' - stiffness delta + const.
 
     From the Taylor series at the start, each derivative from the two before
@@ -294,7 +300,7 @@ def _series(delta, rate, acceleration, stiffness, damping, t):
     p, q, r = delta, rate, acceleration
     angle = velocity = accel = 0.0
     term = 1.0
-    for n in range(TAYLOR_TERMS):
+    for n in range(terms):
         angle += p * term
         velocity += q * term
         accel += r * term
@@ -304,37 +310,60 @@ def _series(delta, rate, acceleration, stiffness, damping, t):
 
 
 @njit(cache=True, inline="always")
-def _stop_within(delta, rate, force, direction, span, stiffness, c):
+def _stop_within(delta, rate, force, direction, span, stiffness, end_delta, end_rate, c):
     """The span's end when its velocity (sign ``direction`` at the start) reaches zero inside it.
 
-    ``force`` is the drive without the spring and friction; the zero is found
-    by safeguarded Newton's method on the Taylor series, and from there the
-    wheel sticks or reverses for the rest of the span (no second zero fits).
+    ``force`` is the drive without the spring and friction, ``end_delta`` and
+    ``end_rate`` the span's end had the velocity kept its sign. The zero is
+    found by Newton's method on the Taylor series, safeguarded by bisection,
+    from the root of the cubic Hermite interpolant of the velocity between the
+    span's ends; from there the wheel sticks or reverses for the rest of the
+    span (no second zero fits).
     """
     damping = c[DAMPING]
     friction = c[FRICTION]
-    acceleration = force - friction * direction - stiffness * delta - damping * rate
+    terms = int(c[SERIES_TERMS])
+    drive = force - friction * direction
+    acceleration = drive - stiffness * delta - damping * rate
+    end_acceleration = drive - stiffness * end_delta - damping * end_rate
+    # The Hermite cubic's root in theta = t / span, by Newton from the linear interpolation's.
+    v0, v1, s0, s1 = rate, end_rate, acceleration * span, end_acceleration * span
+    theta = v0 / (v0 - v1) if v0 != v1 else 0.5
+    for _ in range(3):
+        t2 = theta * theta
+        t3 = t2 * theta
+        value = (2 * t3 - 3 * t2 + 1) * v0 + (t3 - 2 * t2 + theta) * s0 + (3 * t2 - 2 * t3) * v1 + (t3 - t2) * s1
+        change = (6 * t2 - 6 * theta) * (v0 - v1) + (3 * t2 - 4 * theta + 1) * s0 + (3 * t2 - 2 * theta) * s1
+        if change == 0.0:
+            break
+        theta = min(1.0, max(0.0, theta - value / change))
     low, high = 0.0, span
-    t = min(span, max(0.0, -rate / acceleration)) if acceleration != 0.0 else 0.5 * span
+    t = theta * span
+    converged = False
     for _ in range(60):
-        _, velocity, change = _series(delta, rate, acceleration, stiffness, damping, t)
+        angle, velocity, accel = _series(delta, rate, acceleration, stiffness, damping, t, terms)
         if velocity * direction > 0.0:
             low = t
         else:
             high = t
-        following = t - velocity / change if change != 0.0 else 0.5 * (low + high)
-        if not low <= following <= high:
+        step = velocity / accel if accel != 0.0 else 0.0
+        following = t - step
+        if accel == 0.0 or not low <= following <= high:
             following = 0.5 * (low + high)
-        if abs(following - t) <= 1e-15 * span:
+        elif abs(step) <= 1e-9 * span:
+            # Newton converges quadratically: the next step would be under 1e-18 of the span.
+            stop = angle - step * (velocity - 0.5 * accel * step)
             t = following
+            converged = True
             break
         t = following
-    stop, _, _ = _series(delta, rate, acceleration, stiffness, damping, t)
+    if not converged:
+        stop, _, _ = _series(delta, rate, acceleration, stiffness, damping, t, terms)
     total = force - stiffness * stop
     if abs(total) <= friction:
         return stop, 0.0
     acceleration = total - (friction if total > 0.0 else -friction)
-    angle, velocity, _ = _series(stop, 0.0, acceleration, stiffness, damping, span - t)
+    angle, velocity, _ = _series(stop, 0.0, acceleration, stiffness, damping, span - t, terms)
     return angle, velocity
 
 
@@ -370,7 +399,7 @@ def _exact_span(delta, rate, current, steps, anchor, remainder, slope, c):
         + (c[j + GAMMA1] + slope * (c[d + GAMMA1] + slope * c[e + GAMMA1])) * drive
     )
     if friction > 0.0 and new_rate * direction <= 0.0:
-        return _stop_within(delta, rate, force, direction, steps * c[PHYSICS_STEP], stiffness, c)
+        return _stop_within(delta, rate, force, direction, steps * c[PHYSICS_STEP], stiffness, new_delta, new_rate, c)
     return new_delta, new_rate
 
 
