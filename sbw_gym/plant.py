@@ -238,13 +238,13 @@ class PlantCoefficients:
 
 
 @njit(cache=True, inline="always")
-def aligning_remainder(delta, c):
-    """k_nl (tanh(delta) - delta) and its slope in delta, at ``delta``.
+def aligning_remainder(delta, t, c):
+    """k_nl (tanh(delta) - delta) and its slope in delta, at ``delta``, given ``t`` = tanh(delta).
 
     The aligning torque's departure from its linear design model, linearized
-    at the start of a control period and used through it.
+    at the start of a control period and used through it. The caller passes
+    the tanh, which it may have from an earlier period at the same angle.
     """
-    t = math.tanh(delta)
     return c[NONLINEAR_STIFFNESS] * (t - delta), -c[NONLINEAR_STIFFNESS] * t * t
 
 

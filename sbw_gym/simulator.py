@@ -52,10 +52,13 @@ __all__ = ["Simulator"]
 DELTA, APPLIED, COMMAND_DELAY, REFERENCE, REWARD, ELAPSED = range(6)
 OUTCOME = 6
 # Columns of the float state: the true rate, the measured angle now and one
-# control period earlier, the episode's base delay and the running metrics.
+# control period earlier, the episode's base delay, the running metrics, and
+# the last angle whose tanh was taken with that tanh (a wheel that sticks
+# keeps its angle, and the tanh is a tenth of a step's cost).
 RATE, MEASURED, PREVIOUS, BASE_DELAY = range(4)
 SUM_ABS, MAX_ABS, SUM_SQ, SUM_CURRENT_SQ, SATURATED = range(4, 9)
-FLOAT_COLUMNS = 9
+TANH_ANGLE, TANH = 9, 10
+FLOAT_COLUMNS = 11
 # Columns of the integer state: control step, the delay line's queue (head,
 # length), and the write position of the command history ring.
 STEP, QUEUE, HISTORY = 0, 1, 3
@@ -175,7 +178,12 @@ def _advance(fa, ia, hist, obs):
         arrival = next_arrival(queue, i, head, length, _NEVER)
         c = plants[i] if randomized else plant
         anchor = delta
-        remainder, slope = aligning_remainder(anchor, c)
+        t = x[i, TANH]
+        if anchor != x[i, TANH_ANGLE]:
+            t = math.tanh(anchor)
+            x[i, TANH_ANGLE] = anchor
+            x[i, TANH] = t
+        remainder, slope = aligning_remainder(anchor, t, c)
         # The period in spans of constant applied current, split where a command arrives.
         s = 0
         while s < substeps:
