@@ -1,22 +1,37 @@
 """Environment throughput, as ratios against Gymnasium's Pendulum-v1 measured in the same run.
 
 Targets: the single env through ``gym.make`` at least 3x Pendulum-v1's steps/s;
-the vector env at N = 4096 at least 100x Pendulum-v1's single-env steps/s.
+the vector env at N = 4096 at least 200x Pendulum-v1's single-env steps/s.
 
     python benchmarks/env_speed.py [--steps N] [--rounds R]
 
-Every rate is the best of R timed rounds, and the rounds of Pendulum-v1 and of
-the single env alternate, so that load from other processes on a shared
-machine slows both sides of a ratio alike instead of whichever ran during it.
+Every rate is the best of R timed rounds, and every timed round of every env
+follows a round of Pendulum-v1; each ratio is against Pendulum-v1's best round
+in the whole run. So load from other processes on a shared machine slows both
+sides of a ratio alike instead of whichever ran during it.
+
+The vector env holds a constant action 0.1 (6 A), under which each wheel soon
+sticks in its friction band; the line "random actions" draws each action
+uniformly in [-1, 1] every step, a moving wheel that stops or reverses inside
+about one control period in seven (the kernel's costliest case).
 
 Performance
 -----------
 What the speed rests on, roughly in the order it matters:
 
 - One compiled kernel per control step for the whole batch
-  (:func:`sbw_gym.simulator.advance`): delay line, physics substeps, sensor,
-  metrics, reward and the next observation, no Python per row. The single
-  env is the batch of one.
+  (:func:`sbw_gym.simulator.advance`): delay line, plant, sensor, metrics,
+  reward and the next observation, no Python per row. The single env is the
+  batch of one.
+- The plant integrated exactly over spans of constant current, tabulated per
+  span length (:mod:`sbw_gym.plant`): a control period is one span, or two
+  where a delayed command arrives inside it, instead of ten physics steps;
+  a span in which the velocity reaches zero is resolved by Newton's method
+  on its Taylor series (rare, and the costliest path). A row keeps its last
+  tanh with the angle it was taken at, so a stuck wheel takes none.
+- The observation dominates what is left at N = 4096: 816 bytes written and
+  800 bytes of command history read per env-step, a working set of about
+  20 MB that lives in the shared L3 cache, not in a core's L2.
 - No reference counting in the kernels (numba's ``_nrt=False``). Numba
   increments and decrements an atomic count for every array handed to an
   inlined helper; inside the row loop those pairs cost more than the physics
@@ -71,44 +86,45 @@ class _SingleEnvTimer:
         for _ in range(200):  # warm up (compilation, caches)
             self.env.step(self.action)
         self.env.reset(seed=0)
+        self.best = 0.0
 
     def rate(self, steps: int) -> float:
+        """Steps per second over ``steps`` steps; the best so far is kept in :attr:`best`."""
         env, action = self.env, self.action
         start = time.perf_counter()
         for _ in range(steps):
             _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
-        return steps / (time.perf_counter() - start)
+        rate = steps / (time.perf_counter() - start)
+        self.best = max(self.best, rate)
+        return rate
 
 
-def single_env_rates(env_ids: list[str], steps: int, rounds: int) -> list[float]:
-    """Best steps per second of each env over ``rounds`` alternating rounds of ``steps`` steps."""
-    timers = [_SingleEnvTimer(env_id) for env_id in env_ids]
-    best = [0.0] * len(timers)
-    for _ in range(rounds):
-        for j, timer in enumerate(timers):
-            best[j] = max(best[j], timer.rate(steps))
-    for timer in timers:
-        timer.env.close()
-    return best
+class _VectorEnvTimer:
+    """The batched env with ``num_envs`` plants, under a constant action or random ones."""
 
+    def __init__(self, num_envs: int, random_actions: bool = False) -> None:
+        self.env = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
+        self.num_envs = num_envs
+        rng = np.random.default_rng(0)
+        shape = (64 if random_actions else 1, num_envs, 1)
+        uniform = rng.uniform(-1, 1, shape).astype(np.float32)
+        self.actions = uniform if random_actions else np.full(shape, 0.1, np.float32)
+        self.env.reset(seed=0)
+        for j in range(20):
+            self.env.step(self.actions[j % shape[0]])
+        self.best = 0.0
 
-def vector_env_rate(num_envs: int, steps: int, rounds: int) -> float:
-    """Best env-steps per second of the batched env with ``num_envs`` plants over ``rounds`` rounds."""
-    env = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
-    actions = np.full((num_envs, 1), 0.1, dtype=np.float32)
-    env.reset(seed=0)
-    for _ in range(20):
-        env.step(actions)
-    best = 0.0
-    for _ in range(rounds):
+    def rate(self, steps: int) -> float:
+        """Env-steps per second over ``steps`` batched steps; the best so far is kept in :attr:`best`."""
+        env, actions, pool = self.env, self.actions, self.actions.shape[0]
         start = time.perf_counter()
-        for _ in range(steps):
-            env.step(actions)
-        best = max(best, num_envs * steps / (time.perf_counter() - start))
-    env.close()
-    return best
+        for j in range(steps):
+            env.step(actions[j % pool])
+        rate = self.num_envs * steps / (time.perf_counter() - start)
+        self.best = max(self.best, rate)
+        return rate
 
 
 def main() -> None:
@@ -116,15 +132,26 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=10_000, help="single-env steps per round")
     parser.add_argument("--rounds", type=int, default=5, help="timed rounds per rate; the best counts")
     args = parser.parse_args()
-    pendulum, ours = single_env_rates([REFERENCE_ID, ENV_ID], args.steps, args.rounds)
-    print(f"{REFERENCE_ID} (gym.make)            {pendulum:12,.0f} steps/s")
-    print(f"{ENV_ID} (gym.make) {ours:12,.0f} steps/s   {ours / pendulum:6.1f}x {REFERENCE_ID} (target >= 3x)")
-    for n in (1, 64, 1024, 4096):
-        steps = max(20, args.steps // max(1, n // 4) // 4)
-        rate = vector_env_rate(n, steps, args.rounds)
-        line = f"vector env N={n:<5}                 {rate:12,.0f} env-steps/s {rate / pendulum:6.1f}x {REFERENCE_ID}"
+    pendulum = _SingleEnvTimer(REFERENCE_ID)
+    ours = _SingleEnvTimer(ENV_ID)
+    vectors = {(n, False): _VectorEnvTimer(n) for n in (1, 64, 1024, 4096)}
+    vectors[4096, True] = _VectorEnvTimer(4096, random_actions=True)
+    for _ in range(args.rounds):
+        pendulum.rate(args.steps)
+        ours.rate(args.steps)
+        for (n, _), timer in vectors.items():
+            pendulum.rate(args.steps // 4)
+            timer.rate(max(20, args.steps // max(1, n // 4) // 4))
+    reference = pendulum.best
+    print(f"{REFERENCE_ID} (gym.make)            {reference:12,.0f} steps/s")
+    ratio = ours.best / reference
+    print(f"{ENV_ID} (gym.make) {ours.best:12,.0f} steps/s   {ratio:6.1f}x {REFERENCE_ID} (target >= 3x)")
+    for (n, random_actions), timer in vectors.items():
+        rate = timer.best
+        name = f"N={n:<5}" + (" random actions" if random_actions else "")
+        line = f"vector env {name:<26}{rate:12,.0f} env-steps/s {rate / reference:6.1f}x {REFERENCE_ID}"
         if n == 4096:
-            line += f"  ({1e9 / rate:.0f} ns per env-step; target >= 100x)"
+            line += f"  ({1e9 / rate:.0f} ns per env-step" + ("; target >= 200x)" if not random_actions else ")")
         print(line)
 
 

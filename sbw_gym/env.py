@@ -55,10 +55,11 @@ class SteerByWireEnv(gym.Env):
     - ``"stick-slip"`` (default): a wheel at rest stays at rest while the
       drive :math:`|K_0 K_{eq} i - (K_0\rho_f/L_s)\tanh\delta|` is inside
       the friction band :math:`K_0\xi_f/L_s` (about 1.64 A of current), and a
-      step in which the velocity would reverse is split where it reaches
-      zero, so friction alone never reverses the wheel. This is the
-      equation's (Filippov) solution; halving ``physics_step`` changes a
-      trajectory at second order.
+      period is split where the velocity reaches zero, so friction alone
+      never reverses the wheel. This is the equation's (Filippov) solution,
+      integrated exactly between the instants where a command arrives or the
+      velocity reaches zero (the tanh linearized per control period), so
+      ``physics_step`` only sets the delay's resolution.
     - ``"coulomb"``: the paper's eq. (2) as written, sign(0) = 0, with the
       sign taken at the start of each physics step h and held over it. A
       wheel at rest feels no friction, so any drive moves it: inside the band
@@ -151,7 +152,7 @@ class SteerByWireEnv(gym.Env):
     | `delay_jitter` | float | `0.0` | per-command uniform jitter (s) around the base delay |
     | `reference` | str, reference, callable or array | `"paper-ramp"` | preset name (`sbw_gym.references.PRESET_REFERENCES`), object with `sample(t)`, `RandomReference`, callable `t -> rad`, or samples at the control period |
     | `control_period` | float | `1e-3` | sample time T (s), as the paper's 1 kHz bench |
-    | `physics_step` | float | `1e-4` | integration step (s); must divide `control_period` |
+    | `physics_step` | float | `1e-4` | resolution (s) of the delay (a command arrives on this grid) and the integration step of `friction="coulomb"`; the other laws are integrated exactly between arrivals; must divide `control_period` |
     | `episode_duration` | float | `5.0` | episode length (s) |
     | `max_current` | float | `60.0` | current (A) at action 1; an assumption, the paper gives none |
     | `max_angle` | float | `1.0` | safety limit (rad) beyond which the episode terminates |
@@ -175,7 +176,11 @@ class SteerByWireEnv(gym.Env):
       ``delay`` field's upper bound is the history's span. Dynamics and reward
       unchanged. Later in v1: ``friction`` also takes ``"coulomb"`` (the
       paper's sign(0) = 0 law) and names its laws; the default's dynamics are
-      unchanged, bit for bit.
+      unchanged, bit for bit. Later still: the plant is integrated exactly
+      between command arrivals and velocity zeros instead of in fixed 0.1 ms
+      steps; the equation is the same, and trajectories move by the old
+      scheme's error (about 1e-6 rad on 48 A currents, 1e-7 rad in closed
+      loop), not to the digit.
     - v0: initial version.
     """
 
