@@ -29,6 +29,7 @@ POLICIES: dict[str, str] = {
     "imc-pade": "baselines.factories:imc_pade",
     "imc-taylor": "baselines.factories:imc_taylor",
     "imc-nodelay": "baselines.factories:imc_nodelay",
+    "imc-nodelay-filters": "baselines.factories:imc_nodelay_filters",
     "pid": "baselines.factories:pid",
     "smith-pid": "baselines.factories:smith_pid",
     "lqr": "baselines.factories:lqr",

@@ -17,7 +17,17 @@ from baselines.policy import Controller
 from baselines.presets import preset_for
 from sbw_gym.nominal import nominal_model
 
-__all__ = ["imc_allpole", "imc_nodelay", "imc_pade", "imc_taylor", "is_bench", "lqr", "pid", "smith_pid"]
+__all__ = [
+    "imc_allpole",
+    "imc_nodelay",
+    "imc_nodelay_filters",
+    "imc_pade",
+    "imc_taylor",
+    "is_bench",
+    "lqr",
+    "pid",
+    "smith_pid",
+]
 
 
 def is_bench(env: object) -> bool:
@@ -45,8 +55,13 @@ def imc_taylor(env: object) -> Controller:
 
 
 def imc_nodelay(env: object) -> Controller:
-    """The paper's IMC_nd: 2DOF IMC whose filters ignore the delay."""
+    """The paper's IMC_nd: 2DOF IMC whose nominal model (internal model and filters) has no delay."""
     return _build("imc-nodelay", env)
+
+
+def imc_nodelay_filters(env: object) -> Controller:
+    """Not the paper's: IMC_nd's delay-free filters around the exact delayed internal model."""
+    return _build("imc-nodelay-filters", env)
 
 
 def pid(env: object) -> Controller:

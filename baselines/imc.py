@@ -2,13 +2,14 @@
 
 ::
 
-    u = Q_r r - Q_d (y - yhat),    yhat = G_i_hat(s) e^{-tau_hat s} u
+    u = Q_r r - Q_d (y - yhat),    yhat = G_i_hat(s) G_d_hat(s) u
 
-The internal model is the nominal G_i(s) (eq. 8) followed by the exact design
-delay, a buffer of the controller's own past commands (after clipping at the
-current limit, so the model sees exactly what reached the plant; this is also
-the standard IMC anti-windup). The filters use a rational approximation of
-the delay (Table 3):
+For the paper's own controller (IMC_d) and for the Pade and Taylor variants
+the internal model is the nominal G_i(s) (eq. 8) followed by the exact design
+delay, G_d_hat = e^{-tau_hat s}: a buffer of the controller's own past
+commands (after clipping at the current limit, so the model sees exactly what
+reached the plant; this is also the standard IMC anti-windup). The filters
+use a rational approximation of the delay (Table 3):
 
     Q_r = M_-^{-1} F_r,  F_r = 1/(lambda_r s + 1)^n     (21)-(22)
     Q_d = M_-^{-1} F_d,  F_d = 1/(lambda_d s + 1)^m     (24)-(25)
@@ -17,7 +18,37 @@ with M_- the minimum-phase part of G_i(s) * approx(s). With a matched linear
 model the closed loop is y = M Q_r r + (1 - M Q_d) D (eq. 15), for the
 all-pole approximation y = (tau s + 1) e^{-tau s} / (lambda_r s + 1)^n r.
 
-Discretization: Q_r and Q_d are designed in continuous time and discretized
+The paper's IMC_nd (``approximation="none"``)
+----------------------------------------------
+Section 4.1 compares IMC_d with "the 2DOF IMC whose nominal model does not
+contain the delay element" (名义模型不含延迟环节的 2DOF IMC), and says of it:
+"its tracking controller, compared with eq. (21), lacks the delay term
+tau s + 1; likewise its disturbance-rejection controller, compared with
+eq. (24), also lacks the delay term tau s + 1; the filter orders are
+m = 2, n = 2, which make the controllers' relative degree zero; the optimal
+filter parameters are lambda_r = 0.0005, lambda_d = 0.5". The nominal model
+of Fig. 2 is G_i_hat G_d_hat, so without the delay element the internal model
+is G_i alone: yhat = G_i u, the current command with no delay, and the
+filters are designed on M_- = G_i. The paper's explanation of IMC_nd's
+result (after Fig. 3) rests on exactly that mismatch: "in addition, the 2DOF
+IMC whose nominal model does not contain the delay shows a large
+steady-state error over 2-5 s, about -0.0070 rad; this is because the
+nominal model does not take the delay element into account and does not
+match the actual model, which causes a large error".
+
+So ``IMC2DOF("none")`` has a delay-free internal model
+(``model_delay=False`` is its default). On the linear plant the loop is then
+y = e^{-tau s} F_r r / (1 - F_d (1 - e^{-tau s})): still offset-free
+(F_d(0) = 1), but the model error y - yhat = G_i (e^{-tau s} - 1) u, which
+is never zero while u changes, drives the slow Q_d loop, and the response
+rings on lambda_d's time scale after the ramp. ``IMC2DOF("none",
+model_delay=True)`` is a different controller, not the paper's: delay-free
+filters around the exact delayed internal model (registered as
+``imc-nodelay-filters``).
+
+Discretization
+--------------
+Q_r and Q_d are designed in continuous time and discretized
 once at the control period with Tustin's bilinear transform
 (``method="tustin"``): it maps the stable continuous poles into the unit disc
 and keeps the DC gain, and it treats the filter input as varying linearly
@@ -34,7 +65,8 @@ The internal model G_i is discretized with the zero-order hold, which is
 exact: the env holds each command over the control period.
 
 The three discrete systems run as one linear law (:class:`sbw_gym.feedback.LinearFeedback`,
-state (x_r, x_d, x_m), the model fed the own command a delay back), stepped by
+state (x_r, x_d, x_m), the model fed the own command a delay back, or the
+current command for a delay-free model), stepped by
 compiled code; :meth:`IMC2DOF.feedback_loop` hands the law and its state to the
 env, which runs it through a residual agent's whole hold.
 """
@@ -51,10 +83,15 @@ from sbw_gym import feedback
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
-__all__ = ["DISCRETIZATION", "IMC2DOF", "imc_filters", "plant_model"]
+__all__ = ["DISCRETIZATION", "IMC2DOF", "imc_filters", "model_delay_default", "plant_model"]
 
 #: How Q_r and Q_d are discretized (see the module docstring).
 DISCRETIZATION = "tustin"
+
+
+def model_delay_default(approximation: str) -> bool:
+    """Whether the paper's controller with this approximation delays its internal model (all but ``"none"``)."""
+    return approximation != "none"
 
 
 def plant_model(params: SteerByWireParams) -> ct.TransferFunction:
@@ -121,7 +158,7 @@ def imc_filters(
 
 
 def _law(
-    q_r: DiscreteFilter, q_d: DiscreteFilter, model: DiscreteFilter, design: DesignInputs
+    q_r: DiscreteFilter, q_d: DiscreteFilter, model: DiscreteFilter, design: DesignInputs, lag: int
 ) -> feedback.LinearFeedback:
     """The controller as one linear law, its state z = (x_r, x_d, x_m) those of Q_r, Q_d and the model.
 
@@ -131,7 +168,9 @@ def _law(
         x_r+ = A_r x_r + B_r r,  x_d+ = A_d x_d + B_d (y - C_m x_m),  x_m+ = A_m x_m + B_m u_{k-lag}
 
     (the internal model's output yhat = C_m x_m: it is strictly proper, its
-    state holding the commands up to u_{k-1-lag}).
+    state holding the commands up to u_{k-1-lag}). ``lag`` is the internal
+    model's delay in control periods: the design delay's, or 0 for a
+    delay-free model.
     """
     nr, nd, nm = q_r.order, q_d.order, model.order
     rows_r, rows_d, rows_m = slice(0, nr), slice(nr, nr + nd), slice(nr + nd, nr + nd + nm)
@@ -147,7 +186,7 @@ def _law(
     C = np.concatenate([q_r.C, -q_d.C, q_d.D * model.C])
     layout = design.layout
     return feedback.LinearFeedback(
-        A, B, C, np.array([q_r.D, -q_d.D]), design.delay_steps, design.max_current,
+        A, B, C, np.array([q_r.D, -q_d.D]), lag, design.max_current,
         reference_index=layout["reference"].start, angle_index=layout["angle"].start,
     )  # fmt: skip
 
@@ -159,7 +198,8 @@ class IMC2DOF(Controller):
     ----------
     approximation
         ``"all-pole"`` (the paper's IMC_d), ``"pade"``, ``"taylor"`` or
-        ``"none"`` (IMC_nd: the filters ignore the delay).
+        ``"none"`` (the paper's IMC_nd: neither the filters nor the internal
+        model contain the delay).
     lambda_r, lambda_d
         Time constants (s, > 0) of the tracking and disturbance filters F_r, F_d.
     n, m
@@ -172,6 +212,10 @@ class IMC2DOF(Controller):
         :meth:`from_env` to take them from an env's nominal model.
     discretization
         ``ct.sample_system`` method for Q_r and Q_d (default ``"tustin"``).
+    model_delay
+        Whether the internal model delays the commands by the design delay
+        (True or False). Default (None): True for every approximation but
+        ``"none"``, False for it, as the paper defines its controllers.
 
     Examples
     --------
@@ -196,9 +240,15 @@ class IMC2DOF(Controller):
         max_current: float = 60.0,
         layout: ObservationLayout | None = None,
         discretization: str = DISCRETIZATION,
+        model_delay: bool | None = None,
     ) -> None:
         design = make_design(params, delay, control_period, max_current, layout)
+        if model_delay is None:
+            model_delay = model_delay_default(approximation)
+        if not isinstance(model_delay, bool):
+            raise ValueError(f"model_delay must be True, False or None, got {model_delay!r}")
         self.approximation = approximation
+        self.model_delay = model_delay
         self.q_r, self.q_d = imc_filters(design.params, design.delay, approximation, lambda_r, lambda_d, n, m)
         self.lambda_r, self.lambda_d = float(lambda_r), float(lambda_d)
         self.discretization = discretization
@@ -206,7 +256,7 @@ class IMC2DOF(Controller):
         q_r = DiscreteFilter.from_system(ct.sample_system(self.q_r, T, method=discretization))
         q_d = DiscreteFilter.from_system(ct.sample_system(self.q_d, T, method=discretization))
         model = DiscreteFilter.from_system(ct.sample_system(plant_model(design.params), T, method="zoh"))
-        self.feedback_law = _law(q_r, q_d, model, design)
+        self.feedback_law = _law(q_r, q_d, model, design, design.delay_steps if model_delay else 0)
         self._loop: feedback.FeedbackLoop | None = None
         super().__init__(design, {**self.feedback_law.initial_state(), "inputs": np.zeros(2)})
 
@@ -233,7 +283,8 @@ class IMC2DOF(Controller):
         return self._loop
 
     def __repr__(self) -> str:
+        unusual = model_delay_default(self.approximation) != self.model_delay
         return (
             f"IMC2DOF({self.approximation!r}, lambda_r={self.lambda_r:g}, lambda_d={self.lambda_d:g}, "
-            f"delay={self.design.delay:g})"
+            f"delay={self.design.delay:g}" + (f", model_delay={self.model_delay})" if unusual else ")")
         )

@@ -105,7 +105,13 @@ SIM: dict[str, Preset] = {
             "sim/imc-nodelay",
             _IMC,
             {"approximation": "none", "lambda_r": 0.0005, "lambda_d": 0.5, "n": 2, "m": 2},
-            "Table 4 and section 4.1, IMC_nd, simulation",
+            "Table 4 and section 4.1, IMC_nd (no delay in the internal model or the filters), simulation",
+        ),
+        Preset(
+            "sim/imc-nodelay-filters",
+            _IMC,
+            {"approximation": "none", "lambda_r": 0.0005, "lambda_d": 0.5, "n": 2, "m": 2, "model_delay": True},
+            "ours, not the paper's: IMC_nd's filters and tuning around the exact delayed internal model",
         ),
         Preset(
             "sim/imc-pade",
@@ -145,6 +151,12 @@ BENCH: dict[str, Preset] = {
             _IMC,
             {"approximation": "none", "lambda_r": 0.01, "lambda_d": 0.6, "n": 2, "m": 2},
             "section 5, IMC_nd on the bench",
+        ),
+        Preset(
+            "bench/imc-nodelay-filters",
+            _IMC,
+            {"approximation": "none", "lambda_r": 0.01, "lambda_d": 0.6, "n": 2, "m": 2, "model_delay": True},
+            "ours, not the paper's: the bench IMC_nd's filters around the exact delayed internal model",
         ),
         Preset(
             "bench/pid",

@@ -13,9 +13,11 @@ from baselines.delay_approximations import (
     pade_approximation,
     taylor_approximation,
 )
-from baselines.imc import IMC2DOF, imc_filters
+from baselines.imc import IMC2DOF, imc_filters, plant_model
 from sbw_gym.evaluation import evaluate
 from sbw_gym.params import SteerByWireParams
+from sbw_gym.references import Sine
+from sbw_gym.vector_env import SteerByWireVectorEnv
 
 from .conftest import first_order_power
 
@@ -49,7 +51,10 @@ def test_closed_loop_matches_design(approximation, lambda_r, lambda_d, num, orde
     1e-4 rad leaves a margin of 3; against tau alone it is 6e-4 rad
     (a*T/2 = 1.25e-4 rad on the ramp plus the corners), within 1e-3 rad.
     """
-    imc = IMC2DOF(approximation, lambda_r, lambda_d, delay=TAU, max_current=linear_kwargs["max_current"])
+    # The exact delay in every internal model (for "none" not the paper's IMC_nd): the model matches.
+    imc = IMC2DOF(
+        approximation, lambda_r, lambda_d, delay=TAU, max_current=linear_kwargs["max_current"], model_delay=True
+    )
     trajectory = evaluate(imc, seeds=[0], record=True, env_kwargs={**linear_kwargs, "delay": TAU})[0].trajectory
     half_sample = continuous_response(num, lambda_r, order, trajectory.time, TAU + T / 2)
     assert np.max(np.abs(trajectory.angle - half_sample)) < 1e-4
@@ -63,7 +68,8 @@ def test_all_pole_lead_beats_no_delay_model_on_the_ramp(linear_kwargs):
     """The (tau s + 1) lead removes the delay's ramp lag: error 3 lambda_r a, not a (tau + 2 lambda_r)."""
     errors = {}
     for approximation, lam in (("all-pole", 0.0055), ("none", 0.0005)):
-        imc = IMC2DOF(approximation, lam, 0.4, delay=TAU, max_current=linear_kwargs["max_current"])
+        # The exact delay in both internal models (matched), so the loop is the feed-forward M Q_r.
+        imc = IMC2DOF(approximation, lam, 0.4, delay=TAU, max_current=linear_kwargs["max_current"], model_delay=True)
         tr = evaluate(imc, seeds=[0], record=True, env_kwargs=linear_kwargs)[0].trajectory
         errors[approximation] = (tr.reference - tr.angle)[700]  # mid-ramp, t = 0.7 s
     assert errors["all-pole"] == pytest.approx(0.25 * 3 * 0.0055, abs=2e-4)
@@ -134,3 +140,99 @@ def test_delay_approximation_rejects_negative_delay():
     for function in APPROXIMATIONS.values():
         with pytest.raises(ValueError, match="delay must be a finite number >= 0"):
             function(-0.1)
+
+
+def _discrete(system, period):
+    return ct.ss(ct.sample_system(system, period, method="zoh"))
+
+
+def _shift(steps, period):
+    """z^{-steps} as a discrete state-space shift register (the exact delay of ``steps`` periods)."""
+    if steps == 0:
+        return ct.ss([], [], [], [[1.0]], period)
+    A = np.eye(steps, k=-1)
+    B = np.zeros((steps, 1))
+    B[0, 0] = 1.0
+    C = np.zeros((1, steps))
+    C[0, -1] = 1.0
+    return ct.ss(A, B, C, [[0.0]], period)
+
+
+def test_no_delay_imc_closed_loop_matches_python_control(linear_kwargs):
+    """IMC_nd on the linear plant against the loop u = Q_r r - Q_d (y - G_i u) built by python-control.
+
+    An independent interconnection of the same discrete pieces (plant G_i
+    sampled with a hold, then z^{-d}; Q_r and Q_d by Tustin; the internal
+    model G_i with no delay), on a sine the paper does not use, at 50 ms.
+    The internal model's mismatch makes the loop ring: the exact-delay model
+    (``model_delay=True``) tracks differently, by far more than the tolerance.
+    """
+    delay, lam_r, lam_d = 0.05, 0.005, 0.3
+    env = {**linear_kwargs, "delay": delay, "reference": Sine(amplitude=0.1, frequency=0.5), "episode_duration": 3.0}
+    imc = IMC2DOF("none", lam_r, lam_d, delay=delay, max_current=linear_kwargs["max_current"])
+    trajectory = evaluate(imc, seeds=[0], record=True, env_kwargs=env)[0].trajectory
+
+    q_r, q_d = (ct.ss(ct.sample_system(q, T, method="tustin")) for q in (imc.q_r, imc.q_d))
+    model = _discrete(plant_model(SteerByWireParams()), T)
+    plant = _shift(round(delay / T), T) * model
+    inner = ct.feedback(ct.ss([], [], [], [[1.0]], T), q_d * model, sign=1)  # 1 / (1 - Q_d G_i)
+    loop = ct.feedback(plant * inner, q_d) * q_r  # y = P K / (1 + P K Q_d) Q_r r
+    steps = np.arange(trajectory.time.size)
+    expected = ct.forced_response(loop, steps * T, trajectory.reference).outputs
+    assert np.max(np.abs(trajectory.angle - expected)) < 1e-8
+    assert np.max(np.abs(trajectory.angle)) > 0.09  # it does track the 0.1 rad sine
+
+    delayed_model = IMC2DOF(
+        "none", lam_r, lam_d, delay=delay, max_current=linear_kwargs["max_current"], model_delay=True
+    )
+    other = evaluate(delayed_model, seeds=[0], record=True, env_kwargs=env)[0].trajectory
+    assert np.max(np.abs(other.angle - expected)) > 1e-3
+
+
+def test_no_delay_imc_overshoots_after_the_paper_ramp():
+    """On the paper's plant and ramp at 90 ms, IMC_nd's error over 2-5 s is negative (the paper: about -0.0070 rad).
+
+    The delay-free internal model lets the Q_d loop wind up over the ramp
+    and carry the wheel past the held reference. Measured (stick-slip
+    friction): -0.0135 rad on average over 2-5 s. The exact-delay variant
+    settles on the reference instead (|mean| < 1 mrad).
+    """
+    errors = {}
+    for model_delay in (False, True):
+        imc = IMC2DOF("none", 0.0005, 0.5, delay=TAU, model_delay=model_delay)
+        tr = evaluate(imc, seeds=[0], record=True)[0].trajectory
+        window = (tr.time >= 2.0) & (tr.time <= 5.0)
+        errors[model_delay] = float(np.mean((tr.reference - tr.angle)[window]))
+    assert -0.03 < errors[False] < -0.005
+    assert abs(errors[True]) < 1e-3
+
+
+def test_model_delay_default_and_validation():
+    assert IMC2DOF("none").feedback_law.lag == 0
+    assert IMC2DOF("none", model_delay=True).feedback_law.lag == round(TAU / T)
+    assert IMC2DOF("all-pole").feedback_law.lag == round(TAU / T)
+    with pytest.raises(ValueError, match="model_delay must be True, False or None"):
+        IMC2DOF("none", model_delay=1)
+
+
+@pytest.mark.parametrize(("approximation", "model_delay"), [("none", None), ("none", True), ("all-pole", None)])
+def test_feedback_loop_equals_predict(approximation, model_delay):
+    """The law the env runs in its compiled hold moves the wheel exactly as predict at every step does."""
+    runs = []
+    for held in (True, False):
+        venv = SteerByWireVectorEnv(num_envs=2, delay=(0.03, 0.15))
+        imc = IMC2DOF.from_env(
+            venv, approximation=approximation, lambda_r=0.0005, lambda_d=0.5, model_delay=model_delay
+        )
+        obs, _ = venv.reset(seed=[3, 4], options={"delay": 0.07})
+        if held:
+            loop = imc.feedback_loop(2, np.ones(2, dtype=bool))
+            sent = np.zeros((300, 2))
+            obs = venv.step_held(np.zeros((2, 1)), 300, feedback=loop, sent=sent)[0]
+        else:
+            for step in range(300):
+                action, _ = imc.predict(obs, episode_start=np.full(2, step == 0))
+                obs = venv.step(action)[0]
+        runs.append(obs)
+    np.testing.assert_array_equal(runs[0], runs[1])
+    assert np.max(np.abs(runs[0][:, imc.design.layout.index("angle")])) > 0.01  # the wheel moved
