@@ -3,7 +3,9 @@
 Each claim is split into checks, each a comparison of measured numbers with
 its margin. A claim *reproduces* when every check passes, *partly* when some
 do, and *does not* when none does. The same checks on the frictionless plant
-tell whether Coulomb friction is what breaks a claim.
+tell whether friction is what breaks a claim, and the same checks under
+each friction law and each reading of the sensitivity study tell which
+readings a claim holds under.
 """
 
 from __future__ import annotations
@@ -83,9 +85,16 @@ Sweep = Mapping[str, Sequence[float]]  # controller -> mean error per delay
 
 
 def claim_checks(
-    sim: Metrics, delays: np.ndarray, sweep: Sweep, bench: Mapping[str, Metrics] | None
+    sim: Metrics,
+    delays: np.ndarray | None = None,
+    sweep: Sweep | None = None,
+    bench: Mapping[str, Metrics] | None = None,
 ) -> dict[str, tuple[Check, ...]]:
-    """The checks of every claim (C6 only with bench results)."""
+    """The checks of every claim the numbers given can judge.
+
+    C1 and C4 need only the 90 ms numbers ``sim``; C2, C3 and C5 the delay
+    sweep (``delays`` and ``sweep``); C6 the bench results.
+    """
     paper3 = ("imc-allpole", "imc-nodelay", "pid")
     five = ("imc-allpole", "imc-nodelay", "pid", "imc-pade", "imc-taylor")
     checks: dict[str, tuple[Check, ...]] = {}
@@ -93,7 +102,27 @@ def claim_checks(
         _smallest({k: sim[k][0] for k in five}, "imc-allpole", "max error"),
         _smallest({k: sim[k][1] for k in five}, "imc-allpole", "mean error"),
     )
-    delays = np.asarray(delays, dtype=float)
+    c4 = []
+    for index, metric in ((0, "max"), (1, "mean")):
+        c4.append(_less("all-pole", sim["imc-allpole"][index], "Pade", sim["imc-pade"][index], metric))
+        c4.append(_less("Pade", sim["imc-pade"][index], "Taylor", sim["imc-taylor"][index], metric))
+    checks["C4"] = tuple(c4)
+    if delays is not None and sweep is not None:
+        checks.update(_sweep_checks(np.asarray(delays, dtype=float), sweep))
+    if bench is not None:
+        c6 = []
+        for reference, values in bench.items():
+            for index, metric in ((0, "max error"), (1, "mean error")):
+                check = _smallest({k: values[k][index] for k in paper3}, "imc-allpole", f"{reference} {metric}")
+                c6.append(check)
+        checks["C6"] = tuple(c6)
+    return dict(sorted(checks.items()))
+
+
+def _sweep_checks(delays: np.ndarray, sweep: Sweep) -> dict[str, tuple[Check, ...]]:
+    """C2, C3 and C5, from the mean error of each controller at each delay."""
+    paper3 = ("imc-allpole", "imc-nodelay", "pid")
+    checks: dict[str, tuple[Check, ...]] = {}
     ms = {k: np.asarray(sweep[k], dtype=float) for k in paper3}
     spread = {k: float(v.max() / v.min() - 1) for k, v in ms.items()}
     growth = {k: float(v[-1] / v[0]) for k, v in ms.items()}
@@ -134,11 +163,6 @@ def claim_checks(
             f"{rel:.0%} apart",
         ),
     )
-    c4 = []
-    for index, metric in ((0, "max"), (1, "mean")):
-        c4.append(_less("all-pole", sim["imc-allpole"][index], "Pade", sim["imc-pade"][index], metric))
-        c4.append(_less("Pade", sim["imc-pade"][index], "Taylor", sim["imc-taylor"][index], metric))
-    checks["C4"] = tuple(c4)
     approx = {k: np.asarray(sweep[k], dtype=float) for k in ("imc-allpole", "imc-pade", "imc-taylor")}
     c5 = []
     for j, d in enumerate(delays):
@@ -162,18 +186,14 @@ def claim_checks(
                 )
             )
     checks["C5"] = tuple(c5)
-    if bench is not None:
-        c6 = []
-        for reference, values in bench.items():
-            for index, metric in ((0, "max error"), (1, "mean error")):
-                check = _smallest({k: values[k][index] for k in paper3}, "imc-allpole", f"{reference} {metric}")
-                c6.append(check)
-        checks["C6"] = tuple(c6)
     return checks
 
 
 def evaluate_claims(
-    sim: Metrics, delays: np.ndarray, sweep: Sweep, bench: Mapping[str, Metrics] | None = None
+    sim: Metrics,
+    delays: np.ndarray | None = None,
+    sweep: Sweep | None = None,
+    bench: Mapping[str, Metrics] | None = None,
 ) -> list[ClaimVerdict]:
-    """The verdict on each claim from the measured numbers."""
+    """The verdict on each claim the numbers given can judge (see :func:`claim_checks`)."""
     return [ClaimVerdict(c, CLAIMS[c], tuple(checks)) for c, checks in claim_checks(sim, delays, sweep, bench).items()]

@@ -3,6 +3,11 @@
 Every controller comes from :data:`baselines.POLICIES` (designed from the
 env's nominal model, so tuned at the nominal delay), and every run is
 seeded, so the whole study regenerates identically.
+
+The paper's cases run under each friction law the env offers for the
+comparison (:data:`FRICTION_LAWS`: the env's default stick-slip and the
+paper's eq. (2), Coulomb friction with sign(0) = 0), and once without
+friction, to tell what friction as such does.
 """
 
 from __future__ import annotations
@@ -18,11 +23,18 @@ from sbw_gym.vector_env import SteerByWireVectorEnv
 
 __all__ = [
     "BENCH_INPUTS",
+    "DEFAULT_LAW",
+    "FRICTION_LAWS",
+    "NO_FRICTION",
     "PAPER_CONTROLLERS",
-    "VARIANTS",
+    "PAPER_LAW",
+    "SETTLED_WINDOW",
     "ControllerBank",
     "Run",
     "Study",
+    "friction_kwargs",
+    "run_delay_sweep",
+    "run_settings",
     "run_study",
 ]
 
@@ -30,12 +42,22 @@ __all__ = [
 PAPER_CONTROLLERS = ("imc-allpole", "imc-nodelay", "pid", "imc-pade", "imc-taylor")
 #: The bench inputs of Tables 5 and 6.
 BENCH_INPUTS = ("bench-ramp", "bench-sine", "bench-chirp")
-#: Plant variants of the simulation study: the paper's plant, and the same without Coulomb friction
-#: (to tell what friction does to each claim).
-VARIANTS: dict[str, dict] = {"nominal": {}, "no friction": {"friction": False}}
+#: The env's default friction law, and the paper's (eq. 2, sign(0) = 0).
+DEFAULT_LAW, PAPER_LAW = "stick-slip", "coulomb"
+#: The friction laws every paper case runs under.
+FRICTION_LAWS = (DEFAULT_LAW, PAPER_LAW)
+#: The plant variant without friction (what friction as such does).
+NO_FRICTION = "none"
+#: The span (s) over which the paper reports IMC_nd's steady-state error (about -0.0070 rad, after Fig. 3).
+SETTLED_WINDOW = (2.0, 5.0)
 
 SIM_ID = "sbw_gym/SteerByWire-v1"
 BENCH_ID = "sbw_gym/SteerByWireBench-v1"
+
+
+def friction_kwargs(law: str) -> dict:
+    """The env keyword arguments of a friction law (``"stick-slip"``, ``"coulomb"`` or ``"none"``)."""
+    return {"friction": law}
 
 
 @dataclass(frozen=True)
@@ -47,20 +69,30 @@ class Run:
     peak_current: float  # the largest |commanded current| of any episode (A)
     saturation_fraction: float
     final_error: float = float("nan")  # |r - delta| at the episode's last sample (rad), recorded runs only
+    settled_error: float = float("nan")  # mean signed r - delta over SETTLED_WINDOW (rad), recorded runs only
     trajectory: Trajectory | None = None
 
 
 @dataclass
 class Study:
-    """Everything the report and figures need."""
+    """Everything the report and figures need.
+
+    ``sim`` and ``sweep`` are keyed by plant variant: each of
+    :data:`FRICTION_LAWS`, and :data:`NO_FRICTION`.
+    """
 
     controllers: tuple[str, ...]
+    laws: tuple[str, ...] = FRICTION_LAWS
     sim: dict[str, dict[str, Run]] = field(default_factory=dict)  # variant -> controller -> run at 90 ms
     delays: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sweep: dict[str, dict[str, list[Run]]] = field(default_factory=dict)  # variant -> controller -> per delay
-    bench: dict[str, dict[str, Run]] = field(default_factory=dict)  # input -> controller -> run
+    bench: dict[str, dict[str, dict[str, Run]]] = field(default_factory=dict)  # law -> input -> controller -> run
     bench_seeds: tuple[int, ...] = ()
-    commands: list[str] = field(default_factory=list)
+
+    @property
+    def variants(self) -> tuple[str, ...]:
+        """The plant variants of the simulation study, the friction laws first."""
+        return (*self.laws, NO_FRICTION)
 
 
 class ControllerBank:
@@ -85,8 +117,13 @@ class ControllerBank:
         return actions, None
 
 
-def _runs(names, env_kwargs: dict, seeds=(0,), options=None, record=False) -> dict[str, Run]:
-    """Each named controller on the same seeded episodes, all in one batch."""
+def _settled(trajectory: Trajectory) -> float:
+    window = (trajectory.time >= SETTLED_WINDOW[0]) & (trajectory.time <= SETTLED_WINDOW[1])
+    return float(np.mean((trajectory.reference - trajectory.angle)[window])) if window.any() else float("nan")
+
+
+def run_settings(names, env_kwargs: dict, seeds=(0,), options=None, record=False) -> dict[str, Run]:
+    """Each named controller (a key of :data:`baselines.POLICIES`) on the same seeded episodes, in one batch."""
     seeds = tuple(seeds)
     env = SteerByWireVectorEnv(num_envs=len(names) * len(seeds), **env_kwargs)
     bank = ControllerBank([make_policy(name, env) for name in names], len(seeds))
@@ -94,30 +131,39 @@ def _runs(names, env_kwargs: dict, seeds=(0,), options=None, record=False) -> di
     runs = {}
     for j, name in enumerate(names):
         mine = results[j * len(seeds) : (j + 1) * len(seeds)]
-        peak = max(float(np.max(np.abs(r.trajectory.command))) for r in mine) if record else float("nan")
-        final = (
-            float(np.mean([abs(r.trajectory.reference[-1] - r.trajectory.angle[-1]) for r in mine]))
-            if record
-            else float("nan")
-        )
+        nan = float("nan")
+        trajectories = [r.trajectory for r in mine] if record else []
         runs[name] = Run(
             max_error=float(np.mean([r.metrics.max_abs_error for r in mine])),
             mean_error=float(np.mean([r.metrics.mean_abs_error for r in mine])),
-            peak_current=peak,
+            peak_current=max(float(np.max(np.abs(t.command))) for t in trajectories) if record else nan,
             saturation_fraction=float(np.mean([r.metrics.saturation_fraction for r in mine])),
-            final_error=final,
-            trajectory=mine[0].trajectory if record else None,
+            final_error=float(np.mean([abs(t.reference[-1] - t.angle[-1]) for t in trajectories])) if record else nan,
+            settled_error=float(np.mean([_settled(t) for t in trajectories])) if record else nan,
+            trajectory=trajectories[0] if record else None,
         )
     return runs
 
 
-def run_study(quick: bool = False, log=print) -> Study:
-    """Run the simulation study (90 ms and the delay sweep) and the bench study.
+def run_delay_sweep(names, env_kwargs: dict, delays) -> dict[str, list[Run]]:
+    """Each controller, designed for the env's nominal delay, at each plant delay of ``delays`` (s)."""
+    # The env's delay range spans the sweep; its nominal delay (the controllers' design delay) is
+    # fixed by the preset, and the plant's is set per episode.
+    sweep_env = {**env_kwargs, "delay": (float(min(delays)), float(max(delays)))}
+    nominal = float(env_kwargs["delay"])
+    if not min(delays) <= nominal <= max(delays):
+        raise ValueError(f"delays must span the nominal delay {nominal} s, got {list(delays)}")
+    per_delay = [run_settings(names, sweep_env, options={"delay": float(d)}) for d in delays]
+    return {name: [runs[name] for runs in per_delay] for name in names}
+
+
+def run_study(quick: bool = False, laws: tuple[str, ...] = FRICTION_LAWS, log=print) -> Study:
+    """Run the simulation study (90 ms and the delay sweep, per plant variant) and the bench study (per law).
 
     ``quick`` sweeps three delays and one bench seed, in 1.5 s episodes, for tests.
     """
-    extras = tuple(name for name in ("smith-pid", "lqr") if name in POLICIES)
-    study = Study(controllers=PAPER_CONTROLLERS + extras)
+    extras = tuple(name for name in ("imc-nodelay-filters", "smith-pid", "lqr") if name in POLICIES)
+    study = Study(controllers=PAPER_CONTROLLERS + extras, laws=tuple(laws))
     sim = dict(gym.spec(SIM_ID).kwargs)
     bench = dict(gym.spec(BENCH_ID).kwargs)
     if quick:
@@ -125,19 +171,21 @@ def run_study(quick: bool = False, log=print) -> Study:
     study.delays = (
         np.array([0.03, 0.09, 0.15]) if quick else np.array([0.03, 0.04, 0.05, 0.06, 0.075, 0.09, 0.11, 0.13, 0.15])
     )
-    for variant, changes in VARIANTS.items():
-        log(f"simulation at 90 ms, {variant} plant")
-        study.sim[variant] = _runs(study.controllers, {**sim, **changes}, record=True)
-        # Tuned at 90 ms: the env's nominal delay is the middle of its range, the plant's is set per episode.
-        sweep_env = {**sim, **changes, "delay": (0.03, 0.15)}
-        names = study.controllers if variant == "nominal" else PAPER_CONTROLLERS
-        log(f"delay sweep {study.delays[0]:g}-{study.delays[-1]:g} s, {variant} plant")
-        per_delay = [_runs(names, sweep_env, options={"delay": float(d)}) for d in study.delays]
-        study.sweep[variant] = {name: [runs[name] for runs in per_delay] for name in names}
+    for variant in study.variants:
+        log(f"simulation at 90 ms, friction {variant!r}")
+        study.sim[variant] = run_settings(study.controllers, {**sim, **friction_kwargs(variant)}, record=True)
+        log(f"delay sweep {study.delays[0]:g}-{study.delays[-1]:g} s, friction {variant!r}")
+        names = study.controllers if variant != NO_FRICTION else PAPER_CONTROLLERS
+        study.sweep[variant] = run_delay_sweep(names, {**sim, **friction_kwargs(variant)}, study.delays)
     study.bench_seeds = (0,) if quick else tuple(range(5))
-    for reference in BENCH_INPUTS:
-        log(f"bench, {reference}")
-        study.bench[reference] = _runs(
-            study.controllers, {**bench, "reference": reference}, seeds=study.bench_seeds, record=True
-        )
+    for law in study.laws:
+        study.bench[law] = {}
+        for reference in BENCH_INPUTS:
+            log(f"bench, {reference}, friction {law!r}")
+            study.bench[law][reference] = run_settings(
+                study.controllers,
+                {**bench, **friction_kwargs(law), "reference": reference},
+                seeds=study.bench_seeds,
+                record=True,
+            )
     return study

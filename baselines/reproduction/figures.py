@@ -6,8 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.reproduction.experiments import BENCH_INPUTS, Study
-from baselines.reproduction.paper import BENCH_RESULTS, SIM_RESULTS
+from baselines.reproduction.experiments import BENCH_INPUTS, DEFAULT_LAW, NO_FRICTION, PAPER_LAW, Study
+from baselines.reproduction.paper import BENCH_RESULTS, IMC_ND_SETTLED_ERROR, SIM_RESULTS
+from baselines.reproduction.sensitivity import Reading, Sensitivity
 from sbw_gym.files import atomic_path
 
 __all__ = ["LABELS", "make_figures"]
@@ -18,6 +19,7 @@ LABELS = {
     "pid": "PID",
     "imc-pade": "IMC Pade",
     "imc-taylor": "IMC Taylor",
+    "imc-nodelay-filters": "IMC, delay-free filters (ours)",
     "smith-pid": "Smith-PID",
     "lqr": "predictor LQR",
 }
@@ -27,9 +29,12 @@ COLORS = {
     "pid": "tab:green",
     "imc-pade": "tab:red",
     "imc-taylor": "tab:purple",
+    "imc-nodelay-filters": "tab:olive",
     "smith-pid": "tab:brown",
     "lqr": "tab:gray",
 }
+LAW_LABELS = {DEFAULT_LAW: "stick-slip", PAPER_LAW: "Coulomb, eq. 2 (the paper's)", NO_FRICTION: "no friction"}
+LAW_STYLES = {DEFAULT_LAW: "-", PAPER_LAW: "--", NO_FRICTION: ":"}
 
 
 def _save(fig, path: Path) -> None:
@@ -38,26 +43,36 @@ def _save(fig, path: Path) -> None:
 
 
 def _tracking(study: Study, names, title: str, path: Path) -> None:
+    """The angle under stick-slip, and the error under each friction law with the paper's max error marked."""
     import matplotlib.pyplot as plt
 
-    runs = study.sim["nominal"]
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    laws = study.laws
+    fig, axes = plt.subplots(1 + len(laws), 1, figsize=(10, 3.2 * (1 + len(laws))), sharex=True)
+    top = axes[0]
+    runs = study.sim[DEFAULT_LAW]
     first = runs[names[0]].trajectory
     top.plot(first.time, first.reference, "k--", lw=1.5, label="reference")
     for name in names:
         tr = runs[name].trajectory
         top.plot(tr.time, tr.angle, color=COLORS[name], label=LABELS[name])
-        bottom.plot(tr.time, tr.reference - tr.angle, color=COLORS[name], label=f"{LABELS[name]} (ours)")
-        paper_max = SIM_RESULTS[name][0]
-        bottom.axhline(paper_max, color=COLORS[name], ls=":", lw=1.2, label=f"{LABELS[name]}: paper's max |e|")
     top.set_ylabel("front-wheel angle (rad)")
-    top.set_title(title)
+    top.set_title(f"{title}\nangle, {LAW_LABELS[DEFAULT_LAW]} friction")
     top.legend(loc="lower right")
     top.grid(alpha=0.3)
-    bottom.set_xlabel("time (s)")
-    bottom.set_ylabel("tracking error r - $\\delta$ (rad)")
-    bottom.legend(fontsize=8, ncol=2, loc="upper right")
-    bottom.grid(alpha=0.3)
+    for ax, law in zip(axes[1:], laws, strict=True):
+        for name in names:
+            tr = study.sim[law][name].trajectory
+            ax.plot(tr.time, tr.reference - tr.angle, color=COLORS[name], label=LABELS[name])
+            ax.axhline(SIM_RESULTS[name][0], color=COLORS[name], ls=":", lw=1.2)
+        if "imc-nodelay" in names:
+            ax.hlines(IMC_ND_SETTLED_ERROR, 2.0, 5.0, color=COLORS["imc-nodelay"], ls="-.", lw=1.5,
+                      label="paper: IMC$_{nd}$ error over 2-5 s")  # fmt: skip
+        ax.set_ylabel("error r - $\\delta$ (rad)")
+        ax.set_title(f"tracking error, {LAW_LABELS[law]} friction (dotted: the paper's max |e| of each)")
+        ax.legend(fontsize=8, loc="upper right")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
 
@@ -65,22 +80,21 @@ def _tracking(study: Study, names, title: str, path: Path) -> None:
 def _sweep(study: Study, names, title: str, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = plt.subplots(figsize=(10, 6))
     delays_ms = study.delays * 1e3
     for name in names:
-        for variant, style in (("nominal", "-o"), ("no friction", ":")):
+        for variant in study.variants:
             means = [run.mean_error for run in study.sweep[variant][name]]
-            label = f"{LABELS[name]}" + ("" if variant == "nominal" else " (no friction)")
-            ax.plot(delays_ms, means, style, color=COLORS[name], label=label, ms=4, lw=1.5 if style != ":" else 1)
-        ax.plot(
-            90, SIM_RESULTS[name][1], "*", color=COLORS[name], ms=14, mec="k", label=f"{LABELS[name]}: paper, 90 ms"
-        )
+            ax.plot(delays_ms, means, LAW_STYLES[variant], marker="o" if variant == DEFAULT_LAW else None,
+                    color=COLORS[name], ms=4, lw=1.6 if variant != NO_FRICTION else 1.1,
+                    label=f"{LABELS[name]}, {LAW_LABELS[variant]}")  # fmt: skip
+        ax.plot(90, SIM_RESULTS[name][1], "*", color=COLORS[name], ms=15, mec="k", label=f"{LABELS[name]}: paper")
     ax.axvline(90, color="k", lw=0.8, ls="--")
     ax.set_xlabel("plant delay $\\tau$ (ms); controllers designed for 90 ms")
     ax.set_ylabel("mean tracking error (rad)")
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     _save(fig, path)
     plt.close(fig)
 
@@ -89,29 +103,63 @@ def _bench(study: Study, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     names = ("imc-allpole", "imc-nodelay", "pid")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    laws = [law for law in study.laws if law in study.bench]
+    fig, axes = plt.subplots(len(laws), 2, figsize=(12, 4.2 * len(laws)), squeeze=False)
     x = np.arange(len(BENCH_INPUTS))
     width = 0.26
-    for index, (ax, metric) in enumerate(zip(axes, ("maximum", "mean"), strict=True)):
-        for j, name in enumerate(names):
-            ours = [
-                (study.bench[ref][name].max_error, study.bench[ref][name].mean_error)[index] for ref in BENCH_INPUTS
-            ]
-            paper = [BENCH_RESULTS[ref][name][index] for ref in BENCH_INPUTS]
-            offset = (j - 1) * width
-            ax.bar(x + offset, ours, width, color=COLORS[name], label=f"{LABELS[name]} (ours)")
-            ax.plot(x + offset, paper, "k_", ms=18, mew=2.5, label="paper (Tables 5-6)" if j == 0 else None)
-        ax.set_xticks(x, [ref.replace("bench-", "") for ref in BENCH_INPUTS])
-        ax.set_xlabel("bench input")
-        ax.set_ylabel(f"{metric} tracking error (rad)")
-        ax.set_title(f"Bench preset: {metric} error")
-        ax.grid(alpha=0.3, axis="y")
-        ax.legend(fontsize=8)
+    for row, law in zip(axes, laws, strict=True):
+        for index, (ax, metric) in enumerate(zip(row, ("maximum", "mean"), strict=True)):
+            for j, name in enumerate(names):
+                runs = study.bench[law]
+                ours = [(runs[ref][name].max_error, runs[ref][name].mean_error)[index] for ref in BENCH_INPUTS]
+                paper = [BENCH_RESULTS[ref][name][index] for ref in BENCH_INPUTS]
+                offset = (j - 1) * width
+                ax.bar(x + offset, ours, width, color=COLORS[name], label=f"{LABELS[name]} (ours)")
+                ax.plot(x + offset, paper, "k_", ms=18, mew=2.5, label="paper (Tables 5-6)" if j == 0 else None)
+            ax.set_xticks(x, [ref.replace("bench-", "") for ref in BENCH_INPUTS])
+            ax.set_ylabel(f"{metric} tracking error (rad)")
+            ax.set_title(f"Bench preset, {LAW_LABELS[law]} friction: {metric} error")
+            ax.grid(alpha=0.3, axis="y")
+            ax.legend(fontsize=8)
+    fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
 
 
-def make_figures(study: Study, out: Path) -> list[Path]:
+def _sensitivity(sensitivity: Sensitivity, path: Path) -> None:
+    """Each factor's levels against each controller's max and mean error, the paper's as dotted lines."""
+    import matplotlib.pyplot as plt
+
+    factors = sensitivity.factors
+    fig, axes = plt.subplots(len(factors), 2, figsize=(11, 2.9 * len(factors)), squeeze=False)
+    for row, factor in zip(axes, factors, strict=True):
+        for index, (ax, metric) in enumerate(zip(row, ("max", "mean"), strict=True)):
+            for law in sensitivity.laws:
+                fits = [sensitivity.default(law), *sensitivity.of_factor(factor.name, law)]
+                fits.sort(key=lambda f: getattr(f.reading, factor.field))
+                levels = [getattr(f.reading, factor.field) for f in fits]
+                for name in SIM_RESULTS:
+                    values = [f.errors[name][index] for f in fits]
+                    ax.plot(levels, values, LAW_STYLES[law], marker="o", ms=3.5, color=COLORS[name],
+                            label=f"{LABELS[name]}, {LAW_LABELS[law]}")  # fmt: skip
+            for name in SIM_RESULTS:
+                ax.axhline(SIM_RESULTS[name][index], color=COLORS[name], ls=":", lw=1.0)
+            ax.axvline(getattr(Reading.default(DEFAULT_LAW), factor.field), color="k", lw=0.8, ls="--")
+            if factor.field in ("physics_step", "control_period", "max_current"):
+                ax.set_xscale("log")
+            ax.set_xlabel(f"{factor.name} ({factor.unit}); dashed: default")
+            ax.set_ylabel(f"{metric} error (rad)")
+            ax.grid(alpha=0.3)
+    axes[0, 0].set_title("maximum error at 90 ms (dotted: the paper's)")
+    axes[0, 1].set_title("mean error at 90 ms (dotted: the paper's)")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, bbox_to_anchor=(0.5, -0.06))
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def make_figures(study: Study, out: Path, sensitivity: Sensitivity | None = None) -> list[Path]:
     """Write every figure into ``out``; returns their paths."""
     import matplotlib
 
@@ -130,4 +178,7 @@ def make_figures(study: Study, out: Path) -> list[Path]:
     _tracking(study, approx, "Fig. 5 analogue: delay approximations, $\\tau$ = 90 ms", paths["fig5"])
     _sweep(study, approx, "Fig. 6 analogue: delay approximations against the plant delay", paths["fig6"])
     _bench(study, paths["bench"])
+    if sensitivity is not None:
+        paths["sensitivity"] = out / "sensitivity_90ms.png"
+        _sensitivity(sensitivity, paths["sensitivity"])
     return list(paths.values())

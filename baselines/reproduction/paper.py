@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["BENCH_RESULTS", "CLAIMS", "SIM_RESULTS"]
+__all__ = ["BENCH_RESULTS", "CLAIMS", "IMC_ND_SETTLED_ERROR", "SIM_RESULTS"]
 
 #: Simulation at tau = 90 ms, paper ramp (section 4.1, Figs. 3 and 5): name -> (max, mean) error (rad).
 SIM_RESULTS: dict[str, tuple[float, float]] = {
@@ -12,6 +12,9 @@ SIM_RESULTS: dict[str, tuple[float, float]] = {
     "imc-pade": (0.031, 0.0056),
     "imc-taylor": (0.037, 0.0061),
 }
+
+#: IMC_nd's steady-state error over 2-5 s on the Fig. 3 ramp at 90 ms (rad; the paragraph after Fig. 3).
+IMC_ND_SETTLED_ERROR = -0.0070
 
 #: Bench (Tables 5 and 6): input -> name -> (max, mean) error (rad).
 BENCH_RESULTS: dict[str, dict[str, tuple[float, float]]] = {

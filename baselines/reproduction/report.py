@@ -1,14 +1,27 @@
-"""The Markdown report: the paper's numbers beside ours, and a computed verdict on each claim."""
+"""The Markdown report: the paper's numbers beside ours, a verdict on each claim, an account of each difference.
+
+Everything is computed from the runs: which experiment moves which number, and how far.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 from baselines.reproduction.claims import REPRODUCES, ClaimVerdict, evaluate_claims
-from baselines.reproduction.experiments import BENCH_INPUTS, Study
-from baselines.reproduction.paper import BENCH_RESULTS, SIM_RESULTS
+from baselines.reproduction.experiments import (
+    BENCH_INPUTS,
+    DEFAULT_LAW,
+    NO_FRICTION,
+    PAPER_CONTROLLERS,
+    PAPER_LAW,
+    SETTLED_WINDOW,
+    Run,
+    Study,
+)
+from baselines.reproduction.paper import BENCH_RESULTS, IMC_ND_SETTLED_ERROR, SIM_RESULTS
+from baselines.reproduction.sensitivity import FIELDS, TOLERANCE, Fit, Reading, Sensitivity
 
-__all__ = ["claim_verdicts", "render_report"]
+__all__ = ["NAMES", "claim_verdicts", "render_report"]
 
 NAMES = {
     "imc-allpole": "IMC_d (all-pole)",
@@ -16,109 +29,103 @@ NAMES = {
     "pid": "PID",
     "imc-pade": "IMC Pade",
     "imc-taylor": "IMC Taylor",
+    "imc-nodelay-filters": "IMC, delay-free filters, delayed model (ours)",
     "smith-pid": "Smith-PID (ours)",
     "lqr": "predictor LQR (ours)",
 }
 
-#: The one modelling difference that matters most, stated once in the report's setting.
-FRICTION_MODEL = (
-    "Friction: the paper's eq. (2) models Coulomb friction as Fc = xi_f*sign(delta')/Ls with sign(0) = 0, "
-    "so there is no stiction: a wheel at rest feels zero friction, and any drive, however small, moves it. "
-    "`sbw_gym` models stick-slip instead: a wheel at rest stays at rest while the drive "
-    "(|K0*Keq*i - K0*rho_f*tanh(delta)/Ls|) is inside the friction band K0*xi_f/Ls (about 1.64 A of "
-    "current), and a moving wheel feels the full friction opposing its velocity. So a controller that "
-    "brings the wheel to rest slightly off the reference can stay stuck there until its integral action "
-    "(lambda_d for IMC, I for PID, the disturbance observer for the LQR) has wound the current through "
-    "the band, where in the paper's model the residual error alone would keep moving it. The "
-    "'without friction' columns and verdicts bound the effect: friction off, both models agree."
+#: What each plant variant is, in a table header.
+VARIANT_NAMES = {DEFAULT_LAW: "stick-slip", PAPER_LAW: "Coulomb, eq. 2", NO_FRICTION: "no friction"}
+
+#: The two friction laws, defined (what each model does, not what it causes: that is measured below).
+FRICTION_LAWS_TEXT = (
+    "Friction laws. The paper's eq. (2) is Coulomb friction Fc = xi_f*sign(delta')/Ls with sign(0) = 0 "
+    '(`friction="coulomb"`): a wheel at rest feels no friction. The env\'s default, `friction="stick-slip"`, '
+    "keeps a wheel at rest while the drive |K0*Keq*i - K0*rho_f*tanh(delta)/Ls| is inside the friction band "
+    "K0*xi_f/Ls (about 1.64 A of current); a moving wheel feels the full friction against its velocity under "
+    'both. `friction="none"` removes it.'
 )
 
-# Why a claim can fail here though it held in the paper; printed only for claims that do not fully reproduce.
-CAUSES = {
-    "C1": "The paper's exact ramp is not given (ours is reconstructed: 0.25 rad/s for 1 s); "
-    "the max error of any causal controller is bounded below by slope x delay = 0.0225 rad, so "
-    "small differences in the friction model (stick-slip here, sign(0) = 0 in the paper; see Friction "
-    "above) or the ramp decide the ranking near that bound.",
-    "C2": "The delay sensitivity of IMC_d comes from its (tau_hat s + 1) lead, which extrapolates the ramp "
-    "over the design delay; with a shorter plant delay it overshoots, with a longer one it lags. "
-    "Coulomb friction adds an offset that Q_d removes on the lambda_d time scale regardless of delay, "
-    "which flattens every curve; with stick-slip (see Friction above) the wheel can also stop off the "
-    "reference after the ramp and stay there until the integral action breaks it free, an error the "
-    "paper's sign(0) = 0 friction does not produce.",
-    "C3": "At 30 ms the all-pole lead designed for 90 ms overshoots the ramp by about slope x 60 ms, "
-    "while IMC_nd only lags by slope x 30 ms: how close they are depends on the ramp and on friction "
-    "(the overshooting controller stops past the held reference, and under stick-slip it stays stuck "
-    "there until its integral action breaks it free).",
-    "C4": "The ordering depends on the tunings' lambda_r (faster for Taylor) and on how each removes "
-    "the friction offset (lambda_d). The paper's friction (eq. 2, sign(0) = 0) has no stiction, ours "
-    "sticks (see Friction above): where each controller brings the wheel to rest after the ramp, and how "
-    "long it stays stuck there, enters every mean error, and the gaps between these are a few percent.",
-    "C5": "Near the design delay the all-pole lead helps; far below it, it overshoots. Where the "
-    "crossover falls depends on the reference slope and on friction: an overshooting controller that stops "
-    "past the held reference stays stuck there under our stick-slip model (see Friction above), not "
-    "under the paper's sign(0) = 0 friction.",
-    "C6": "The bench references are reconstructed (the paper gives no amplitudes or frequencies), "
-    "the bench noise level is assumed (1 mrad), and the bench delay is modelled as 45 ms transport "
-    "plus a 35 ms first-order sensor filter, which the controllers see as an 80 ms delay.",
-}
+#: The paper's words on IMC_nd (section 4.1), translated.
+IMC_ND_TEXT = (
+    "The paper's IMC_nd. Section 4.1 compares IMC_d with \"the 2DOF IMC whose nominal model does not "
+    'contain the delay element", and defines it: "its tracking controller, compared with eq. (21), lacks '
+    "the delay term tau s + 1; likewise its disturbance-rejection controller, compared with eq. (24), also "
+    "lacks the delay term tau s + 1; the filter orders are m = 2, n = 2 [...]; the optimal filter parameters "
+    'are lambda_r = 0.0005, lambda_d = 0.5". After Fig. 3 it reports: "the 2DOF IMC whose nominal model '
+    "does not contain the delay shows a large steady-state error over 2-5 s, about -0.0070 rad; this is "
+    "because the nominal model does not take the delay element into account and does not match the actual "
+    'model". The nominal model of Fig. 2 is G_i_hat G_d_hat, so `imc-nodelay` here has the internal model '
+    "G_i with no delay and filters designed on M_- = G_i. The earlier variant, the same filters around the "
+    "exact delayed internal model, is a different controller (`imc-nodelay-filters`, ours)."
+)
 
 
 def _metrics(runs) -> dict[str, tuple[float, float]]:
     return {name: (run.max_error, run.mean_error) for name, run in runs.items()}
 
 
-def claim_verdicts(study: Study, variant: str = "nominal", with_bench: bool = True) -> list[ClaimVerdict]:
-    """The verdicts of C1-C6 on a simulation variant (C6 always from the bench runs)."""
+def claim_verdicts(study: Study, variant: str = DEFAULT_LAW, with_bench: bool = True) -> list[ClaimVerdict]:
+    """The verdicts of C1-C6 on a simulation variant (C6 from the bench runs under the same law, if any)."""
     sweep = {name: [run.mean_error for run in runs] for name, runs in study.sweep[variant].items()}
-    bench = {ref: _metrics(study.bench[ref]) for ref in BENCH_INPUTS} if with_bench and study.bench else None
+    bench = None
+    if with_bench and variant in study.bench:
+        bench = {ref: _metrics(study.bench[variant][ref]) for ref in BENCH_INPUTS}
     return evaluate_claims(_metrics(study.sim[variant]), study.delays, sweep, bench)
 
 
+def _percent(fraction: float) -> str:
+    """A fraction as a percentage with two significant digits, so one saturated step in 25000 still shows."""
+    return f"{100 * fraction:.2g}%"
+
+
+def _deviation(ours: float, paper: float) -> str:
+    return f"{ours / paper - 1:+.0%}"
+
+
 def _sim_table(study: Study) -> list[str]:
-    lines = [
-        "| controller | paper max | ours max | paper mean | ours mean | ours max, no friction "
-        "| ours mean, no friction | peak current (A) | time saturated |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
+    variants = study.variants
+    header = "| controller | paper max | paper mean | " + " | ".join(
+        f"max, {VARIANT_NAMES[v]} | mean, {VARIANT_NAMES[v]}" for v in variants
+    )
+    lines = [header + " | peak current (A) | time saturated |", "|---|" + "---|" * (2 + 2 * len(variants) + 2)]
     for name in study.controllers:
-        run, lin = study.sim["nominal"][name], study.sim["no friction"][name]
         paper = SIM_RESULTS.get(name)
-        pmax, pmean = (f"{paper[0]:.4g}", f"{paper[1]:.4g}") if paper else ("-", "-")
-        lines.append(
-            f"| {NAMES[name]} | {pmax} | {run.max_error:.4f} | {pmean} | {run.mean_error:.5f} | "
-            f"{lin.max_error:.4f} | {lin.mean_error:.5f} | {run.peak_current:.1f} | "
-            f"{_percent(run.saturation_fraction)} |"
-        )
+        cells = [f"{paper[0]:.4g}", f"{paper[1]:.4g}"] if paper else ["-", "-"]
+        for v in variants:
+            run = study.sim[v][name]
+            dev = f" ({_deviation(run.max_error, paper[0])})" if paper else ""
+            dev_mean = f" ({_deviation(run.mean_error, paper[1])})" if paper else ""
+            cells += [f"{run.max_error:.4f}{dev}", f"{run.mean_error:.5f}{dev_mean}"]
+        run = study.sim[DEFAULT_LAW][name]
+        cells += [f"{run.peak_current:.1f}", _percent(run.saturation_fraction)]
+        lines.append(f"| {NAMES[name]} | " + " | ".join(cells) + " |")
     return lines
 
 
-def _bench_table(study: Study) -> list[str]:
-    lines = [
-        "| input | controller | paper max | ours max | paper mean | ours mean | peak current (A) | time saturated |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for ref in BENCH_INPUTS:
-        for name in study.controllers:
-            run = study.bench[ref][name]
-            paper = BENCH_RESULTS[ref].get(name)
-            pmax, pmean = (f"{paper[0]:.4g}", f"{paper[1]:.4g}") if paper else ("-", "-")
-            lines.append(
-                f"| {ref} | {NAMES[name]} | {pmax} | {run.max_error:.4f} | {pmean} | {run.mean_error:.5f} "
-                f"| {run.peak_current:.1f} | {_percent(run.saturation_fraction)} |"
-            )
-    return lines
+def _settled_note(study: Study) -> str:
+    """IMC_nd's signed error over the paper's window, under each variant, beside the paper's."""
+    lo, hi = SETTLED_WINDOW
+    parts = []
+    for name in ("imc-nodelay", "imc-nodelay-filters", "imc-allpole"):
+        if name not in study.controllers:
+            continue
+        values = ", ".join(f"{VARIANT_NAMES[v]} {study.sim[v][name].settled_error:+.4f}" for v in study.variants)
+        parts.append(f"{NAMES[name]}: {values}")
+    return (
+        f"Mean signed error r - delta over {lo:g}-{hi:g} s on the paper ramp at 90 ms (rad; experiment "
+        f"'friction law'; the paper reports about {IMC_ND_SETTLED_ERROR:+.4f} for IMC_nd): " + "; ".join(parts) + "."
+    )
 
 
-def _friction_note(study: Study) -> str:
-    """The measured residue of stick-slip: each controller's error at the end of the paper ramp."""
+def _final_note(study: Study) -> str:
     finals = ", ".join(
-        f"{NAMES[name]} {study.sim['nominal'][name].final_error * 1e3:.2f} "
-        f"({study.sim['no friction'][name].final_error * 1e3:.2f})"
+        f"{NAMES[name]} " + " / ".join(f"{study.sim[v][name].final_error * 1e3:.2f}" for v in study.variants)
         for name in study.controllers
     )
     return (
-        "Measured |r - delta| at the end of the episode on the paper ramp (held since t = 1 s), in mrad, "
-        f"with friction (without): {finals}."
+        "|r - delta| at the episode's last sample on the paper ramp (held since the ramp's end), in mrad, "
+        f"{' / '.join(VARIANT_NAMES[v] for v in study.variants)}: {finals}."
     )
 
 
@@ -130,108 +137,320 @@ def _saturated(runs) -> list[str]:
     ]
 
 
-def _percent(fraction: float) -> str:
-    """A fraction as a percentage with two significant digits, so one saturated step in 25000 still shows."""
-    return f"{100 * fraction:.2g}%"
-
-
 def _current_note(study: Study, max_current: float) -> str:
     """Where the current limit binds: the simulation (90 ms and every delay of the sweep) and the bench."""
-    sim = study.sim["nominal"]
+    sim = study.sim[DEFAULT_LAW]
     worst = max(study.controllers, key=lambda name: sim[name].peak_current)
-    sweep = {name: max(run.saturation_fraction for run in study.sweep["nominal"][name]) for name in study.controllers}
+    saturated = _saturated(sim)
     lines = [
-        f"Current limit ({max_current:g} A). Simulation, paper ramp at 90 ms: the largest commanded current is "
+        f"Current limit ({max_current:g} A). Paper ramp at 90 ms, stick-slip: the largest commanded current is "
         f"{sim[worst].peak_current:.1f} A ({NAMES[worst]}); "
-        + (
-            f"the limit binds for {', '.join(_saturated(sim))} of the steps."
-            if _saturated(sim)
-            else "no controller reaches the limit."
-        ),
+        + (f"the limit binds for {', '.join(saturated)} of the steps." if saturated else "no controller reaches it.")
     ]
-    binding = [f"{NAMES[n]} {_percent(f)} (at worst)" for n, f in sweep.items() if f > 0]
-    lines.append(
-        f"Delay sweep {study.delays[0] * 1e3:.0f}-{study.delays[-1] * 1e3:.0f} ms: "
-        + (f"time saturated {', '.join(binding)}." if binding else "no controller is ever at the limit.")
-    )
-    for reference in BENCH_INPUTS:
-        saturated = _saturated(study.bench[reference])
+    for law in study.laws:
+        sweep = {n: max(r.saturation_fraction for r in runs) for n, runs in study.sweep[law].items()}
+        binding = [f"{NAMES[n]} {_percent(f)} (at worst)" for n, f in sweep.items() if f > 0]
         lines.append(
-            f"Bench, {reference}: "
-            + (f"time saturated {', '.join(saturated)}." if saturated else "no controller reaches the limit.")
+            f"Delay sweep, {VARIANT_NAMES[law]}: "
+            + (f"time saturated {', '.join(binding)}." if binding else "no controller is ever at the limit.")
         )
     return " ".join(lines)
 
 
-def render_report(study: Study, figures: list[Path], command: str, seconds: float, max_current: float) -> str:
-    """The report's Markdown text."""
-    verdicts = claim_verdicts(study)
-    frictionless = {v.claim: v for v in claim_verdicts(study, "no friction", with_bench=False)}
+def _claims_table(study: Study) -> list[str]:
+    verdicts = {v: {c.claim: c for c in claim_verdicts(study, v, with_bench=v != NO_FRICTION)} for v in study.variants}
+    lines = [
+        "| claim | " + " | ".join(VARIANT_NAMES[v] for v in study.variants) + " |",
+        "|---|" + "---|" * len(study.variants),
+    ]
+    for claim in verdicts[DEFAULT_LAW]:
+        cells = [f"**{verdicts[v][claim].verdict}**" if claim in verdicts[v] else "n/a (bench)" for v in study.variants]
+        lines.append(f"| {claim} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _claim_details(study: Study, sensitivity: Sensitivity | None, best_sweep: dict | None) -> list[str]:
+    per_law = {law: {c.claim: c for c in claim_verdicts(study, law)} for law in study.laws}
+    lines = []
+    for claim, first in per_law[DEFAULT_LAW].items():
+        lines += [f"### {claim}", "", f"> {first.text}", ""]
+        for law in study.laws:
+            v = per_law[law][claim]
+            lines.append(f"{VARIANT_NAMES[law]}: **{v.verdict}**")
+            lines.append("")
+            lines += [f"- [{'x' if c.passed else ' '}] {c.description} (margin {c.margin})" for c in v.checks]
+            lines.append("")
+        if sensitivity is not None and claim in ("C1", "C4"):
+            holds = [f for f in sensitivity.fits if _verdict_on(f, claim) == REPRODUCES]
+            lines.append(
+                f"Sensitivity study (experiment 'sensitivity', 90 ms numbers only): {claim} reproduces under "
+                f"{len(holds)} of the {len(sensitivity.fits)} readings tried"
+                + (f", among them {_describe(holds[0])}." if holds else ".")
+            )
+            lines.append("")
+        if best_sweep is not None and claim in best_sweep:
+            lines += [f"Under the best-supported reading (delay sweep rerun there): **{best_sweep[claim]}**.", ""]
+    return lines
+
+
+def _verdict_on(fit: Fit, claim: str) -> str | None:
+    verdicts = {v.claim: v.verdict for v in evaluate_claims(fit.errors)}
+    return verdicts.get(claim)
+
+
+def _value(field: str, value) -> str:
+    if field in ("control_period", "physics_step"):
+        return f"{value * 1e3:g} ms"
+    if field == "friction_scale":
+        return f"x{value:g}"
+    if field == "max_current":
+        return f"{value:g} A"
+    if field == "slope":
+        return f"{value:g} rad/s"
+    if field == "ramp_time":
+        return f"{value:g} s"
+    return str(value)
+
+
+FIELD_NAMES = {
+    "law": "friction law",
+    "slope": "ramp slope",
+    "ramp_time": "ramp duration",
+    "friction_scale": "friction magnitude",
+    "control_period": "control period",
+    "physics_step": "solver step",
+    "max_current": "current limit",
+}
+
+
+def _describe(fit: Fit, base: Reading | None = None) -> str:
+    base = base or Reading.default(fit.reading.law)
+    changes = fit.reading.changes(base)
+    text = ", ".join(f"{FIELD_NAMES[k]} {_value(k, v)}" for k, v in changes.items()) or "the default reading"
+    return f"{text} ({VARIANT_NAMES[fit.reading.law]})"
+
+
+def _reading_text(reading: Reading) -> str:
+    return ", ".join(f"{FIELD_NAMES[k]} {_value(k, getattr(reading, k))}" for k in FIELDS if k != "law")
+
+
+def _sensitivity_section(sensitivity: Sensitivity) -> list[str]:
+    default = Reading.default(DEFAULT_LAW)
+    lines = [
+        "## What the paper leaves open: one factor at a time (experiment 'sensitivity')",
+        "",
+        f"Default reading: {_reading_text(default)}. Each factor is moved alone, under each friction law "
+        f"(the paper's controllers, the paper ramp as each reading has it, 90 ms). 'Within' counts the paper's "
+        f"ten 90 ms numbers (max and mean of five controllers) that lie within {TOLERANCE:.0%} of ours; 'worst' "
+        "is the largest |ours / paper - 1|. What the paper says of each factor:",
+        "",
+    ]
+    lines += [f"- {f.name} ({_levels(f)}): {f.paper}." for f in sensitivity.factors]
+    lines += ["", "| reading | " + " | ".join(_short(n) for n in SIM_RESULTS) + " | within | worst |"]
+    lines.append("|---|" + "---|" * (len(SIM_RESULTS) + 2))
+    paper_cells = " | ".join(f"{SIM_RESULTS[n][0]:.4g} / {SIM_RESULTS[n][1]:.4g}" for n in SIM_RESULTS)
+    lines.append(f"| the paper | {paper_cells} | | |")
+    for fit in sensitivity.fits:
+        cells = " | ".join(f"{fit.errors[n][0]:.4f} / {fit.errors[n][1]:.5f}" for n in SIM_RESULTS)
+        label = _describe(fit) + (" [combined]" if fit.factor == "combined" else "")
+        lines.append(f"| {label} | {cells} | {fit.within}/{len(fit.deviations)} | {fit.worst:.0%} |")
+    lines.append("")
+    best = sensitivity.best
+    any_all = [f for f in sensitivity.fits if f.all_within]
+    lines.append(
+        f"Best-supported reading: {_describe(best)}, {best.within} of {len(best.deviations)} of the paper's "
+        f"numbers within {TOLERANCE:.0%}, worst {best.worst:.0%} ("
+        + ", ".join(
+            f"{NAMES[n]} {best.errors[n][0]:.4f} / {best.errors[n][1]:.5f} vs {SIM_RESULTS[n][0]:.4g} / "
+            f"{SIM_RESULTS[n][1]:.4g}"
+            for n in SIM_RESULTS
+        )
+        + "). "
+        + (
+            f"{len(any_all)} reading(s) put all ten numbers within {TOLERANCE:.0%}: "
+            + "; ".join(_describe(f) for f in any_all)
+            + "."
+            if any_all
+            else f"No reading tried puts all ten of the paper's numbers within {TOLERANCE:.0%}."
+        )
+    )
+    lines.append("")
+    return lines
+
+
+def _levels(factor) -> str:
+    default = getattr(Reading.default(DEFAULT_LAW), factor.field)
+    values = sorted({default, *factor.levels})
+    return ", ".join(_value(factor.field, v) + (" (default)" if v == default else "") for v in values)
+
+
+def _short(name: str) -> str:
+    return NAMES[name].split(" (")[0]
+
+
+def _differences_section(study: Study, sensitivity: Sensitivity | None) -> list[str]:
+    """For each of the paper's 90 ms numbers: how far each experiment moves ours, and which comes closest."""
+    lines = [
+        "## Every difference at 90 ms, and what moves it",
+        "",
+        "For each of the paper's ten 90 ms numbers: ours under the default reading (stick-slip), then what each "
+        "experiment gives: 'friction law' (the paper's eq. 2), 'no friction', and each factor of 'sensitivity' "
+        "(the range over its levels, stick-slip and Coulomb). The last column names the single change that "
+        "brings our number closest to the paper's.",
+        "",
+        "| number | paper | ours | Coulomb, eq. 2 | no friction | "
+        + (" | ".join(f.name for f in sensitivity.factors) + " | " if sensitivity else "")
+        + "closest single change |",
+        "|---|---|---|---|---|" + ("---|" * len(sensitivity.factors) if sensitivity else "") + "---|",
+    ]
+    for name in PAPER_CONTROLLERS:
+        for index, metric in ((0, "max"), (1, "mean")):
+            paper = SIM_RESULTS[name][index]
+
+            def pick(run: Run, index=index) -> float:
+                return (run.max_error, run.mean_error)[index]
+
+            ours = pick(study.sim[DEFAULT_LAW][name])
+            cells = [f"{paper:.4g}", f"{ours:.4g} ({_deviation(ours, paper)})"]
+            candidates = []
+            for variant, label in ((PAPER_LAW, "friction law: Coulomb"), (NO_FRICTION, "no friction")):
+                if variant in study.sim:
+                    value = pick(study.sim[variant][name])
+                    cells.append(f"{value:.4g} ({_deviation(value, paper)})")
+                    candidates.append((abs(value / paper - 1), f"{label} ({value:.4g})"))
+                else:
+                    cells.append("-")
+            if sensitivity is not None:
+                for factor in sensitivity.factors:
+                    values = [
+                        (pick(f.runs[name]), f)
+                        for law in sensitivity.laws
+                        for f in sensitivity.of_factor(factor.name, law)
+                    ]
+                    low, high = min(v for v, _ in values), max(v for v, _ in values)
+                    cells.append(f"{low:.4g} - {high:.4g}")
+                    candidates += [(abs(v / paper - 1), f"{_describe(f)} ({v:.4g})") for v, f in values]
+            gap, best = min(candidates)
+            cells.append(f"{best}, {gap:.0%} off" if gap > TOLERANCE else f"{best}, within {TOLERANCE:.0%}")
+            lines.append(f"| {_short(name)} {metric} | " + " | ".join(cells) + " |")
+    lines.append("")
+    default = study.sim[DEFAULT_LAW]
+    paper_law = study.sim.get(PAPER_LAW)
+    if paper_law is not None:
+        shifts = [
+            abs((paper_law[n].mean_error - default[n].mean_error) / default[n].mean_error) for n in PAPER_CONTROLLERS
+        ]
+        lines.append(
+            "Stiction (experiment 'friction law'): replacing stick-slip by the paper's sign(0) = 0 law changes "
+            f"the five mean errors by at most {max(shifts):.0%} and the max errors by at most "
+            + f"{max(abs(paper_law[n].max_error / default[n].max_error - 1) for n in PAPER_CONTROLLERS):.0%}; "
+            + "the mean errors without friction are "
+            + ", ".join(f"{_short(n)} {study.sim[NO_FRICTION][n].mean_error:.4g}" for n in PAPER_CONTROLLERS)
+            + " (experiment 'no friction')."
+        )
+        lines.append("")
+    return lines
+
+
+def _bench_table(study: Study) -> list[str]:
+    laws = [law for law in study.laws if law in study.bench]
+    lines = [
+        "| input | controller | paper max | paper mean | "
+        + " | ".join(f"max, {VARIANT_NAMES[law]} | mean, {VARIANT_NAMES[law]}" for law in laws)
+        + " | peak current (A) | time saturated |",
+        "|---|---|---|---|" + "---|" * (2 * len(laws) + 2),
+    ]
+    for ref in BENCH_INPUTS:
+        for name in study.controllers:
+            paper = BENCH_RESULTS[ref].get(name)
+            cells = [f"{paper[0]:.4g}", f"{paper[1]:.4g}"] if paper else ["-", "-"]
+            for law in laws:
+                run = study.bench[law][ref][name]
+                cells += [f"{run.max_error:.4f}", f"{run.mean_error:.5f}"]
+            run = study.bench[laws[0]][ref][name]
+            cells += [f"{run.peak_current:.1f}", _percent(run.saturation_fraction)]
+            lines.append(f"| {ref} | {NAMES[name]} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def render_report(
+    study: Study,
+    figures: list[Path],
+    command: str,
+    seconds: float,
+    max_current: float,
+    sensitivity: Sensitivity | None = None,
+    best_sweep: dict[str, str] | None = None,
+) -> str:
+    """The report's Markdown text.
+
+    ``best_sweep`` maps C2, C3 and C5 to their verdicts under the best-supported reading, when that was run.
+    """
+    default = Reading.default(DEFAULT_LAW)
     lines = [
         "# Reproduction of Du, Chen, Liu, Chen (2021): 2DOF IMC for steer-by-wire with time delay",
         "",
         f"Generated by `{command}` in {seconds:.0f} s. Every number and verdict below is computed by the run; "
-        "nothing is typed by hand.",
+        "nothing is typed by hand. Experiments: 'friction law' (every paper case under the env's stick-slip and "
+        "the paper's eq. 2), 'no friction', 'delay sweep' (plant delay 30-150 ms, controllers designed for 90 ms), "
+        "'sensitivity' (what the paper leaves open, one factor at a time) and 'bench'.",
         "",
-        "Setting: the paper's plant (Tables 1-2, Coulomb friction, tanh aligning torque) in `sbw_gym`, "
-        "1 kHz control, commands held for a period and delayed by tau; the paper ramp is reconstructed as "
-        "0.25 rad/s for 1 s, then held (the paper gives only a figure). Controllers come from "
-        "`baselines.POLICIES` with the paper's tunings (Table 4, sections 4.1 and 5), designed for the "
-        "env's nominal delay (90 ms in simulation, 80 ms on the bench); the two extra baselines (ours) are "
-        "tuned by `python -m baselines.tuning` on held-out random references (sim: delays 20-150 ms; bench: "
-        "the bench plant), never on these references. The 'no friction' columns rerun the "
-        "same controllers with Coulomb friction off, to separate its effect. Metrics: max and mean "
-        "|r - delta| over 0-5 s (rad).",
+        "Setting: the paper's plant (Tables 1-2, Coulomb friction, tanh aligning torque) in `sbw_gym`, commands "
+        f"held for a control period and delayed by tau; default reading: {_reading_text(default)} (the paper "
+        "gives the ramp only as a figure). Controllers come from `baselines.POLICIES` with the paper's tunings "
+        "(Table 4, sections 4.1 and 5), designed for the env's nominal delay (90 ms in simulation, 80 ms on the "
+        "bench); the extra baselines (ours) are tuned by `python -m baselines.tuning` on held-out random "
+        "references, never on these references. Metrics: max and mean |r - delta| over 0-5 s (rad).",
         "",
-        FRICTION_MODEL,
+        IMC_ND_TEXT,
         "",
-        _friction_note(study),
+        _settled_note(study),
+        "",
+        FRICTION_LAWS_TEXT,
+        "",
+        _final_note(study),
         "",
         "## Claims",
         "",
-        "| claim | verdict | without friction |",
-        "|---|---|---|",
+        "C1-C5 from the simulation under each plant variant; C6 from the bench under the same friction law.",
+        "",
+        *_claims_table(study),
+        "",
+        *_claim_details(study, sensitivity, best_sweep),
+        "## Simulation, tau = 90 ms, paper ramp",
+        "",
+        "Ours beside the paper's, with ours / paper - 1 in brackets.",
+        "",
+        *_sim_table(study),
+        "",
+        _current_note(study, max_current),
+        "",
+        *_differences_section(study, sensitivity),
     ]
-    for v in verdicts:
-        other = frictionless.get(v.claim)
-        lines.append(f"| {v.claim} | **{v.verdict}** | {other.verdict if other else 'n/a (bench)'} |")
-    lines.append("")
-    for v in verdicts:
-        lines += [f"### {v.claim}: {v.verdict}", "", f"> {v.text}", ""]
-        for check in v.checks:
-            lines.append(f"- [{'x' if check.passed else ' '}] {check.description} (margin {check.margin})")
-        lines.append("")
-        if v.verdict != REPRODUCES:
-            other = frictionless.get(v.claim)
-            if other is not None:
-                if other.verdict == REPRODUCES:
-                    lines.append("Without Coulomb friction this claim reproduces: friction is what breaks it here.")
-                else:
-                    lines.append(
-                        f"Without Coulomb friction it is still '{other.verdict}': friction alone does not explain it."
-                    )
-            lines += ["", f"Why it may differ: {CAUSES[v.claim]}", ""]
-    lines += ["## Simulation, tau = 90 ms, paper ramp", "", *_sim_table(study), ""]
-    lines += [_current_note(study, max_current), ""]
-    lines += ["## Bench preset (Tables 5 and 6 analogue)", ""]
+    if sensitivity is not None:
+        lines += _sensitivity_section(sensitivity)
     lines += [
-        f"Bench env (`sbw_gym/SteerByWireBench-v1`: 45 ms transport delay, 35 ms sensor filter, 1 mrad noise), "
-        f"mean over seeds {list(study.bench_seeds)}; the bench references are reconstructions.",
+        "## Bench preset (Tables 5 and 6 analogue)",
+        "",
+        "Bench env (`sbw_gym/SteerByWireBench-v1`: 45 ms transport delay, 35 ms sensor filter, 1 mrad noise), "
+        f"mean over seeds {list(study.bench_seeds)}; the bench references are reconstructions (the paper gives no "
+        "amplitudes or frequencies).",
         "",
         *_bench_table(study),
         "",
+        "## Figures",
+        "",
     ]
-    lines += ["## Figures", ""]
     for path in figures:
         lines += [f"![{path.stem}]({path.name})", ""]
-    lines += [
-        "## Delay sweep (mean error, rad)",
-        "",
-        "| controller | " + " | ".join(f"{d * 1e3:.0f} ms" for d in study.delays) + " |",
-        "|---|" + "---|" * len(study.delays),
-    ]
-    for name in study.controllers:
-        means = " | ".join(f"{run.mean_error:.5f}" for run in study.sweep["nominal"][name])
-        lines.append(f"| {NAMES[name]} | {means} |")
-    lines.append("")
+    for variant in study.variants:
+        lines += [
+            f"## Delay sweep, {VARIANT_NAMES[variant]} (mean error, rad)",
+            "",
+            "| controller | " + " | ".join(f"{d * 1e3:.0f} ms" for d in study.delays) + " |",
+            "|---|" + "---|" * len(study.delays),
+        ]
+        for name, runs in study.sweep[variant].items():
+            lines.append(f"| {NAMES[name]} | " + " | ".join(f"{run.mean_error:.5f}" for run in runs) + " |")
+        lines.append("")
     return "\n".join(lines)
