@@ -5,6 +5,7 @@ Everything is computed from the runs: which experiment moves which number, and h
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from baselines.reproduction.claims import REPRODUCES, ClaimVerdict, evaluate_claims
@@ -110,12 +111,16 @@ def _settled_note(study: Study) -> str:
     for name in ("imc-nodelay", "imc-nodelay-filters", "imc-allpole"):
         if name not in study.controllers:
             continue
-        values = ", ".join(f"{VARIANT_NAMES[v]} {study.sim[v][name].settled_error:+.4f}" for v in study.variants)
+        values = ", ".join(f"{VARIANT_NAMES[v]} {_signed(study.sim[v][name].settled_error)}" for v in study.variants)
         parts.append(f"{NAMES[name]}: {values}")
     return (
         f"Mean signed error r - delta over {lo:g}-{hi:g} s on the paper ramp at 90 ms (rad; experiment "
         f"'friction law'; the paper reports about {IMC_ND_SETTLED_ERROR:+.4f} for IMC_nd): " + "; ".join(parts) + "."
     )
+
+
+def _signed(value: float) -> str:
+    return "n/a (episode too short)" if math.isnan(value) else f"{value:+.4f}"
 
 
 def _final_note(study: Study) -> str:

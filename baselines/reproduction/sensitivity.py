@@ -21,7 +21,7 @@ import gymnasium as gym
 
 from baselines.reproduction.experiments import SIM_ID, Run, friction_kwargs, run_settings
 from baselines.reproduction.paper import SIM_RESULTS
-from sbw_gym.config import EnvConfig
+from sbw_gym.config import FRICTION_LAWS, EnvConfig, non_negative, positive
 from sbw_gym.references import Ramp
 
 __all__ = [
@@ -65,6 +65,13 @@ class Reading:
     control_period: float
     physics_step: float
     max_current: float
+
+    def __post_init__(self) -> None:
+        if self.law not in FRICTION_LAWS:
+            raise ValueError(f"law must be one of {', '.join(map(repr, FRICTION_LAWS))}, got {self.law!r}")
+        non_negative("friction_scale", self.friction_scale)
+        for name in ("slope", "ramp_time", "control_period", "physics_step", "max_current"):
+            positive(name, getattr(self, name))
 
     @classmethod
     def default(cls, law: str) -> Reading:
@@ -139,7 +146,14 @@ FACTORS: tuple[Factor, ...] = (
         "Table 2 gives xi_f = 3.04 N m; how the Simulink model applies it is not shown",
     ),
     Factor("control period", "control_period", (5e-4,), "s", "the controllers' sample time is not given"),
-    Factor("solver step", "physics_step", (5e-4, 2e-5), "s", "the Simulink solver and its step are not given"),
+    Factor(
+        "solver step",
+        "physics_step",
+        (5e-4, 2.5e-4, 2e-5, 1e-5),
+        "s",
+        "the Simulink solver and its step are not given (under eq. 2 the wheel creeps inside the friction band "
+        "at a speed of order the step)",
+    ),
     Factor("current limit", "max_current", (40.0, 1000.0), "A", "no current limit is given"),
 )
 

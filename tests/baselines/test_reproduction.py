@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
 from baselines.reproduction.claims import evaluate_claims, verdict
 from baselines.reproduction.cli import main
+from baselines.reproduction.experiments import DEFAULT_LAW, SIM_ID, Run, run_settings
+from baselines.reproduction.paper import SIM_RESULTS
+from baselines.reproduction.sensitivity import Factor, Fit, Reading, run_sensitivity
 
 
 def test_quick_run_writes_report_with_computed_verdicts(tmp_path):
@@ -63,3 +68,73 @@ def test_verdict_follows_the_numbers():
     assert verdict([False, False]) == "does not reproduce"
     with pytest.raises(ValueError, match="at least one check"):
         verdict([])
+
+
+def _fit(scale_of, reading=None):
+    """A Fit whose errors are the paper's, each scaled by ``scale_of(name, metric)``."""
+    reading = reading or Reading.default(DEFAULT_LAW)
+    runs = {
+        name: Run(paper[0] * scale_of(name, "max"), paper[1] * scale_of(name, "mean"), 0.0, 0.0)
+        for name, paper in SIM_RESULTS.items()
+    }
+    return Fit(reading, None, runs)
+
+
+def test_fit_scores_against_the_papers_numbers():
+    """Ten numbers within 15 % (10 % off each): all within; one 20 % off: nine, worst 20 %."""
+    assert _fit(lambda name, metric: 1.1).all_within
+    off = _fit(lambda name, metric: 1.2 if (name, metric) == ("pid", "mean") else 0.9)
+    assert off.within == 9 and not off.all_within
+    assert off.worst == pytest.approx(0.2)
+    assert off.deviations[("pid", "mean")] == pytest.approx(0.2)
+    assert off.deviations[("imc-allpole", "max")] == pytest.approx(-0.1)
+
+
+def test_sensitivity_moves_one_factor_at_a_time_then_combines(monkeypatch):
+    """With a stand-in simulator whose errors match the paper at slope 0.2 and friction x0.5 only.
+
+    Each factor's levels are tried alone; both best levels beat the default,
+    so a combined reading of the two is run, and it is the best-supported one.
+    """
+    import baselines.reproduction.sensitivity as sensitivity
+
+    calls = []
+
+    def fake_runs(names, env_kwargs):
+        calls.append(env_kwargs)
+        slope = env_kwargs["reference"].slope
+        scale = env_kwargs["params"].friction_torque / 3.04
+        factor = 1 + 2 * abs(slope - 0.2) + abs(scale - 0.5)
+        return {n: Run(SIM_RESULTS[n][0] * factor, SIM_RESULTS[n][1] * factor, 0.0, 0.0) for n in names}
+
+    monkeypatch.setattr(sensitivity, "run_settings", fake_runs)
+    factors = (
+        Factor("ramp slope", "slope", (0.2, 0.3), "rad/s", ""),
+        Factor("friction magnitude", "friction_scale", (0.5,), "x", ""),
+    )
+    study = run_sensitivity(tuple(SIM_RESULTS), (DEFAULT_LAW,), factors, log=lambda message: None)
+    assert [f.factor for f in study.fits] == [None, "ramp slope", "ramp slope", "friction magnitude", "combined"]
+    assert len(calls) == 5
+    best = study.best
+    assert best.factor == "combined" and best.all_within and best.worst == pytest.approx(0.0)
+    assert best.reading.changes(Reading.default(DEFAULT_LAW)) == {"slope": 0.2, "friction_scale": 0.5}
+    assert study.default(DEFAULT_LAW).worst == pytest.approx(2 * 0.05 + 0.5)
+
+
+def test_reading_drives_the_env():
+    """The default reading is the registered env, bit for bit; friction x0 is the frictionless plant."""
+    names = ("imc-allpole", "pid")
+    spec = dict(gym.spec(SIM_ID).kwargs, episode_duration=0.6)
+    default = Reading.default(DEFAULT_LAW)
+
+    def errors(kwargs):
+        return {name: (run.max_error, run.mean_error) for name, run in run_settings(names, kwargs).items()}
+
+    registered = errors(spec)
+    assert errors(default.env_kwargs(0.6)) == registered
+    assert errors(replace(default, friction_scale=0.0).env_kwargs(0.6)) == errors({**spec, "friction": "none"})
+    assert errors(replace(default, slope=0.2).env_kwargs(0.6)) != registered
+    with pytest.raises(ValueError, match="law must be one of"):
+        replace(default, law="viscous")
+    with pytest.raises(ValueError, match="friction_scale must be a finite number >= 0"):
+        replace(default, friction_scale=-1.0)
