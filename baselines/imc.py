@@ -38,13 +38,14 @@ match the actual model, which causes a large error".
 
 So ``IMC2DOF("none")`` has a delay-free internal model
 (``model_delay=False`` is its default). On the linear plant the loop is then
-y = e^{-tau s} F_r r / (1 - F_d (1 - e^{-tau s})): still offset-free
-(F_d(0) = 1), but the model error y - yhat = G_i (e^{-tau s} - 1) u, which
-is never zero while u changes, drives the slow Q_d loop, and the response
-rings on lambda_d's time scale after the ramp. ``IMC2DOF("none",
-model_delay=True)`` is a different controller, not the paper's: delay-free
-filters around the exact delayed internal model (registered as
-``imc-nodelay-filters``).
+y = e^{-tau s} F_r r / (1 - F_d (1 - e^{-tau s})), offset-free (F_d(0) = 1),
+with the model error y - yhat = G_i (e^{-tau s} - 1) u fed back through Q_d
+whenever u changes (tests/baselines/test_imc.py holds the discrete loop to
+python-control's interconnection). Its error after the paper ramp, beside the
+paper's -0.0070 rad, is measured by ``sbw-reproduce``
+(results/reproduction/REPORT.md). ``IMC2DOF("none", model_delay=True)`` is a
+different controller, not the paper's: delay-free filters around the exact
+delayed internal model (registered as ``imc-nodelay-filters``).
 
 Discretization
 --------------

@@ -144,14 +144,15 @@ def _sensitivity(sensitivity: Sensitivity, path: Path) -> None:
                             label=f"{LABELS[name]}, {LAW_LABELS[law]}")  # fmt: skip
             for name in SIM_RESULTS:
                 ax.axhline(SIM_RESULTS[name][index], color=COLORS[name], ls=":", lw=1.0)
-            ax.axvline(getattr(Reading.default(DEFAULT_LAW), factor.field), color="k", lw=0.8, ls="--")
-            if factor.field in ("physics_step", "control_period", "max_current"):
+            ax.axvline(getattr(Reading.default(DEFAULT_LAW), factor.field), color="0.5", lw=7, alpha=0.3)
+            if factor.field in ("physics_step", "max_current"):
                 ax.set_xscale("log")
-            ax.set_xlabel(f"{factor.name} ({factor.unit}); dashed: default")
+            ax.set_xlabel(f"{factor.name} ({factor.unit}); grey band: the default reading")
             ax.set_ylabel(f"{metric} error (rad)")
             ax.grid(alpha=0.3)
     axes[0, 0].set_title("maximum error at 90 ms (dotted: the paper's)")
     axes[0, 1].set_title("mean error at 90 ms (dotted: the paper's)")
+    fig.suptitle("Sensitivity: one factor at a time (solid: stick-slip, dashed: Coulomb, eq. 2)", y=1.005)
     handles, labels = axes[0, 0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=2, fontsize=8, bbox_to_anchor=(0.5, -0.06))
     fig.tight_layout()

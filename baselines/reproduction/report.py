@@ -239,6 +239,30 @@ def _reading_text(reading: Reading) -> str:
     return ", ".join(f"{FIELD_NAMES[k]} {_value(k, getattr(reading, k))}" for k in FIELDS if k != "law")
 
 
+def _summary(study: Study, sensitivity: Sensitivity | None) -> list[str]:
+    """The best-supported reading and its numbers, first thing in the report."""
+    if sensitivity is None:
+        return []
+    best = sensitivity.best
+    default = sensitivity.default(DEFAULT_LAW)
+    numbers = ", ".join(
+        f"{_short(n)} {best.errors[n][0]:.4f} / {best.errors[n][1]:.5f} (paper {SIM_RESULTS[n][0]:.4g} / "
+        f"{SIM_RESULTS[n][1]:.4g})"
+        for n in SIM_RESULTS
+    )
+    settled = best.runs["imc-nodelay"].settled_error if "imc-nodelay" in best.runs else float("nan")
+    return [
+        "## Summary",
+        "",
+        f"Best-supported reading (experiment 'sensitivity'): {_describe(best)}. It puts {best.within} of the "
+        f"paper's {len(best.deviations)} numbers at 90 ms within {TOLERANCE:.0%} (worst {best.worst:.0%}; the "
+        f"default reading {default.within}, worst {default.worst:.0%}): max / mean error {numbers}; IMC_nd's "
+        f"mean signed error over {SETTLED_WINDOW[0]:g}-{SETTLED_WINDOW[1]:g} s there is {_signed(settled)} rad "
+        f"(paper about {IMC_ND_SETTLED_ERROR:+.4f}).",
+        "",
+    ]
+
+
 def _sensitivity_section(sensitivity: Sensitivity) -> list[str]:
     default = Reading.default(DEFAULT_LAW)
     lines = [
@@ -255,9 +279,10 @@ def _sensitivity_section(sensitivity: Sensitivity) -> list[str]:
     lines.append("|---|" + "---|" * (len(SIM_RESULTS) + 2))
     paper_cells = " | ".join(f"{SIM_RESULTS[n][0]:.4g} / {SIM_RESULTS[n][1]:.4g}" for n in SIM_RESULTS)
     lines.append(f"| the paper | {paper_cells} | | |")
+    second = sensitivity.around()
     for fit in sensitivity.fits:
         cells = " | ".join(f"{fit.errors[n][0]:.4f} / {fit.errors[n][1]:.5f}" for n in SIM_RESULTS)
-        label = _describe(fit) + (" [combined]" if fit.factor == "combined" else "")
+        label = _describe(fit) + (" [second round]" if fit in second else "")
         lines.append(f"| {label} | {cells} | {fit.within}/{len(fit.deviations)} | {fit.worst:.0%} |")
     lines.append("")
     best = sensitivity.best
@@ -407,6 +432,7 @@ def render_report(
         "bench); the extra baselines (ours) are tuned by `python -m baselines.tuning` on held-out random "
         "references, never on these references. Metrics: max and mean |r - delta| over 0-5 s (rad).",
         "",
+        *_summary(study, sensitivity),
         IMC_ND_TEXT,
         "",
         _settled_note(study),

@@ -7,9 +7,8 @@ friction law. The default reading is the registered ``SteerByWire-v1`` env.
 :func:`run_sensitivity` moves one factor of :data:`FACTORS` at a time away
 from the default, under each friction law, and scores every reading by how
 close it puts the five controllers' maximum and mean errors to the paper's
-(:data:`baselines.reproduction.paper.SIM_RESULTS`). A last run combines, per
-law, each factor's best level (the one closest to the paper), when one beats
-the default.
+(:data:`baselines.reproduction.paper.SIM_RESULTS`). A second round starts
+from the best reading so found and moves each other factor once more.
 """
 
 from __future__ import annotations
@@ -125,7 +124,7 @@ FACTORS: tuple[Factor, ...] = (
     Factor(
         "ramp slope",
         "slope",
-        (0.2, 0.225, 0.275, 0.3),
+        (0.15, 0.175, 0.2, 0.225, 0.275, 0.3),
         "rad/s",
         "the text gives no slope; a causal controller lags at least slope x tau, which IMC_d's reported "
         "0.024 rad bounds by 0.27 rad/s",
@@ -172,7 +171,8 @@ def deviations(errors: Mapping[str, tuple[float, float]]) -> dict[tuple[str, str
 class Fit:
     """One reading's errors at 90 ms, and how close they are to the paper's.
 
-    ``factor`` is the factor moved (None for the default, ``"combined"`` for the combined reading).
+    ``factor`` is the name of the factor moved (None for the default reading; with :data:`AROUND` appended
+    in the second round).
     """
 
     reading: Reading
@@ -207,7 +207,7 @@ class Fit:
 
 @dataclass
 class Sensitivity:
-    """Every reading tried, by law: the default, one factor moved at a time, and the combined reading."""
+    """Every reading tried: by law the default and one factor moved at a time; then around the best of those."""
 
     factors: tuple[Factor, ...]
     laws: tuple[str, ...]
@@ -221,14 +221,19 @@ class Sensitivity:
         """The fits that move ``factor`` under ``law``, by level."""
         return [f for f in self.fits if f.factor == factor and f.reading.law == law]
 
-    def combined(self, law: str) -> Fit | None:
-        """The combined reading's fit under ``law`` (None when no single factor beat the default)."""
-        return next((f for f in self.fits if f.factor == "combined" and f.reading.law == law), None)
+    def around(self) -> list[Fit]:
+        """The second round's fits (each other factor moved from the best first-round reading)."""
+        return [f for f in self.fits if f.factor is not None and f.factor.endswith(AROUND)]
 
     @property
     def best(self) -> Fit:
         """The reading with the most of the paper's numbers within tolerance, then the smallest worst deviation."""
-        return min(self.fits, key=lambda f: (-f.within, f.worst))
+        return min(self.fits, key=_score)
+
+
+def _score(fit: Fit) -> tuple[int, float]:
+    """Smaller is closer to the paper: most numbers within tolerance first, then the smallest worst deviation."""
+    return (-fit.within, fit.worst)
 
 
 def run_sensitivity(
@@ -238,26 +243,38 @@ def run_sensitivity(
     episode_duration: float | None = None,
     log: Callable[[str], object] = print,
 ) -> Sensitivity:
-    """Run the default reading and each factor's levels, one at a time, under each law; then the combination."""
+    """Run the default reading and each factor's levels, one at a time, under each law; then around the best.
+
+    The second round starts from the best reading of the first (when it is
+    not a default) and moves each of the other factors once more from there,
+    under that reading's law.
+    """
     study = Sensitivity(tuple(factors), tuple(laws))
 
     def fit(reading: Reading, factor: str | None) -> Fit:
-        runs = run_settings(list(controllers), reading.env_kwargs(episode_duration))
-        result = Fit(reading, factor, runs)
+        runs = run_settings(list(controllers), reading.env_kwargs(episode_duration), record=True)
+        # The settled error needs the trajectory; the study keeps only the metrics.
+        result = Fit(reading, factor, {name: replace(run, trajectory=None) for name, run in runs.items()})
         study.fits.append(result)
         return result
 
     for law in laws:
         base = Reading.default(law)
         log(f"sensitivity, friction {law!r}: default reading and {sum(len(f.levels) for f in factors)} others")
-        default = fit(base, None)
-        best_levels = {}
+        fit(base, None)
         for factor in factors:
-            tried = [fit(replace(base, **{factor.field: level}), factor.name) for level in factor.levels]
-            closest = min(tried, key=lambda f: (-f.within, f.worst))
-            if (-closest.within, closest.worst) < (-default.within, default.worst):
-                best_levels[factor.field] = getattr(closest.reading, factor.field)
-        if len(best_levels) > 1:
-            log(f"sensitivity, friction {law!r}: combined reading {best_levels}")
-            fit(replace(base, **best_levels), "combined")
+            for level in factor.levels:
+                fit(replace(base, **{factor.field: level}), factor.name)
+    first = min(study.fits, key=_score)
+    if first.factor is not None:
+        moved = first.reading.changes(Reading.default(first.reading.law))
+        others = [f for f in factors if f.field not in moved]
+        log(f"sensitivity: around the best reading {moved}, {sum(len(f.levels) for f in others)} more")
+        for factor in others:
+            for level in factor.levels:
+                fit(replace(first.reading, **{factor.field: level}), f"{factor.name}{AROUND}")
     return study
+
+
+#: Appended to a factor's name for the fits of the second round (around the best first-round reading).
+AROUND = ", around the best"

@@ -90,17 +90,18 @@ def test_fit_scores_against_the_papers_numbers():
     assert off.deviations[("imc-allpole", "max")] == pytest.approx(-0.1)
 
 
-def test_sensitivity_moves_one_factor_at_a_time_then_combines(monkeypatch):
+def test_sensitivity_moves_one_factor_at_a_time_then_around_the_best(monkeypatch):
     """With a stand-in simulator whose errors match the paper at slope 0.2 and friction x0.5 only.
 
-    Each factor's levels are tried alone; both best levels beat the default,
-    so a combined reading of the two is run, and it is the best-supported one.
+    Each factor's levels are tried alone under each law; friction x0.5 comes
+    closest (10 % off), so the second round moves the slope from there and
+    finds the reading that matches.
     """
     import baselines.reproduction.sensitivity as sensitivity
 
     calls = []
 
-    def fake_runs(names, env_kwargs):
+    def fake_runs(names, env_kwargs, record):
         calls.append(env_kwargs)
         slope = env_kwargs["reference"].slope
         scale = env_kwargs["params"].friction_torque / 3.04
@@ -113,10 +114,12 @@ def test_sensitivity_moves_one_factor_at_a_time_then_combines(monkeypatch):
         Factor("friction magnitude", "friction_scale", (0.5,), "x", ""),
     )
     study = run_sensitivity(tuple(SIM_RESULTS), (DEFAULT_LAW,), factors, log=lambda message: None)
-    assert [f.factor for f in study.fits] == [None, "ramp slope", "ramp slope", "friction magnitude", "combined"]
-    assert len(calls) == 5
+    second = "ramp slope" + sensitivity.AROUND
+    assert [f.factor for f in study.fits] == [None, "ramp slope", "ramp slope", "friction magnitude", second, second]
+    assert len(calls) == 6 and study.around() == study.fits[4:]
+    assert study.fits[3].worst == pytest.approx(0.1) and study.fits[3].all_within
     best = study.best
-    assert best.factor == "combined" and best.all_within and best.worst == pytest.approx(0.0)
+    assert best.factor == second and best.worst == pytest.approx(0.0)
     assert best.reading.changes(Reading.default(DEFAULT_LAW)) == {"slope": 0.2, "friction_scale": 0.5}
     assert study.default(DEFAULT_LAW).worst == pytest.approx(2 * 0.05 + 0.5)
 
