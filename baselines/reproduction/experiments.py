@@ -18,6 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 from baselines import POLICIES, make_policy
+from sbw_gym.config import DEFAULT_HISTORY_LENGTH, EnvConfig, history_steps
 from sbw_gym.evaluation import Trajectory, evaluate
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
@@ -150,6 +151,10 @@ def run_delay_sweep(names, env_kwargs: dict, delays) -> dict[str, list[Run]]:
     # The env's delay range spans the sweep; its nominal delay (the controllers' design delay) is
     # fixed by the preset, and the plant's is set per episode.
     sweep_env = {**env_kwargs, "delay": (float(min(delays)), float(max(delays)))}
+    # A shorter control period needs more past commands to span the longest delay.
+    needed = history_steps(float(max(delays)), EnvConfig.from_kwargs(**env_kwargs).control_period)
+    if needed > DEFAULT_HISTORY_LENGTH:
+        sweep_env["history_length"] = needed
     nominal = float(env_kwargs["delay"])
     if not min(delays) <= nominal <= max(delays):
         raise ValueError(f"delays must span the nominal delay {nominal} s, got {list(delays)}")
