@@ -254,7 +254,9 @@ def _summary(study: Study, sensitivity: Sensitivity | None) -> list[str]:
     return [
         "## Summary",
         "",
-        f"Best-supported reading (experiment 'sensitivity'): {_describe(best)}. It puts {best.within} of the "
+        "Best-supported reading (experiment 'sensitivity'; the most of the paper's numbers within "
+        f"{TOLERANCE:.0%}, then the fewest changes from the default, then the smallest worst deviation): "
+        f"{_describe(best)}. It puts {best.within} of the "
         f"paper's {len(best.deviations)} numbers at 90 ms within {TOLERANCE:.0%} (worst {best.worst:.0%}; the "
         f"default reading {default.within}, worst {default.worst:.0%}): max / mean error {numbers}; IMC_nd's "
         f"mean signed error over {SETTLED_WINDOW[0]:g}-{SETTLED_WINDOW[1]:g} s there is {_signed(settled)} rad "

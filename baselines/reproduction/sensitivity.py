@@ -227,13 +227,17 @@ class Sensitivity:
 
     @property
     def best(self) -> Fit:
-        """The reading with the most of the paper's numbers within tolerance, then the smallest worst deviation."""
+        """The best-supported reading: most of the paper's numbers within tolerance, fewest changes, least worst."""
         return min(self.fits, key=_score)
 
 
-def _score(fit: Fit) -> tuple[int, float]:
-    """Smaller is closer to the paper: most numbers within tolerance first, then the smallest worst deviation."""
-    return (-fit.within, fit.worst)
+def _score(fit: Fit) -> tuple[int, int, float]:
+    """Smaller is better supported: most numbers within tolerance, then fewest changes, then smallest worst deviation.
+
+    The changes are counted from the default reading of the fit's own law: a
+    reading that needs fewer assumptions beyond the paper's text comes first.
+    """
+    return (-fit.within, len(fit.reading.changes(Reading.default(fit.reading.law))), fit.worst)
 
 
 def run_sensitivity(

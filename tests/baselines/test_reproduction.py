@@ -95,7 +95,8 @@ def test_sensitivity_moves_one_factor_at_a_time_then_around_the_best(monkeypatch
 
     Each factor's levels are tried alone under each law; friction x0.5 comes
     closest (10 % off), so the second round moves the slope from there and
-    finds the reading that matches.
+    finds the reading that matches exactly. Both put every number within
+    15 %, so the best-supported reading is the one with fewer changes.
     """
     import baselines.reproduction.sensitivity as sensitivity
 
@@ -118,9 +119,10 @@ def test_sensitivity_moves_one_factor_at_a_time_then_around_the_best(monkeypatch
     assert [f.factor for f in study.fits] == [None, "ramp slope", "ramp slope", "friction magnitude", second, second]
     assert len(calls) == 6 and study.around() == study.fits[4:]
     assert study.fits[3].worst == pytest.approx(0.1) and study.fits[3].all_within
-    best = study.best
-    assert best.factor == second and best.worst == pytest.approx(0.0)
-    assert best.reading.changes(Reading.default(DEFAULT_LAW)) == {"slope": 0.2, "friction_scale": 0.5}
+    exact = study.fits[4]
+    assert exact.worst == pytest.approx(0.0)
+    assert exact.reading.changes(Reading.default(DEFAULT_LAW)) == {"slope": 0.2, "friction_scale": 0.5}
+    assert study.best is study.fits[3]
     assert study.default(DEFAULT_LAW).worst == pytest.approx(2 * 0.05 + 0.5)
 
 
