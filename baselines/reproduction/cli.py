@@ -61,8 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         log("delay sweep under the best-supported reading")
         sweep = run_delay_sweep(PAPER_CONTROLLERS, best.reading.env_kwargs(duration), study.delays)
         means = {name: [run.mean_error for run in runs] for name, runs in sweep.items()}
-        verdicts = evaluate_claims(best.errors, study.delays, means)
-        best_sweep = {v.claim: v.verdict for v in verdicts if v.claim in ("C2", "C3", "C5")}
+        best_sweep = evaluate_claims(best.errors, study.delays, means)
     figures = make_figures(study, args.out, sensitivity)
     command = "sbw-reproduce" + (" --quick" if args.quick else "")
     max_current = EnvConfig.from_kwargs(**gym.spec(SIM_ID).kwargs).max_current

@@ -162,19 +162,22 @@ def _current_note(study: Study, max_current: float) -> str:
     return " ".join(lines)
 
 
-def _claims_table(study: Study) -> list[str]:
+def _claims_table(study: Study, best_label: str | None, best_sweep: list[ClaimVerdict] | None) -> list[str]:
     verdicts = {v: {c.claim: c for c in claim_verdicts(study, v, with_bench=v != NO_FRICTION)} for v in study.variants}
-    lines = [
-        "| claim | " + " | ".join(VARIANT_NAMES[v] for v in study.variants) + " |",
-        "|---|" + "---|" * len(study.variants),
-    ]
+    columns = [VARIANT_NAMES[v] for v in study.variants]
+    best = {v.claim: v for v in best_sweep or []}
+    if best:
+        columns.append(f"best-supported reading: {best_label}")
+    lines = ["| claim | " + " | ".join(columns) + " |", "|---|" + "---|" * len(columns)]
     for claim in verdicts[DEFAULT_LAW]:
         cells = [f"**{verdicts[v][claim].verdict}**" if claim in verdicts[v] else "n/a (bench)" for v in study.variants]
+        if best:
+            cells.append(f"**{best[claim].verdict}**" if claim in best else "n/a (bench)")
         lines.append(f"| {claim} | " + " | ".join(cells) + " |")
     return lines
 
 
-def _claim_details(study: Study, sensitivity: Sensitivity | None, best_sweep: dict | None) -> list[str]:
+def _claim_details(study: Study, sensitivity: Sensitivity | None, best_sweep: list[ClaimVerdict] | None) -> list[str]:
     per_law = {law: {c.claim: c for c in claim_verdicts(study, law)} for law in study.laws}
     lines = []
     for claim, first in per_law[DEFAULT_LAW].items():
@@ -193,8 +196,13 @@ def _claim_details(study: Study, sensitivity: Sensitivity | None, best_sweep: di
                 + (f", among them {_describe(holds[0])}." if holds else ".")
             )
             lines.append("")
-        if best_sweep is not None and claim in best_sweep:
-            lines += [f"Under the best-supported reading (delay sweep rerun there): **{best_sweep[claim]}**.", ""]
+        best = {v.claim: v for v in best_sweep or []}
+        if claim in best and sensitivity is not None:
+            lines.append(f"Best-supported reading, {_describe(sensitivity.best)} (delay sweep rerun there): "
+                         f"**{best[claim].verdict}**")  # fmt: skip
+            lines.append("")
+            lines += [f"- [{'x' if c.passed else ' '}] {c.description} (margin {c.margin})" for c in best[claim].checks]
+            lines.append("")
     return lines
 
 
@@ -412,11 +420,12 @@ def render_report(
     seconds: float,
     max_current: float,
     sensitivity: Sensitivity | None = None,
-    best_sweep: dict[str, str] | None = None,
+    best_sweep: list[ClaimVerdict] | None = None,
 ) -> str:
     """The report's Markdown text.
 
-    ``best_sweep`` maps C2, C3 and C5 to their verdicts under the best-supported reading, when that was run.
+    ``best_sweep`` holds the verdicts of C1-C5 under the best-supported reading (its delay sweep rerun), when
+    that is not the default reading.
     """
     default = Reading.default(DEFAULT_LAW)
     lines = [
@@ -445,9 +454,10 @@ def render_report(
         "",
         "## Claims",
         "",
-        "C1-C5 from the simulation under each plant variant; C6 from the bench under the same friction law.",
+        "C1-C5 from the simulation under each plant variant (and under the best-supported reading, its delay sweep "
+        "rerun); C6 from the bench under the same friction law.",
         "",
-        *_claims_table(study),
+        *_claims_table(study, _describe(sensitivity.best) if sensitivity else None, best_sweep),
         "",
         *_claim_details(study, sensitivity, best_sweep),
         "## Simulation, tau = 90 ms, paper ramp",

@@ -27,10 +27,18 @@ def test_quick_run_writes_report_with_computed_verdicts(tmp_path):
         "fig5_approximations_90ms",
         "fig6_approximations_vs_delay",
         "tables5_6_bench",
+        "sensitivity_90ms",
     ):
         assert (tmp_path / f"{png}.png").stat().st_size > 10_000
         assert f"({png}.png)" in report
     assert not list(tmp_path.glob("*.tmp"))
+    # The account of the differences: the best-supported reading, and each of the paper's ten numbers.
+    assert re.search(
+        r"Best-supported reading \(experiment 'sensitivity'.*\): .+\. It puts \d+ of the paper's 10", report
+    )
+    for number in ("IMC_d max", "IMC_d mean", "IMC_nd mean", "PID max", "IMC Taylor mean"):
+        assert f"| {number} | " in report
+    assert "the paper reports about -0.0070 for IMC_nd" in report
 
 
 def _numbers(allpole_mean=0.004):
