@@ -15,10 +15,11 @@ from baselines.reproduction.experiments import (
     PAPER_CONTROLLERS,
     SIM_ID,
     run_delay_sweep,
+    run_settings,
     run_study,
 )
 from baselines.reproduction.figures import make_figures
-from baselines.reproduction.report import render_report
+from baselines.reproduction.report import describe_reading, render_report
 from baselines.reproduction.sensitivity import FACTORS, Factor, run_sensitivity
 from sbw_gym.config import EnvConfig
 from sbw_gym.files import write_text_atomic
@@ -62,7 +63,12 @@ def main(argv: list[str] | None = None) -> int:
         sweep = run_delay_sweep(PAPER_CONTROLLERS, best.reading.env_kwargs(duration), study.delays)
         means = {name: [run.mean_error for run in runs] for name, runs in sweep.items()}
         best_sweep = evaluate_claims(best.errors, study.delays, means)
-    figures = make_figures(study, args.out, sensitivity)
+    best_runs = None
+    if best.factor is not None:
+        log("the best-supported reading, recorded for its Fig. 3 analogue")
+        runs = run_settings(PAPER_CONTROLLERS, best.reading.env_kwargs(duration), record=True)
+        best_runs = (describe_reading(best), best.reading.law, runs)
+    figures = make_figures(study, args.out, sensitivity, best_runs)
     command = "sbw-reproduce" + (" --quick" if args.quick else "")
     max_current = EnvConfig.from_kwargs(**gym.spec(SIM_ID).kwargs).max_current
     seconds = time.perf_counter() - start

@@ -42,26 +42,29 @@ def _save(fig, path: Path) -> None:
         fig.savefig(temporary, dpi=110, bbox_inches="tight", format="png")
 
 
-def _tracking(study: Study, names, title: str, path: Path) -> None:
-    """The angle under stick-slip, and the error under each friction law with the paper's max error marked."""
+def _tracking(panels: dict[str, dict], names, title: str, path: Path) -> None:
+    """The angle in the first panel's runs, and the error in each (the paper's max error of each marked).
+
+    ``panels`` maps a friction law to its runs (controller -> recorded Run).
+    """
     import matplotlib.pyplot as plt
 
-    laws = study.laws
+    laws = list(panels)
     fig, axes = plt.subplots(1 + len(laws), 1, figsize=(10, 3.2 * (1 + len(laws))), sharex=True)
     top = axes[0]
-    runs = study.sim[DEFAULT_LAW]
+    runs = panels[laws[0]]
     first = runs[names[0]].trajectory
     top.plot(first.time, first.reference, "k--", lw=1.5, label="reference")
     for name in names:
         tr = runs[name].trajectory
         top.plot(tr.time, tr.angle, color=COLORS[name], label=LABELS[name])
     top.set_ylabel("front-wheel angle (rad)")
-    top.set_title(f"{title}\nangle, {LAW_LABELS[DEFAULT_LAW]} friction")
+    top.set_title(f"{title}\nangle, {LAW_LABELS[laws[0]]} friction")
     top.legend(loc="lower right")
     top.grid(alpha=0.3)
     for ax, law in zip(axes[1:], laws, strict=True):
         for name in names:
-            tr = study.sim[law][name].trajectory
+            tr = panels[law][name].trajectory
             ax.plot(tr.time, tr.reference - tr.angle, color=COLORS[name], label=LABELS[name])
             ax.axhline(SIM_RESULTS[name][0], color=COLORS[name], ls=":", lw=1.2)
         if "imc-nodelay" in names:
@@ -160,8 +163,14 @@ def _sensitivity(sensitivity: Sensitivity, path: Path) -> None:
     plt.close(fig)
 
 
-def make_figures(study: Study, out: Path, sensitivity: Sensitivity | None = None) -> list[Path]:
-    """Write every figure into ``out``; returns their paths."""
+def make_figures(
+    study: Study, out: Path, sensitivity: Sensitivity | None = None, best: tuple[str, str, dict] | None = None
+) -> list[Path]:
+    """Write every figure into ``out``; returns their paths.
+
+    ``best`` is (a label of the best-supported reading, its friction law, its recorded runs), for the Fig. 3
+    analogue under that reading.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -174,12 +183,18 @@ def make_figures(study: Study, out: Path, sensitivity: Sensitivity | None = None
     }
     three = ("imc-allpole", "imc-nodelay", "pid")
     approx = ("imc-allpole", "imc-pade", "imc-taylor")
-    _tracking(study, three, "Fig. 3 analogue: paper ramp, $\\tau$ = 90 ms", paths["fig3"])
+    sim = {law: study.sim[law] for law in study.laws}
+    _tracking(sim, three, "Fig. 3 analogue: paper ramp, $\\tau$ = 90 ms", paths["fig3"])
     _sweep(study, three, "Fig. 4 analogue: mean error against the plant delay", paths["fig4"])
-    _tracking(study, approx, "Fig. 5 analogue: delay approximations, $\\tau$ = 90 ms", paths["fig5"])
+    _tracking(sim, approx, "Fig. 5 analogue: delay approximations, $\\tau$ = 90 ms", paths["fig5"])
     _sweep(study, approx, "Fig. 6 analogue: delay approximations against the plant delay", paths["fig6"])
     _bench(study, paths["bench"])
     if sensitivity is not None:
         paths["sensitivity"] = out / "sensitivity_90ms.png"
         _sensitivity(sensitivity, paths["sensitivity"])
+    if best is not None:
+        label, law, runs = best
+        paths["best"] = out / "fig3_best_reading.png"
+        title = f"Fig. 3 analogue under the best-supported reading: {label}, $\\tau$ = 90 ms"
+        _tracking({law: runs}, three, title, paths["best"])
     return list(paths.values())

@@ -22,7 +22,7 @@ from baselines.reproduction.experiments import (
 from baselines.reproduction.paper import BENCH_RESULTS, IMC_ND_SETTLED_ERROR, SIM_RESULTS
 from baselines.reproduction.sensitivity import FIELDS, TOLERANCE, Fit, Reading, Sensitivity
 
-__all__ = ["NAMES", "claim_verdicts", "render_report"]
+__all__ = ["NAMES", "claim_verdicts", "describe_reading", "render_report"]
 
 NAMES = {
     "imc-allpole": "IMC_d (all-pole)",
@@ -241,6 +241,11 @@ def _describe(fit: Fit, base: Reading | None = None) -> str:
     changes = fit.reading.changes(base)
     text = ", ".join(f"{FIELD_NAMES[k]} {_value(k, v)}" for k, v in changes.items()) or "the default reading"
     return f"{text} ({VARIANT_NAMES[fit.reading.law]})"
+
+
+def describe_reading(fit: Fit) -> str:
+    """What a fit's reading changes from its law's default, and the law (e.g. "ramp slope 0.2 rad/s (stick-slip)")."""
+    return _describe(fit)
 
 
 def _reading_text(reading: Reading) -> str:
