@@ -275,6 +275,26 @@ def _summary(study: Study, sensitivity: Sensitivity | None) -> list[str]:
         f"mean signed error over {SETTLED_WINDOW[0]:g}-{SETTLED_WINDOW[1]:g} s there is {_signed(settled)} rad "
         f"(paper about {IMC_ND_SETTLED_ERROR:+.4f}).",
         "",
+        *_law_sentence(sensitivity),
+    ]
+
+
+def _law_sentence(sensitivity: Sensitivity) -> list[str]:
+    """How many of the paper's numbers each friction law puts within tolerance at the default and the best ramp."""
+    best = sensitivity.best
+    same = [f for f in sensitivity.fits if f.reading.changes(best.reading).keys() <= {"law"}]
+    parts = []
+    for label, fits in (
+        ("the default reading", [sensitivity.default(law) for law in sensitivity.laws]),
+        ("the best-supported one", same),
+    ):
+        counts = ", ".join(f"{VARIANT_NAMES[f.reading.law]} {f.within}" for f in fits)
+        parts.append(f"at {label}: {counts}")
+    return [
+        f"Friction law (experiment 'sensitivity', both laws at every reading): numbers within {TOLERANCE:.0%} "
+        + "; ".join(parts)
+        + ".",
+        "",
     ]
 
 
