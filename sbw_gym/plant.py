@@ -350,8 +350,10 @@ def _stop_within(delta, rate, force, direction, span, stiffness, end_delta, end_
         following = t - step
         if accel == 0.0 or not low <= following <= high:
             following = 0.5 * (low + high)
-        elif abs(step) <= 1e-9 * span:
-            # Newton converges quadratically: the next step would be under 1e-18 of the span.
+        elif abs(step) <= 1e-6 * span:
+            # Newton converges quadratically, leaving about rho step^2: under 1e-16 of the span
+            # (rho span <= 0.5). From the Hermite root (off by about (rho span)^3 / 400 of the
+            # span) one step is then enough.
             stop = angle - step * (velocity - 0.5 * accel * step)
             t = following
             converged = True
