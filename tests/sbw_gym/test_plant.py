@@ -38,19 +38,35 @@ def test_linear_plant_matches_python_control(quiet_env, delay, friction, params)
     actions = _current_sequence(1, 800)
     _, _, infos = rollout(env, actions)
     angle = np.array([i["angle"] for i in infos])
+    # rad: measured about 1e-8, the rounding of 10^5 steps of the fine recurrence on angles of 0.1 rad
+    assert np.max(np.abs(angle - _python_control_angles(P, actions, delay))) < 1e-7
+    assert np.max(np.abs(angle)) > 0.01  # the input did move the wheel
 
-    # Independent answer: python-control's continuous model, simulated on a fine grid with the
-    # input held between control instants and shifted by the delay.
-    num, den = P.transfer_function_coefficients()
+
+def _python_control_angles(params, actions, delay):
+    """Independent answer: python-control's continuous model, simulated on a fine grid with the
+    input held between control instants and shifted by the delay; the angle at each control instant."""
+    num, den = params.transfer_function_coefficients()
     fine = 1e-5
     t = np.arange(0, len(actions) * 1e-3 + fine / 2, fine)
     index = np.floor((t - delay) / 1e-3 + 1e-9).astype(int)
     u = np.where(index >= 0, actions.astype(float)[np.clip(index, 0, len(actions) - 1)] * 60.0, 0.0)
     response = ct.forced_response(ct.sample_system(ct.tf(num, den), fine, method="zoh"), T=t, U=u)
-    expected = response.outputs[::100][: len(angle)]
-    # rad: measured about 1e-8, the rounding of 10^5 steps of the fine recurrence on angles of 0.1 rad
-    assert np.max(np.abs(angle - expected)) < 1e-7
-    assert np.max(np.abs(angle)) > 0.01  # the input did move the wheel
+    return response.outputs[::100][: len(actions) + 1]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_plant_drawn_per_episode_is_its_own_linear_plant(quiet_env, seed):
+    """With randomize_params each row carries its own discretization: python-control on the drawn plant."""
+    ranges = {"mass": (0.75, 1.25), "damping": (0.75, 1.25), "aligning_coefficient": (0.7, 1.3)}
+    env = quiet_env(friction="none", aligning="linear", delay=0.03, randomize_params=ranges)
+    actions = _current_sequence(1, 800)
+    _, _, infos = rollout(env, actions, seed=seed)
+    drawn = infos[0]["params"]
+    assert drawn != P
+    angle = np.array([i["angle"] for i in infos])
+    assert np.max(np.abs(angle - _python_control_angles(drawn, actions, 0.03))) < 1e-7
+    assert np.max(np.abs(angle - _python_control_angles(P, actions, 0.03))) > 1e-4  # the draw mattered
 
 
 def test_current_step_shows_no_motion_before_the_delay(quiet_env):
