@@ -21,8 +21,9 @@ remainder linearized, is linear with constant coefficients, and it is
 integrated exactly: the state after m physics steps is a tabulated matrix
 exponential (zero-order hold), the remainder's slope entering through the
 exponential's Taylor series in the stiffness to second order (Van Loan's
-block exponential), which leaves an error of order (slope m h^2)^3, under
-1e-11 of the state over a control period. The period is split only where a command
+block exponential), which leaves a relative error of order (slope m h^2)^3
+per span (slope m h^2 is about 1e-4 at 0.5 rad); the tests hold the result
+to the fixed-step scheme at a fortieth of the step. The period is split only where a command
 arrives and where the velocity reaches zero; between such instants the
 velocity, a solution of a damped oscillator, has at most one zero while the
 span is under half its period, so a zero is present exactly when the
