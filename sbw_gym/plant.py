@@ -21,8 +21,9 @@ remainder linearized, is linear with constant coefficients, and it is
 integrated exactly: the state after m physics steps is a tabulated matrix
 exponential (zero-order hold), the remainder's slope entering through the
 exponential's Taylor series in the stiffness to second order (Van Loan's
-block exponential), which leaves an error of order (slope m h^2)^3, under
-1e-11 of the state over a control period. The period is split only where a command
+block exponential), which leaves a relative error of order (slope m h^2)^3
+per span (slope m h^2 is about 1e-4 at 0.5 rad); the tests hold the result
+to the fixed-step scheme at a fortieth of the step. The period is split only where a command
 arrives and where the velocity reaches zero; between such instants the
 velocity, a solution of a damped oscillator, has at most one zero while the
 span is under half its period, so a zero is present exactly when the
@@ -350,8 +351,10 @@ def _stop_within(delta, rate, force, direction, span, stiffness, end_delta, end_
         following = t - step
         if accel == 0.0 or not low <= following <= high:
             following = 0.5 * (low + high)
-        elif abs(step) <= 1e-9 * span:
-            # Newton converges quadratically: the next step would be under 1e-18 of the span.
+        elif abs(step) <= 1e-6 * span:
+            # Newton converges quadratically, leaving about rho step^2: under 1e-16 of the span
+            # (rho span <= 0.5). From the Hermite root (off by about (rho span)^3 / 400 of the
+            # span) one step is then enough.
             stop = angle - step * (velocity - 0.5 * accel * step)
             t = following
             converged = True
