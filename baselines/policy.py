@@ -20,6 +20,14 @@ commanded motor current in A. The base class turns that into the action
 :meth:`Controller.applied` with the clipped current, so a controller that
 models its own commands (IMC's internal model, the Smith predictor) sees
 exactly what reached the plant.
+
+A controller whose law is linear (:class:`sbw_gym.feedback.LinearFeedback`)
+overrides a second hook, :meth:`Controller.feedback_loop`, handing the law
+and its rows' state to the env; :meth:`Controller.hold` then lets
+:func:`sbw_gym.evaluation.evaluate` run it inside the simulator's compiled
+step for the whole episode (the hold protocol of :mod:`sbw_gym.evaluation`),
+the same arithmetic as :meth:`Controller.predict` at every step. The others
+are stepped through :meth:`Controller.predict`.
 """
 
 from __future__ import annotations
@@ -31,6 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sbw_gym.config import DEFAULT_HISTORY_LENGTH, DEFAULT_MAX_CURRENT, history_steps, non_negative, positive
+from sbw_gym.evaluation import WHOLE_EPISODE, Hold
+from sbw_gym.feedback import FeedbackLoop
 from sbw_gym.nominal import NominalModel, nominal_model
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
@@ -253,6 +263,31 @@ class Controller:
 
     def applied(self, current: np.ndarray, state: dict[str, np.ndarray]) -> None:
         """Called with the current actually commanded (clipped to +-max_current), to update ``state``."""
+
+    def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> FeedbackLoop | None:
+        """The linear-law hook: the law with this controller's state for ``num_envs`` rows, or None.
+
+        A controller whose law is a :class:`~sbw_gym.feedback.LinearFeedback`
+        returns it with the state arrays it steps itself (those of the rows
+        of ``episode_start`` reset first), so that the env moving them on in
+        place is the same as :meth:`predict` at every step. None (the
+        default): the law is not linear, the controller is stepped through
+        :meth:`predict`.
+        """
+        return None
+
+    def hold(self, observation: np.ndarray, episode_start: np.ndarray) -> Hold | None:
+        """The hold protocol (:mod:`sbw_gym.evaluation`): the whole episode on the simulator's feedback loop.
+
+        No offset is added to the loop's command; None when the controller
+        has no linear law (:meth:`feedback_loop`).
+        """
+        n = len(observation)
+        loop = self.feedback_loop(n, episode_start)
+        return None if loop is None else Hold(np.zeros(n), WHOLE_EPISODE, loop)
+
+    def held(self, sent: np.ndarray) -> None:
+        """After a hold: nothing to do, the env moved the loop's state (this controller's own) on in place."""
 
     @classmethod
     def from_env(cls, env: object, **overrides: object) -> Controller:

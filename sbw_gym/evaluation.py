@@ -8,20 +8,64 @@ called on a batch of observations (shape ``(N, obs_dim)``) and returning
 actions of shape ``(N, 1)`` (or ``(N,)``). Episodes run in one
 :class:`~sbw_gym.vector_env.SteerByWireVectorEnv`, so a policy that computes
 on arrays pays its Python overhead once per step for the whole batch.
+
+Holding: running many steps in one call
+---------------------------------------
+A policy whose action stays fixed for several control steps (an agent that
+decides every few steps), or whose law the simulator can run itself (a
+linear controller, :class:`~sbw_gym.feedback.FeedbackLoop`), may also
+implement the *hold* protocol::
+
+    hold(observation, episode_start) -> Hold | None
+    held(sent) -> None                    # optional
+
+``hold`` sees the batch of observations and which rows start an episode, as
+``predict`` does, and returns a :class:`Hold`: the actions to hold and for how
+many control steps, optionally with a feedback loop whose command the
+simulator computes at every step (the held actions are then offsets added to
+it). :func:`evaluate` runs the hold in one compiled call
+(:meth:`~sbw_gym.vector_env.SteerByWireVectorEnv.step_held`), stopping
+earlier when an episode of the batch ends or the episodes' time is up, and
+then calls ``held`` with the commands actually applied, shape
+``(steps_taken, N)``, oldest first, so that the policy can move its own state
+on. ``hold`` returning None means "step me one control step through
+``predict``" for this call. A policy may mix the two: after an episode of the
+batch ends, the evaluator steps once through ``predict`` (the env restarts
+the ended rows in that step) before it asks for a hold again, so ``predict``
+and ``hold`` must share the policy's state.
+
+Either way the per-episode metrics are those of stepping one control step at
+a time (``tests/sbw_gym/test_evaluation.py`` holds the two paths to identical
+metrics for a linear controller).
 """
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any, Protocol
+from dataclasses import dataclass, replace
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
+from sbw_gym.feedback import FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
-__all__ = ["EpisodeResult", "PolicyPredictor", "Trajectory", "evaluate", "policy_actions"]
+__all__ = [
+    "WHOLE_EPISODE",
+    "EpisodeResult",
+    "Hold",
+    "HoldingPolicy",
+    "PolicyPredictor",
+    "Trajectory",
+    "evaluate",
+    "hold_plan",
+    "policy_actions",
+]
+
+#: ``Hold.steps`` for "as long as the evaluator lets me": until an episode ends or time is up.
+WHOLE_EPISODE = sys.maxsize
 
 
 class PolicyPredictor(Protocol):
@@ -35,6 +79,39 @@ class PolicyPredictor(Protocol):
         deterministic: bool = False,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Actions for a batch of observations."""
+        ...
+
+
+class Hold(NamedTuple):
+    """What a policy holds, for how long, and on top of which feedback loop.
+
+    Attributes
+    ----------
+    actions
+        Shape (N,) (or (N, 1)), float: the held actions in [-1, 1]; with
+        ``feedback``, the offsets added to the loop's command (as a fraction
+        of its current limit) at every step, the sum clipped to [-1, 1].
+    steps
+        Control steps to hold them, >= 1 (:data:`WHOLE_EPISODE` for as long
+        as possible); the evaluator may stop earlier when an episode ends.
+    feedback
+        A linear law with its rows' state that the simulator steps in place, or None.
+    """
+
+    actions: np.ndarray
+    steps: int
+    feedback: FeedbackLoop | None = None
+
+
+class HoldingPolicy(PolicyPredictor, Protocol):
+    """A ``PolicyPredictor`` that can also hold its actions (see the module docstring)."""
+
+    def hold(self, observation: np.ndarray, episode_start: np.ndarray) -> Hold | None:
+        """The next hold for the batch, or None to be stepped once through ``predict``."""
+        ...
+
+    def held(self, sent: np.ndarray) -> None:
+        """After a hold: ``sent`` (steps_taken, N), the commands in [-1, 1] applied at each step, oldest first."""
         ...
 
 
@@ -62,12 +139,67 @@ class EpisodeResult:
 
 def policy_actions(actions: object, num_envs: int, argument: str = "policy") -> np.ndarray:
     """Check a policy's batch of actions: shape (N, 1) or (N,), finite; returns shape (N, 1)."""
-    array = np.asarray(actions, dtype=float)
+    if type(actions) is np.ndarray and actions.dtype == np.float64:
+        array = actions
+    else:
+        array = np.asarray(actions, dtype=float)
     if array.shape not in ((num_envs, 1), (num_envs,)):
         raise ValueError(f"{argument} returned actions of shape {array.shape}, expected ({num_envs}, 1)")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise ValueError(f"{argument} returned non-finite actions {array[~np.isfinite(array)][:3].tolist()}")
     return array.reshape(num_envs, 1)
+
+
+def hold_plan(plan: object, num_envs: int, remaining: int) -> tuple[np.ndarray, int, FeedbackLoop | None]:
+    """Check a policy's :class:`Hold`: (actions (N,), steps capped at ``remaining``, feedback); ValueError if bad."""
+    if not isinstance(plan, tuple) or len(plan) not in (2, 3):
+        raise ValueError(f"hold must return a Hold(actions, steps, feedback) or None, got a {type(plan).__name__}")
+    actions, steps = plan[0], plan[1]
+    loop = plan[2] if len(plan) == 3 else None
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise ValueError(f"hold returned steps={steps!r}, expected an integer >= 1")
+    if loop is not None and not isinstance(loop, FeedbackLoop):
+        raise ValueError(f"hold returned feedback of type {type(loop).__name__}, expected a FeedbackLoop or None")
+    return policy_actions(actions, num_envs, argument="hold").reshape(num_envs), min(int(steps), remaining), loop
+
+
+class _Episodes:
+    """The results of a batch's first episodes as they end (rows restarted by the autoreset are not scored)."""
+
+    def __init__(self, env: SteerByWireVectorEnv, seeds: list[int]) -> None:
+        self.seeds = seeds
+        self.delays = env.base_delays.copy()
+        self.results: list[EpisodeResult | None] = [None] * len(seeds)
+        self.running = np.ones(len(seeds), dtype=bool)
+
+    def conclude(self, terminated: np.ndarray, truncated: np.ndarray, infos: dict) -> np.ndarray:
+        """Record the first episodes that ended this step; returns them."""
+        ended = self.running & (terminated | truncated)
+        if ended.any():
+            columns = infos["episode_metrics"]
+            for i in np.flatnonzero(ended):
+                metrics = EpisodeMetrics(**{name: values[i].item() for name, values in columns.items()})
+                self.results[i] = EpisodeResult(self.seeds[i], metrics, bool(terminated[i]), float(self.delays[i]))
+            self.running &= ~ended
+        return ended
+
+    def finished(self) -> list[EpisodeResult]:
+        return [r for r in self.results if r is not None]
+
+
+def _build_env(
+    env: SteerByWireVectorEnv | None, seeds: Sequence[int], env_kwargs: dict[str, Any] | None
+) -> tuple[SteerByWireVectorEnv, list[int]]:
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds must not be empty")
+    if env is None:
+        env = SteerByWireVectorEnv(num_envs=len(seeds), **(env_kwargs or {}))
+    elif env_kwargs is not None:
+        raise ValueError("pass either env or env_kwargs, not both")
+    if env.num_envs != len(seeds):
+        raise ValueError(f"env has {env.num_envs} sub-envs but {len(seeds)} seeds were given")
+    return env, seeds
 
 
 def evaluate(
@@ -85,6 +217,8 @@ def evaluate(
     ----------
     policy
         A ``PolicyPredictor``; it sees a batch of ``len(seeds)`` observations.
+        With a ``hold`` method (:class:`HoldingPolicy`) it is held through
+        the simulator's compiled steps whenever it says so, unless ``record``.
     env
         The vector env to run in, with ``num_envs == len(seeds)``; built from
         ``env_kwargs`` when None.
@@ -93,58 +227,86 @@ def evaluate(
     options
         Reset options for every episode (``{"delay": s, "reference": ...}``).
     record
-        Keep each episode's trajectory.
+        Keep each episode's trajectory (steps one control step at a time through ``predict``).
     env_kwargs
         Keyword arguments of the env (see :class:`sbw_gym.env.SteerByWireEnv`).
     deterministic
         Passed to ``predict``.
     """
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise ValueError("seeds must not be empty")
-    if env is None:
-        env = SteerByWireVectorEnv(num_envs=len(seeds), **(env_kwargs or {}))
-    elif env_kwargs is not None:
-        raise ValueError("pass either env or env_kwargs, not both")
-    if env.num_envs != len(seeds):
-        raise ValueError(f"env has {env.num_envs} sub-envs but {len(seeds)} seeds were given")
+    env, seeds = _build_env(env, seeds, env_kwargs)
+    if record:
+        return _evaluate_recorded(policy, env, seeds, options, deterministic)
+    n = len(seeds)
+    obs, _ = env.reset(seed=seeds, options=options)
+    episodes = _Episodes(env, seeds)
+    hold = getattr(policy, "hold", None)
+    held = getattr(policy, "held", None)
+    predict = policy.predict
+    episode_start = np.ones(n, dtype=bool)
+    restarted = np.zeros(n, dtype=bool)  # rows that ended last step: the next step restarts them
+    none_restarted = restarted
+    state = None
+    k = 0
+    while episodes.running.any():
+        plan = hold(obs, episode_start) if hold is not None and not restarted.any() else None
+        if plan is None:
+            actions, state = predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+            obs, _, terminated, truncated, infos = env.step(policy_actions(actions, n))
+            taken = 1
+        else:
+            actions, repeats, loop = hold_plan(plan, n, env.episode_steps - k)
+            if loop is None:
+                obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats)
+                sent = np.broadcast_to(np.clip(actions, -1.0, 1.0), (taken, n))
+            else:
+                buffer = np.empty((repeats, n))
+                obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats, loop, buffer)
+                sent = buffer[:taken]
+            if held is not None:
+                held(sent)
+        k += taken
+        episode_start = restarted
+        ended = terminated | truncated
+        restarted = ended if ended.any() else none_restarted
+        episodes.conclude(terminated, truncated, infos)
+    return episodes.finished()
+
+
+def _evaluate_recorded(
+    policy: PolicyPredictor, env: SteerByWireVectorEnv, seeds: list[int], options: dict | None, deterministic: bool
+) -> list[EpisodeResult]:
+    """:func:`evaluate` stepping through ``predict`` and keeping every episode's trajectory."""
     n = len(seeds)
     obs, infos = env.reset(seed=seeds, options=options)
-    delays = env.base_delays.copy()
+    episodes = _Episodes(env, seeds)
     steps = env.episode_steps
-    if record:
-        reference = np.empty((steps + 1, n))
-        angle = np.empty((steps + 1, n))
-        current = np.empty((steps + 1, n))
-        command = np.empty((steps, n))
-        reference[0], angle[0], current[0] = infos["reference"], infos["angle"], infos["current"]
-    results: list[EpisodeResult | None] = [None] * n
-    running = np.ones(n, dtype=bool)
+    reference = np.empty((steps + 1, n))
+    angle = np.empty((steps + 1, n))
+    current = np.empty((steps + 1, n))
+    command = np.empty((steps, n))
+    reference[0], angle[0], current[0] = infos["reference"], infos["angle"], infos["current"]
     state = None
     episode_start = np.ones(n, dtype=bool)
+    restarted = np.zeros(n, dtype=bool)
     k = 0
-    while running.any():
+    while episodes.running.any():
         actions, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
         actions = policy_actions(actions, n)
         obs, _, terminated, truncated, infos = env.step(actions)
-        episode_start = np.zeros(n, dtype=bool)
-        if record and k < steps:
+        if k < steps:
             reference[k + 1], angle[k + 1], current[k + 1] = infos["reference"], infos["angle"], infos["current"]
             command[k] = np.clip(actions[:, 0], -1, 1) * env.config.max_current
         k += 1
-        ended = running & (terminated | truncated)
-        for i in np.flatnonzero(ended):
-            metrics = EpisodeMetrics(**{name: values[i].item() for name, values in infos["episode_metrics"].items()})
-            trajectory = None
-            if record:
-                last = metrics.steps + 1
-                trajectory = Trajectory(
-                    time=np.arange(last) * env.config.control_period,
-                    reference=reference[:last, i].copy(),
-                    angle=angle[:last, i].copy(),
-                    current=current[:last, i].copy(),
-                    command=command[: last - 1, i].copy(),
-                )
-            results[i] = EpisodeResult(seeds[i], metrics, bool(terminated[i]), float(delays[i]), trajectory)
-        running &= ~ended
-    return [r for r in results if r is not None]
+        episode_start, restarted = restarted, terminated | truncated
+        for i in np.flatnonzero(episodes.conclude(terminated, truncated, infos)):
+            result = episodes.results[i]
+            last = result.metrics.steps + 1
+            trajectory = Trajectory(
+                time=np.arange(last) * env.config.control_period,
+                reference=reference[:last, i].copy(),
+                angle=angle[:last, i].copy(),
+                current=current[:last, i].copy(),
+                command=command[: last - 1, i].copy(),
+            )
+            episodes.results[i] = replace(result, trajectory=trajectory)
+    return episodes.finished()
