@@ -3,7 +3,7 @@
 Usage::
 
     sbw-leaderboard [--quick] [--jobs N] [--out DIR] [--policy [NAME=]module:factory ...]
-                    [--only NAME ...] [--resume] [--no-plots] [--no-progress]
+                    [--only NAME ...] [--no-cache] [--no-plots] [--no-progress]
     sbw-leaderboard readme [--out DIR] [--readme README.md]
     sbw-leaderboard list [--quick]
     sbw-leaderboard schema
@@ -17,8 +17,21 @@ with ``--quick``): ``results.json``, ``results.csv`` (one row per episode),
 follows) and the PNG figures; it prints the Markdown table sorted by rank,
 the total time and episodes/s. The current folder is importable for ``--policy``, as with
 ``python -m``. ``--jobs`` defaults to 2 (1 on a single CPU); results do not
-depend on it. Exit status: 0, or 1 if any policy failed (the others are
-still scored), 130 on Ctrl-C (progress kept for ``--resume``), 2 on bad usage.
+depend on it.
+
+Only what changed is scored: each policy's complete results are kept in
+``DIR/.cache/`` (never tracked by git), under the suite's and the policy's
+fingerprints (:mod:`leaderboard.cache` states the rule and its limits), so
+``sbw-leaderboard --policy mine=my_pkg.controllers:make`` scores ``mine``
+and ranks it against the cached shipped policies, scoring only those not
+cached yet; a changed model file, controller module, simulator or suite is
+scored again. ``--no-cache`` scores everything (and refreshes the cache).
+Progress: one line per policy as it finishes (episodes, seconds, cached or
+scored) with an estimate of the time left, on stderr.
+
+Exit status: 0, or 1 if any policy failed (the others are still scored),
+130 on Ctrl-C (the policies finished so far are cached: run the same command
+again), 2 on bad usage.
 """
 
 from __future__ import annotations
@@ -30,9 +43,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from leaderboard.cache import CACHE_NAME, ResultCache
 from leaderboard.policies import parse_policy_argument, registered_policies
 from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
-from leaderboard.runner import PARTIAL_NAME, RESULTS_NAME, ResumeError, run_suite
+from leaderboard.runner import RESULTS_NAME, run_suite, tracking_trajectories
 from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
 from leaderboard.table import leaderboard_markdown, readme_block, standings, summary_csv, update_readme
 
@@ -45,6 +59,8 @@ DEFAULT_JOBS = min(2, os.cpu_count() or 1)
 CSV_NAME = "results.csv"
 SUMMARY_NAME = "summary.csv"
 SCHEMA_NAME = "results.schema.json"
+#: Policies drawn in the tracking figures.
+TRACKED = 3
 
 
 def _run_parser() -> argparse.ArgumentParser:
@@ -83,7 +99,9 @@ def _run_parser() -> argparse.ArgumentParser:
         metavar="NAME",
         help="score only these shipped policies (repeatable; --policy ones are always scored)",
     )
-    parser.add_argument("--resume", action="store_true", help="skip the episodes already in DIR's results")
+    parser.add_argument(
+        "--no-cache", action="store_true", help=f"score every policy, none taken from DIR/{CACHE_NAME} (refreshed)"
+    )
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
@@ -108,8 +126,14 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
     return policies
 
 
-def write_outputs(document: dict, out: Path, plots: bool = True, trajectories: dict | None = None) -> list[str]:
-    """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings."""
+def write_outputs(
+    document: dict, out: Path, plots: bool = True, trajectories: dict | None = None, cache: ResultCache | None = None
+) -> list[str]:
+    """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings.
+
+    The tracking figures' trajectories come from ``trajectories``, else from
+    ``cache``, else are recorded (and kept in ``cache``).
+    """
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
     atomic_write_text(out / SUMMARY_NAME, summary_csv(document))
@@ -120,7 +144,9 @@ def write_outputs(document: dict, out: Path, plots: bool = True, trajectories: d
 
     order = [s.policy for s in standings(document) if s.rank is not None]
     order += [s.policy for s in standings(document) if s.rank is None and s.groups]
-    _, warnings = write_figures(document, out, order, trajectories=trajectories)
+    if trajectories is None:
+        trajectories = tracking_trajectories(document, order[:TRACKED], cache)
+    _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
     return warnings
 
 
@@ -141,34 +167,27 @@ def _run(argv: Sequence[str]) -> int:
     )
     try:
         summary = run_suite(
-            suite,
-            policies,
-            out,
-            jobs=args.jobs,
-            resume=args.resume,
-            progress=not args.no_progress,
-            record=not args.no_plots,
+            suite, policies, out, jobs=args.jobs, progress=not args.no_progress, use_cache=not args.no_cache
         )
-    except ResumeError as error:
-        print(f"sbw-leaderboard: {error}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(
-            f"\ninterrupted: progress kept in {out / PARTIAL_NAME}; {out / RESULTS_NAME} is untouched. "
-            "Continue with --resume.",
+            f"\ninterrupted: {out / RESULTS_NAME} is untouched; the policies finished so far are cached in "
+            f"{out / CACHE_NAME}. Run the same command again to score the rest.",
             file=sys.stderr,
         )
         return 130
     document = summary.document
-    for warning in write_outputs(document, out, plots=not args.no_plots, trajectories=summary.trajectories):
+    cache = None if args.no_cache else ResultCache(out / CACHE_NAME)
+    for warning in write_outputs(document, out, plots=not args.no_plots, cache=cache):
         print(f"warning: {warning}", file=sys.stderr)
     print(leaderboard_markdown(document))
     for failure in document["failures"]:
         where = failure["scenario"] or "check"
         print(f"FAILED {failure['policy']} ({where}): {failure['error']}", file=sys.stderr)
     print(
-        f"{summary.episodes_run} episodes in {summary.wall_time:.1f} s ({summary.episodes_per_second:.1f} episodes/s, "
-        f"--jobs {args.jobs}); results in {out}/",
+        f"{summary.episodes_run} episodes scored in {summary.wall_time:.1f} s "
+        f"({summary.episodes_per_second:.1f} episodes/s, --jobs {args.jobs}), {summary.episodes_cached} cached "
+        f"({len(summary.cached)} of {len(policies)} policies); results in {out}/",
         file=sys.stderr,
     )
     return 1 if document["failures"] else 0

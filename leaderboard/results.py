@@ -17,9 +17,7 @@ printed by ``sbw-leaderboard schema``)::
                      "rms_current": ..., "saturation_fraction": ..., "steps": 5000}},
         ...],
       "failures": [                          # sorted by (policy, scenario)
-        {"policy": "mine", "scenario": null, "error": "cannot import module 'mine': ..."}],
-      "run": {"started_at": ..., "finished_at": ..., "wall_time_s": ..., "jobs": 2,
-              "episodes_run": ..., "episodes_per_s": ..., "job_cpu_time_s": ...}
+        {"policy": "mine", "scenario": null, "error": "cannot import module 'mine': ..."}]
     }
 
 Units: errors in rad, current in A, ``delay`` is the episode's base delay in s
@@ -27,10 +25,12 @@ Units: errors in rad, current in A, ``delay`` is the episode's base delay in s
 null when the policy failed before any scenario ran (import, build or first
 ``predict`` check).
 
-Everything but ``run`` is deterministic: the same command gives the same
-content. ``run`` holds the timestamps, wall times and the CPU time the jobs
-took (summed over workers; on a busy machine a steadier measure of cost than
-the wall time) and is excluded from comparisons (:func:`deterministic_content`).
+Everything is deterministic: the same command gives the same content, so a
+rerun that reproduces the results leaves the file as it was. The run's times
+(wall time, the CPU time of the jobs, when it finished) go beside the
+runner's cache, ``.cache/last-run.json``, never into a tracked file. Files
+of earlier versions held them in an optional ``run`` object, still accepted
+and left out of comparisons (:func:`deterministic_content`).
 
 Files are written atomically (a temporary file in the same folder, then
 ``os.replace``), so an interrupted write leaves the previous file whole.
@@ -123,7 +123,6 @@ SCHEMA: dict[str, Any] = {
         "policies",
         "episodes",
         "failures",
-        "run",
     ],
     "additionalProperties": False,
     "properties": {

@@ -1,83 +1,101 @@
-"""Run every (policy, scenario) pair of a suite, batched, in parallel, resumably.
+"""Score the policies of a suite: batched, in parallel, and only what changed.
 
-A *job* is one policy on one scenario: all the scenario's seeds still to run,
-as one batch in :class:`sbw_gym.SteerByWireVectorEnv` through
-:func:`sbw_gym.evaluation.evaluate`. With ``jobs > 1`` the jobs run in a pool
-of fresh processes (forkserver where available, else spawn); each worker
-imports the policy's factory and builds its own env and policy, so nothing
-but job descriptions and plain results cross process boundaries.
+A *job* is one policy on one scenario: all the scenario's seeds as one batch
+in :class:`sbw_gym.SteerByWireVectorEnv` through
+:func:`sbw_gym.evaluation.evaluate`, which holds a policy with the hold
+protocol through the simulator's compiled steps and steps the others one
+control step at a time. With ``jobs > 1`` the jobs run in a pool of fresh
+processes (forkserver where available, else spawn; the forkserver imports
+the packages once, so workers start warm); each worker imports the policy's
+factory and builds its own env and policy, so nothing but job descriptions
+and plain results cross process boundaries. Within a process, a policy is
+designed once per (entry, nominal model) and deep-copied for each job
+(factories read only the env's nominal model), so the python-control designs
+and model loading do not repeat for every scenario.
 
-Reliability:
+A run, in named steps:
 
-- Before its jobs are queued, each policy is checked once in the main
-  process (import, build, one ``predict`` on a batch of two); a policy that
-  fails is recorded as a failure with the reason and skipped, unless it
-  passes on a batch of one: then its episodes run one per job.
-- A job that raises (a crash in one policy, NaN or wrongly shaped actions
-  mid-episode) is recorded as a failure of that (policy, scenario) with the
-  error text, and the run goes on.
-- Progress is checkpointed atomically to ``results.partial.json`` every few
-  seconds and on Ctrl-C or a crash; ``results.json`` is only ever replaced,
-  atomically, by a finished run. ``resume=True`` loads the checkpoint (else
-  the finished file) and runs only the (policy, scenario, seed) triples not
-  in it; earlier failures are retried.
+1. :func:`plan_policies`: each policy's fingerprint and, unless ``use_cache``
+   is False, its complete results from the cache (:mod:`leaderboard.cache`);
+2. :func:`probe_entry` for each policy to score: import, build, one
+   ``predict`` on a batch of two, then a few timed control steps; a policy
+   that fails is recorded as a failure with the reason and skipped, unless
+   it passes on a batch of one: then its episodes run one per job. The
+   timing is the progress estimate's expected cost (:mod:`leaderboard.progress`);
+3. :func:`plan_jobs`, run one by one or in the pool (:func:`run_job`); a job
+   that raises (a crash in one policy, NaN or wrongly shaped actions
+   mid-episode) is recorded as a failure of that (policy, scenario) and the
+   run goes on; a policy whose every job succeeded is stored in the cache;
+4. :func:`results_document`, written atomically to ``results.json``.
+
+``results.json`` is only ever replaced whole, by a finished run; an
+interrupted run leaves it as it was, and the policies it finished are in
+the cache, so running the same command again scores only the rest.
 
 Determinism: episodes are sorted by (policy, scenario, seed) and contain no
-timing, so the same command gives the same results whatever ``jobs`` is.
+timing, so the same command gives the same file whatever ``jobs`` is, and a
+rerun that reproduces it leaves the file byte for byte as it was.
 """
 
 from __future__ import annotations
 
-import datetime as dt
+import copy
+import json
 import multiprocessing
 import os
 import signal
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import sbw_gym
+from leaderboard.cache import CACHE_NAME, ResultCache, policy_fingerprint
 from leaderboard.policies import PolicyError, build_policy, check_policy
-from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, read_results, write_results
+from leaderboard.progress import Progress
+from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Scenario, Suite
-from sbw_gym.evaluation import EpisodeResult, Trajectory, evaluate
+from sbw_gym.evaluation import EpisodeResult, PolicyPredictor, Trajectory, evaluate
+from sbw_gym.nominal import nominal_model
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 __all__ = [
-    "PARTIAL_NAME",
+    "PROBE_STEPS",
     "RESULTS_NAME",
     "Job",
     "JobOutcome",
-    "ResumeError",
+    "PolicyPlan",
+    "Probe",
     "RunSummary",
-    "check_entry",
     "plan_jobs",
+    "plan_policies",
+    "probe_entry",
     "record_trajectories",
+    "results_document",
     "run_job",
     "run_suite",
+    "tracking_trajectories",
 ]
 
 RESULTS_NAME = "results.json"
-PARTIAL_NAME = "results.partial.json"
-_CHECKPOINT_SECONDS = 5.0
-
-
-class ResumeError(ValueError):
-    """The file to resume from belongs to another suite, package version or policy set."""
+RUN_RECORD_NAME = "last-run.json"
+#: Control steps of a policy's timed probe.
+PROBE_STEPS = 100
 
 
 @dataclass(frozen=True)
 class Job:
-    """One policy on the given seeds of one scenario."""
+    """One policy on the given seeds of one scenario; ``index`` counts the policy's jobs."""
 
     policy: str
     entry: str
     scenario: Scenario
     seeds: tuple[int, ...]
-    record: bool = False
+    index: int = 0
 
 
 @dataclass(frozen=True)
@@ -90,22 +108,45 @@ class JobOutcome:
     error: str | None
     wall_time: float
     planned: int
-    trajectory: tuple[int, Trajectory] | None = None
     cpu_time: float = 0.0
+    index: int = 0
+
+
+@dataclass(frozen=True)
+class PolicyPlan:
+    """A policy of the run: its entry, its fingerprint (None: cannot be cached) and its cached episodes."""
+
+    name: str
+    entry: str
+    fingerprint: str | None
+    cached: tuple[dict[str, Any], ...] | None = None
+
+
+@dataclass(frozen=True)
+class Probe:
+    """A policy's check: the reason it fails (None if it works), whether it takes a batch, seconds per step."""
+
+    reason: str | None
+    batched: bool = True
+    seconds_per_step: float = 0.0
 
 
 @dataclass(frozen=True)
 class RunSummary:
-    """The finished run: the document written and how long it took."""
+    """The finished run: the document written, what was scored and what came from the cache, how long it took."""
 
     document: dict[str, Any]
     path: Path
     wall_time: float
     episodes_run: int
-    trajectories: dict[tuple[str, str], tuple[int, Trajectory]] = field(default_factory=dict)
+    episodes_cached: int = 0
+    scored: tuple[str, ...] = ()
+    cached: tuple[str, ...] = ()
+    job_cpu_time: float = 0.0
 
     @property
     def episodes_per_second(self) -> float:
+        """Episodes scored per second of wall time (cached ones not counted)."""
         return self.episodes_run / self.wall_time if self.wall_time > 0 else 0.0
 
 
@@ -136,56 +177,101 @@ def _describe(error: BaseException) -> str:
     return f"{type(error).__name__}: {error}"
 
 
+#: (entry, nominal model) -> the policy as its factory built it, never itself run: jobs get deep copies.
+_DESIGNS: dict[tuple[str, str], PolicyPredictor] = {}
+
+
+def _policy_for(entry: str, env: SteerByWireVectorEnv) -> PolicyPredictor:
+    """A fresh policy for ``env``: a deep copy of the one designed for its nominal model in this process."""
+    key = (entry, repr(nominal_model(env)))
+    design = _DESIGNS.get(key)
+    if design is None:
+        design = _DESIGNS[key] = build_policy(entry, env)
+        _limit_threads()
+    try:
+        return copy.deepcopy(design)
+    except Exception:  # a policy that cannot be copied is built afresh
+        return build_policy(entry, env)
+
+
 def run_job(job: Job) -> JobOutcome:
     """Run one job; an exception becomes the outcome's ``error`` (never propagates)."""
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
         env = SteerByWireVectorEnv(num_envs=len(job.seeds), **job.scenario.env_kwargs())
-        policy = build_policy(job.entry, env)
-        _limit_threads()
-        results = evaluate(policy, env=env, seeds=job.seeds, record=job.record)
+        results = evaluate(_policy_for(job.entry, env), env=env, seeds=job.seeds)
         episodes = tuple(_episode_record(job.policy, job.scenario, r) for r in results)
-        trajectory = (results[0].seed, results[0].trajectory) if job.record else None
         error = None
     except Exception as exception:
-        episodes, error, trajectory = (), _describe(exception), None
+        episodes, error = (), _describe(exception)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), trajectory, cpu)
+    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), cpu, job.index)
 
 
-def check_entry(entry: str, scenario: Scenario, batch: int = 2) -> str | None:
-    """Build the policy for ``scenario`` and run one ``predict``; the reason it fails, or None."""
-    try:
-        env = SteerByWireVectorEnv(num_envs=batch, **scenario.env_kwargs())
-        observations, _ = env.reset(seed=list(range(batch)))
-        policy = build_policy(entry, env)
-        _limit_threads()
-        check_policy(policy, observations)
-    except Exception as exception:
-        return _describe(exception)
-    return None
+def _probe_scenario(suite: Suite) -> Scenario:
+    """The suite's scenario with the most seeds, shortened to :data:`PROBE_STEPS` control steps."""
+    widest = max(suite.scenarios, key=lambda s: len(s.seeds))
+    period = SteerByWireVectorEnv(**widest.env_kwargs()).config.control_period
+    return Scenario(**{**widest.__dict__, "episode_duration": PROBE_STEPS * period})
 
 
-def plan_jobs(
-    suite: Suite,
-    policies: Mapping[str, str],
-    done: set[tuple[str, str, int]],
-    record: bool = False,
-    unbatched: frozenset[str] = frozenset(),
-) -> list[Job]:
-    """The jobs still to run: per scenario (suite order), per policy, the seeds not in ``done``.
+def probe_entry(entry: str, scenario: Scenario) -> Probe:
+    """Check ``entry`` and time a run of ``scenario`` (see the module docstring).
+
+    The check builds the policy and runs one ``predict`` on a batch of two,
+    else of one (a policy that takes one observation at a time); the timed
+    run scores ``scenario``'s seeds as its jobs would (all in one batch, or
+    one at a time). A failure within the timed run is left to the jobs to report.
+    """
+    reason = None
+    for batch in (2, 1):
+        try:
+            env = SteerByWireVectorEnv(num_envs=batch, **scenario.env_kwargs())
+            observations, _ = env.reset(seed=list(range(batch)))
+            check_policy(_policy_for(entry, env), observations)
+        except Exception as exception:
+            reason = reason or _describe(exception)
+            continue
+        seeds = scenario.seeds if batch == 2 else scenario.seeds[:1]
+        calls = 1 if batch == 2 else len(scenario.seeds)
+        try:
+            env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario.env_kwargs())
+            start = time.perf_counter()
+            results = evaluate(_policy_for(entry, env), env=env, seeds=seeds)
+            seconds = time.perf_counter() - start
+        except Exception:
+            return Probe(None, batch == 2)
+        steps = max(r.metrics.steps for r in results)
+        return Probe(None, batch == 2, seconds * calls / steps)
+    return Probe(reason)
+
+
+def plan_policies(
+    suite: Suite, policies: Mapping[str, str], cache: ResultCache | None, use_cache: bool = True
+) -> dict[str, PolicyPlan]:
+    """Each policy's fingerprint and, when ``use_cache``, its complete cached episodes on ``suite``."""
+    plans = {}
+    for name, entry in policies.items():
+        fingerprint = policy_fingerprint(entry)
+        cached = cache.load(suite, fingerprint, name) if cache is not None and use_cache else None
+        plans[name] = PolicyPlan(name, entry, fingerprint, tuple(cached) if cached is not None else None)
+    return plans
+
+
+def plan_jobs(suite: Suite, policies: Mapping[str, str], unbatched: frozenset[str] = frozenset()) -> list[Job]:
+    """The jobs of ``policies`` on ``suite``: per policy (in order), per scenario (suite order).
 
     A policy in ``unbatched`` (one that only takes one observation at a time)
-    gets one job per seed. With ``record``, the jobs of
-    :meth:`Suite.tracking_scenarios` keep their first episode's trajectory.
+    gets one job per seed.
     """
-    tracking = {s.name for s in suite.tracking_scenarios()} if record else set()
     jobs = []
-    for scenario in suite.scenarios:
-        for name, entry in policies.items():
-            seeds = tuple(s for s in scenario.seeds if (name, scenario.name, s) not in done)
-            batches = [(s,) for s in seeds] if name in unbatched else [seeds] if seeds else []
-            jobs += [Job(name, entry, scenario, b, scenario.name in tracking) for b in batches]
+    for name, entry in policies.items():
+        index = 0
+        for scenario in suite.scenarios:
+            batches = [(s,) for s in scenario.seeds] if name in unbatched else [scenario.seeds]
+            for seeds in batches:
+                jobs.append(Job(name, entry, scenario, seeds, index))
+                index += 1
     return jobs
 
 
@@ -193,73 +279,108 @@ def _package_version() -> str:
     return str(sbw_gym.__version__)
 
 
-def _now() -> str:
-    return dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+def results_document(
+    suite: Suite,
+    policies: Mapping[str, str],
+    episodes: Mapping[tuple[str, str, int], dict[str, Any]],
+    failures: Mapping[tuple[str, str | None], str],
+) -> dict[str, Any]:
+    """The results file's content (:mod:`leaderboard.results`): deterministic, no times, sorted."""
+    return {
+        "schema": SCHEMA_ID,
+        "schema_version": SCHEMA_VERSION,
+        "suite": suite.to_dict(),
+        "package_version": _package_version(),
+        "complete": True,
+        "policies": dict(sorted(policies.items())),
+        "episodes": [episodes[k] for k in sorted(episodes)],
+        "failures": [
+            {"policy": p, "scenario": s, "error": failures[(p, s)]}
+            for p, s in sorted(failures, key=lambda key: (key[0], key[1] or ""))
+        ],
+    }
 
 
-def _load_previous(out: Path, suite: Suite, policies: Mapping[str, str]) -> dict[str, Any] | None:
-    for name in (PARTIAL_NAME, RESULTS_NAME):
-        path = out / name
-        if path.exists():
-            document = read_results(path)
-            break
-    else:
-        return None
-    theirs = document["suite"]
-    if (theirs["name"], theirs["version"], theirs["fingerprint"]) != (suite.name, suite.version, suite.fingerprint()):
-        raise ResumeError(
-            f"--resume: {path} holds suite {theirs['name']!r} version {theirs['version']} "
-            f"({theirs['fingerprint']}), not {suite.name!r} version {suite.version} ({suite.fingerprint()}); "
-            f"run without --resume or use another --out"
-        )
-    if document["package_version"] != _package_version():
-        raise ResumeError(
-            f"--resume: {path} was written by package version {document['package_version']}, "
-            f"this is {_package_version()}; run without --resume"
-        )
-    for name, entry in policies.items():
-        if document["policies"].get(name, entry) != entry:
-            raise ResumeError(f"--resume: policy {name!r} is {document['policies'][name]!r} in {path}, not {entry!r}")
-    return document
+def _preloaded_modules() -> list[str]:
+    modules = ["leaderboard.runner", "baselines"]
+    try:
+        import importlib.util
 
-
-class _Progress:
-    """A tqdm bar over episodes, or nothing."""
-
-    def __init__(self, total: int, enabled: bool) -> None:
-        self._bar = None
-        if enabled and total:
-            from tqdm import tqdm
-
-            self._bar = tqdm(total=total, unit="ep", desc="episodes", dynamic_ncols=True, file=sys.stderr)
-
-    def update(self, n: int, label: str) -> None:
-        if self._bar is not None:
-            self._bar.set_postfix_str(label, refresh=False)
-            self._bar.update(n)
-
-    def write(self, message: str) -> None:
-        if self._bar is not None:
-            self._bar.write(message, file=sys.stderr)
-        else:
-            print(message, file=sys.stderr)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
+        if importlib.util.find_spec("agents") is not None:
+            modules.append("agents")
+    except (ImportError, ValueError):
+        pass
+    return modules
 
 
 def _pool_context() -> multiprocessing.context.BaseContext:
-    methods = multiprocessing.get_all_start_methods()
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        context = multiprocessing.get_context("forkserver")
+        # the server imports these once; every worker forked from it starts with them
+        context.set_forkserver_preload(_preloaded_modules())
+        return context
+    return multiprocessing.get_context("spawn")
 
 
 def _worker_init() -> None:
     # Ctrl-C reaches the whole process group; the main process alone handles it
-    # (checkpoint, then terminate the pool), so workers die quietly.
+    # (terminate the pool), so workers die quietly.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MKL_NUM_THREADS", "1")
+    _limit_threads()
+
+
+def _outcomes(jobs: Sequence[Job], workers: int) -> Iterator[JobOutcome]:
+    """The jobs' outcomes as they finish: in this process, or in a pool of ``workers``."""
+    if workers == 1 or len(jobs) <= 1:
+        for job in jobs:
+            yield run_job(job)
+        return
+    with _pool_context().Pool(min(workers, len(jobs)), initializer=_worker_init) as pool:
+        yield from pool.imap_unordered(run_job, jobs)
+
+
+class _Collector:
+    """Gathers job outcomes per policy; a policy complete without failure goes to the cache."""
+
+    def __init__(
+        self, suite: Suite, plans: Mapping[str, PolicyPlan], jobs: Sequence[Job], cache: ResultCache | None
+    ) -> None:
+        self.suite, self.plans, self.cache = suite, plans, cache
+        self.pending = {name: sum(job.policy == name for job in jobs) for name in plans}
+        self.seconds = dict.fromkeys(plans, 0.0)
+        self.episodes: dict[tuple[str, str, int], dict[str, Any]] = {}
+        self.failures: dict[tuple[str, str | None], str] = {}
+        self.episodes_run = 0
+        self.cpu_time = 0.0
+
+    def add_cached(self, plan: PolicyPlan) -> None:
+        for e in plan.cached or ():
+            self.episodes[(e["policy"], e["scenario"], e["seed"])] = e
+
+    def collect(self, outcome: JobOutcome, progress: Progress) -> None:
+        self.cpu_time += outcome.cpu_time
+        self.seconds[outcome.policy] += outcome.wall_time
+        if outcome.error is None:
+            for e in outcome.episodes:
+                self.episodes[(e["policy"], e["scenario"], e["seed"])] = e
+            self.episodes_run += len(outcome.episodes)
+        else:
+            self.failures[(outcome.policy, outcome.scenario)] = outcome.error
+            progress.write(f"policy {outcome.policy!r} failed on {outcome.scenario}: {outcome.error}")
+        progress.job_done((outcome.policy, outcome.index), outcome.wall_time)
+        self.pending[outcome.policy] -= 1
+        if self.pending[outcome.policy] == 0:
+            self._finish(outcome.policy, progress)
+
+    def _finish(self, name: str, progress: Progress) -> None:
+        mine = [e for key, e in self.episodes.items() if key[0] == name]
+        failed = any(p == name for p, _ in self.failures)
+        if not failed and self.cache is not None:
+            plan = self.plans[name]
+            self.cache.store(self.suite, plan.fingerprint, plan.entry, mine)
+        progress.policy_done(name, len(mine), self.seconds[name], failed=failed)
 
 
 def run_suite(
@@ -267,12 +388,12 @@ def run_suite(
     policies: Mapping[str, str],
     out: str | os.PathLike,
     jobs: int = 1,
-    resume: bool = False,
     progress: bool = True,
     on_outcome: Callable[[JobOutcome], None] | None = None,
-    record: bool = False,
+    use_cache: bool = True,
+    cache: str | os.PathLike | None = None,
 ) -> RunSummary:
-    """Run ``policies`` (name -> entry) on ``suite``; write ``out/results.json``.
+    """Score ``policies`` (name -> entry) on ``suite``, those in the cache taken from it; write ``out/results.json``.
 
     Parameters
     ----------
@@ -284,121 +405,129 @@ def run_suite(
         The output folder.
     jobs
         Worker processes; 1 runs in this process.
-    resume
-        Skip the (policy, scenario, seed) triples already in ``out``'s checkpoint or results file.
     progress
-        Show a progress bar over episodes (on stderr).
+        Write a line per finished policy and an estimate of the time left (on stderr).
     on_outcome
         Called in the main process after each job (tests use it to interrupt a run).
-    record
-        Keep the trajectories of the tracking scenarios' first episodes (in the summary, not the file).
+    use_cache
+        Take complete results from the cache; False scores every policy (and refreshes the cache).
+    cache
+        The cache folder (default ``out/.cache``).
     """
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     if not policies:
         raise ValueError("policies must not be empty")
     out = Path(out)
-    start_time, started_at = time.perf_counter(), _now()
-    previous = _load_previous(out, suite, policies) if resume else None
-    episodes: dict[tuple[str, str, int], dict[str, Any]] = {}
-    failures: dict[tuple[str, str | None], str] = {}
-    all_policies: dict[str, str] = {}
-    if previous is not None:
-        all_policies.update(previous["policies"])
-        for e in previous["episodes"]:
-            episodes[(e["policy"], e["scenario"], e["seed"])] = e
-        for f in previous["failures"]:
-            if f["policy"] not in policies:
-                failures[(f["policy"], f["scenario"])] = f["error"]
-    all_policies.update(policies)
-    planned = plan_jobs(suite, policies, set(episodes))
-    trajectories: dict[tuple[str, str], tuple[int, Trajectory]] = {}
-    unbatched = set()
-    for name in dict.fromkeys(job.policy for job in planned):
-        first = next(job.scenario for job in planned if job.policy == name)
-        reason = check_entry(policies[name], first)
-        if reason is not None and check_entry(policies[name], first, batch=1) is None:
-            unbatched.add(name)
-            print(f"policy {name!r} does not take a batch ({reason}); its episodes run one at a time", file=sys.stderr)
-            reason = None
-        if reason is not None:
-            failures[(name, None)] = reason
-            print(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}", file=sys.stderr)
-    planned = plan_jobs(suite, policies, set(episodes), record, frozenset(unbatched))
-    runnable = [job for job in planned if (job.policy, None) not in failures]
-    bar = _Progress(sum(len(job.seeds) for job in runnable), progress)
-
-    episodes_run = 0
-    job_cpu_time = 0.0
-    last_checkpoint = time.perf_counter()
-
-    def document(complete: bool) -> dict[str, Any]:
-        wall = time.perf_counter() - start_time
-        return {
-            "schema": SCHEMA_ID,
-            "schema_version": SCHEMA_VERSION,
-            "suite": suite.to_dict(),
-            "package_version": _package_version(),
-            "complete": complete,
-            "policies": dict(sorted(all_policies.items())),
-            "episodes": [episodes[k] for k in sorted(episodes)],
-            "failures": [
-                {"policy": p, "scenario": s, "error": failures[(p, s)]}
-                for p, s in sorted(failures, key=lambda key: (key[0], key[1] or ""))
-            ],
-            "run": {
-                "started_at": started_at,
-                "finished_at": _now(),
-                "wall_time_s": round(wall, 3),
-                "jobs": jobs,
-                "episodes_run": episodes_run,
-                "episodes_per_s": round(episodes_run / wall, 3) if wall > 0 else 0.0,
-                "job_cpu_time_s": round(job_cpu_time, 3),
-            },
-        }
-
-    def collect(outcome: JobOutcome) -> None:
-        nonlocal episodes_run, job_cpu_time, last_checkpoint
-        job_cpu_time += outcome.cpu_time
-        if outcome.error is None:
-            for e in outcome.episodes:
-                episodes[(e["policy"], e["scenario"], e["seed"])] = e
-            episodes_run += len(outcome.episodes)
-            if outcome.trajectory is not None:
-                trajectories[(outcome.policy, outcome.scenario)] = outcome.trajectory
-        else:
-            failures[(outcome.policy, outcome.scenario)] = outcome.error
-            bar.write(f"policy {outcome.policy!r} failed on {outcome.scenario}: {outcome.error}")
-        bar.update(outcome.planned, f"{outcome.policy} {outcome.scenario}")
+    start = time.perf_counter()
+    _DESIGNS.clear()  # designed anew by each run: its code may have changed since the last
+    store = ResultCache(cache if cache is not None else out / CACHE_NAME)
+    plans = plan_policies(suite, policies, store, use_cache)
+    cached = [p for p in plans.values() if p.cached is not None]
+    to_score = {name: p.entry for name, p in plans.items() if p.cached is None}
+    probes = _probe(suite, to_score)
+    failures = {(name, None): probe.reason for name, probe in probes.items() if probe.reason is not None}
+    runnable = {name: entry for name, entry in to_score.items() if (name, None) not in failures}
+    unbatched = frozenset(name for name in runnable if not probes[name].batched)
+    planned = plan_jobs(suite, runnable, unbatched)
+    steps = {s.name: _episode_steps(s) for s in suite.scenarios}
+    expected = {(j.policy, j.index): probes[j.policy].seconds_per_step * steps[j.scenario.name] for j in planned}
+    report = Progress(expected, min(jobs, max(1, len(planned))), enabled=progress)
+    for (name, _), reason in failures.items():
+        report.write(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}")
+    for name in unbatched:
+        report.write(f"policy {name!r} does not take a batch; its episodes run one at a time")
+    collector = _Collector(suite, plans, planned, store)
+    collector.failures.update(failures)
+    report.started(len(runnable), sum(len(j.seeds) for j in planned), len(cached))
+    for plan in cached:
+        collector.add_cached(plan)
+        report.policy_done(plan.name, len(plan.cached or ()), None)
+    for outcome in _outcomes(planned, jobs):
+        collector.collect(outcome, report)
         if on_outcome is not None:
             on_outcome(outcome)
-        if time.perf_counter() - last_checkpoint > _CHECKPOINT_SECONDS:
-            write_results(out / PARTIAL_NAME, document(complete=False))
-            last_checkpoint = time.perf_counter()
+    document = results_document(suite, policies, collector.episodes, collector.failures)
+    write_results(out / RESULTS_NAME, document)
+    wall = time.perf_counter() - start
+    summary = RunSummary(
+        document,
+        out / RESULTS_NAME,
+        wall,
+        collector.episodes_run,
+        sum(len(p.cached or ()) for p in cached),
+        tuple(runnable),
+        tuple(p.name for p in cached),
+        collector.cpu_time,
+    )
+    _record_run(store, summary, jobs)
+    return summary
 
-    try:
-        if jobs == 1 or len(runnable) <= 1:
-            for job in runnable:
-                collect(run_job(job))
-        else:
-            with _pool_context().Pool(min(jobs, len(runnable)), initializer=_worker_init) as pool:
-                for outcome in pool.imap_unordered(run_job, runnable):
-                    collect(outcome)
-    except BaseException:
-        bar.close()
-        write_results(out / PARTIAL_NAME, document(complete=False))
-        raise
-    bar.close()
-    final = document(complete=True)
-    write_results(out / RESULTS_NAME, final)
-    if (out / PARTIAL_NAME).exists():
-        (out / PARTIAL_NAME).unlink()
-    return RunSummary(final, out / RESULTS_NAME, time.perf_counter() - start_time, episodes_run, trajectories)
+
+def _episode_steps(scenario: Scenario) -> int:
+    config = SteerByWireVectorEnv(**scenario.env_kwargs()).config
+    return config.episode_steps
+
+
+def _probe(suite: Suite, policies: Mapping[str, str]) -> dict[str, Probe]:
+    """Each policy's :func:`probe_entry`, after one warm-up run so that no probe pays the kernels' loading."""
+    if not policies:
+        return {}
+    scenario = _probe_scenario(suite)
+    env = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs())
+    evaluate(_Zero(), env=env, seeds=(0,))
+    return {name: probe_entry(entry, scenario) for name, entry in policies.items()}
+
+
+class _Zero:
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros((len(observation), 1)), None
+
+
+def _record_run(store: ResultCache, summary: RunSummary, jobs: int) -> None:
+    """The run's times, beside the cache (never in a tracked file)."""
+    record = {
+        "finished_at": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "wall_time_s": round(summary.wall_time, 3),
+        "jobs": jobs,
+        "episodes_run": summary.episodes_run,
+        "episodes_cached": summary.episodes_cached,
+        "job_cpu_time_s": round(summary.job_cpu_time, 3),
+        "scored": list(summary.scored),
+        "cached": list(summary.cached),
+    }
+    store.write_record(RUN_RECORD_NAME, json.dumps(record, indent=1) + "\n")
 
 
 def record_trajectories(entry: str, scenario: Scenario, seeds: Sequence[int] = (0,)) -> list[EpisodeResult]:
     """Re-run ``entry`` on ``scenario`` with trajectories recorded (for plots)."""
     env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario.env_kwargs())
-    policy = build_policy(entry, env)
-    _limit_threads()
-    return evaluate(policy, env=env, seeds=seeds, record=True)
+    return evaluate(_policy_for(entry, env), env=env, seeds=seeds, record=True)
+
+
+def tracking_trajectories(
+    document: Mapping[str, Any], top: Sequence[str], cache: ResultCache | None = None
+) -> dict[tuple[str, str], tuple[int, Trajectory]]:
+    """The trajectories of the tracking figures, (policy, scenario) -> (seed, trajectory), cached or recorded.
+
+    The ``top`` policies on each of :meth:`Suite.tracking_scenarios`, at its
+    first seed (what :mod:`leaderboard.plots` draws); a policy that fails is
+    left out (the figures then say why).
+    """
+    suite = Suite.from_dict(document["suite"])
+    found: dict[tuple[str, str], tuple[int, Trajectory]] = {}
+    for scenario in suite.tracking_scenarios():
+        seed = scenario.seeds[0]
+        for name in top:
+            entry = document["policies"][name]
+            fingerprint = policy_fingerprint(entry) if cache is not None else None
+            trajectory = cache.load_trajectory(suite, fingerprint, scenario, seed) if cache is not None else None
+            if trajectory is None:
+                try:
+                    trajectory = record_trajectories(entry, scenario, (seed,))[0].trajectory
+                except Exception:
+                    continue
+                if cache is not None and trajectory is not None:
+                    cache.store_trajectory(suite, fingerprint, scenario, seed, trajectory)
+            found[(name, scenario.name)] = (seed, trajectory)
+    return found

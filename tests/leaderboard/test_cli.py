@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -90,14 +91,36 @@ def test_usage_errors(tmp_path, capsys):
     assert "--jobs must be >= 1" in capsys.readouterr().err
 
 
-def test_resume_of_another_suite_is_refused(tmp_path, capsys, tiny):
+def test_a_new_policy_alone_is_scored_and_ranked_with_the_cached_ones(tmp_path, capsys, tiny):
     args = ["--jobs", "1", "--out", str(tmp_path), "--no-progress", "--no-plots", "--only", "pid"]
     assert cli.main(args) == 0
     first = read_results(tmp_path / "results.json")
-    assert cli.main([*args, "--resume"]) == 0
+    capsys.readouterr()
+    assert cli.main([*args, "--policy", f"prop={P}:proportional"]) == 0
+    printed = capsys.readouterr()
+    episodes = tiny_suite().episodes
+    assert f"{episodes} episodes scored" in printed.err and f"{episodes} cached (1 of 2 policies)" in printed.err
+    document = read_results(tmp_path / "results.json")
+    assert [e for e in document["episodes"] if e["policy"] == "pid"] == first["episodes"]
+    assert {e["policy"] for e in document["episodes"]} == {"pid", "prop"}
+    assert "`prop`" in printed.out and "`pid`" in printed.out
+    assert cli.main([*args, "--no-cache"]) == 0
+    assert "0 cached" in capsys.readouterr().err
     assert deterministic_content(read_results(tmp_path / "results.json")) == deterministic_content(first)
-    assert cli.main([*args, "--resume", "--quick"]) == 2
-    assert "holds suite 'tiny'" in capsys.readouterr().err
+
+
+def test_progress_says_one_line_per_policy_cached_or_scored(tmp_path, capsys, tiny):
+    args = ["--jobs", "1", "--out", str(tmp_path), "--no-plots", "--only", "pid", "--policy", f"z={P}:zero"]
+    assert cli.main(args) == 0
+    err = capsys.readouterr().err
+    episodes = tiny_suite().episodes
+    assert "scoring 2 policies (10 episodes), 0 cached; expected about" in err
+    assert re.search(rf"^pid: {episodes} episodes in [0-9.]+ s, scored  \[ *[0-9]+% done", err, re.M)
+    assert re.search(rf"^z: {episodes} episodes in [0-9.]+ s, scored  \[100% done", err, re.M)
+    assert cli.main(args) == 0
+    err = capsys.readouterr().err
+    assert f"pid: {episodes} episodes, cached" in err and f"z: {episodes} episodes, cached" in err
+    assert "scoring 0 policies (0 episodes), 2 cached" in err
 
 
 def test_readme_block_is_generated_between_the_markers(tmp_path, tiny):
@@ -133,4 +156,4 @@ def test_ctrl_c_exits_130_and_says_how_to_continue(tmp_path, capsys, monkeypatch
     monkeypatch.setattr(cli, "run_suite", interrupted)
     assert cli.main(["--jobs", "1", "--out", str(tmp_path), "--only", "pid", "--no-progress"]) == 130
     err = capsys.readouterr().err
-    assert "interrupted: progress kept in" in err and "Continue with --resume" in err
+    assert "interrupted:" in err and "Run the same command again" in err

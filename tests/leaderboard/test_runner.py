@@ -1,12 +1,16 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import pytest
 
+from leaderboard import cache
+from leaderboard.cache import CACHE_NAME
 from leaderboard.results import deterministic_content, read_results
-from leaderboard.runner import PARTIAL_NAME, RESULTS_NAME, ResumeError, plan_jobs, run_suite
-from tests.leaderboard.conftest import P, tiny_suite
+from leaderboard.runner import RESULTS_NAME, plan_jobs, run_suite
+from leaderboard.suite import Scenario, Suite
+from tests.leaderboard.conftest import P
 
 
 def run(suite, policies, out, **kwargs):
@@ -29,17 +33,17 @@ def test_runs_every_episode_and_matches_a_direct_evaluation(tmp_path, suite, goo
     assert [e["metrics"]["mean_abs_error"] for e in ours] == [r.metrics.mean_abs_error for r in direct]
     assert [e["delay"] for e in ours] == [round(r.delay, 9) for r in direct]
     assert len({e["delay"] for e in ours}) == 3  # a delay drawn per episode
-    assert not (tmp_path / PARTIAL_NAME).exists()
 
 
 def test_same_command_twice_gives_identical_results_and_jobs_do_not_matter(tmp_path, suite, good_policies):
     first = run(suite, good_policies, tmp_path / "a").document
     second = run(suite, good_policies, tmp_path / "b").document
     parallel = run(suite, good_policies, tmp_path / "c", jobs=2).document
+    assert first == second == parallel
     assert deterministic_content(first) == deterministic_content(second) == deterministic_content(parallel)
     text = lambda d: json.dumps(deterministic_content(d))  # noqa: E731
     assert text(first) == text(parallel)
-    assert parallel["run"]["jobs"] == 2 and first["run"]["episodes_run"] == 3 * suite.episodes
+    assert text(first) == text(parallel)
 
 
 def test_bad_policies_are_reported_by_name_with_the_reason_and_the_others_still_run(tmp_path, suite):
@@ -72,31 +76,30 @@ def test_bad_policies_are_reported_by_name_with_the_reason_and_the_others_still_
     assert document["complete"] is True
 
 
-def test_interrupted_run_leaves_the_previous_results_intact_and_resume_finishes_it(tmp_path, suite, good_policies):
+def test_interrupted_run_leaves_the_previous_results_intact_and_a_rerun_scores_only_the_rest(
+    tmp_path, suite, good_policies
+):
     reference = run(suite, good_policies, tmp_path / "reference").document
     out = tmp_path / "run"
     run(suite, {"zero": f"{P}:zero"}, out)
     before = (out / RESULTS_NAME).read_bytes()
     seen = []
 
-    def interrupt_after_two(outcome):
+    def interrupt_in_the_second_policy(outcome):
         seen.append(outcome)
-        if len(seen) == 2:
+        if len(seen) == len(suite.scenarios) + 1:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run(suite, good_policies, out, on_outcome=interrupt_after_two)
+        run(suite, good_policies, out, on_outcome=interrupt_in_the_second_policy)
     assert (out / RESULTS_NAME).read_bytes() == before
-    partial = read_results(out / PARTIAL_NAME)
-    assert partial["complete"] is False
-    assert len(partial["episodes"]) == sum(len(o.episodes) for o in seen)
+    assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
 
-    resumed = []
-    run(suite, good_policies, out, resume=True, on_outcome=resumed.append)
-    assert len(resumed) == 3 * len(suite.scenarios) - 2  # the two finished jobs are skipped
-    final = read_results(out / RESULTS_NAME)
-    assert not (out / PARTIAL_NAME).exists()
-    assert deterministic_content(final) == deterministic_content(reference)
+    rerun = []
+    run(suite, good_policies, out, on_outcome=rerun.append)
+    # the finished policy came from the cache (and zero, cached by the first run); soft is scored whole
+    assert {o.policy for o in rerun} == {"soft"} and len(rerun) == len(suite.scenarios)
+    assert deterministic_content(read_results(out / RESULTS_NAME)) == deterministic_content(reference)
 
 
 def test_crash_inside_the_runner_also_keeps_the_previous_file(tmp_path, suite, good_policies):
@@ -108,39 +111,128 @@ def test_crash_inside_the_runner_also_keeps_the_previous_file(tmp_path, suite, g
         raise RuntimeError("disk on fire")
 
     with pytest.raises(RuntimeError, match="disk on fire"):
-        run(suite, good_policies, out, on_outcome=crash)
+        run(suite, good_policies, out, on_outcome=crash, use_cache=False)
     assert (out / RESULTS_NAME).read_bytes() == before
 
 
-def test_resume_skips_done_episodes_and_runs_only_new_seeds_and_policies(tmp_path, suite, good_policies):
-    run(suite, {"zero": f"{P}:zero"}, tmp_path)
+def test_a_second_run_takes_everything_from_the_cache_and_rewrites_the_same_bytes(tmp_path, suite, good_policies):
+    first = run(suite, good_policies, tmp_path)
+    before = (tmp_path / RESULTS_NAME).read_bytes()
     calls = []
-    run(suite, {"zero": f"{P}:zero"}, tmp_path, resume=True, on_outcome=calls.append)
+    second = run(suite, good_policies, tmp_path, on_outcome=calls.append)
+    assert calls == [] and second.episodes_run == 0 and second.episodes_cached == 3 * suite.episodes
+    assert set(second.cached) == set(good_policies) and second.scored == ()
+    assert second.document == first.document
+    assert (tmp_path / RESULTS_NAME).read_bytes() == before
+    # the cache ignores itself in git, and the run's times are beside it, not in results.json
+    assert (tmp_path / CACHE_NAME / ".gitignore").read_text().splitlines()[-1] == "*"
+    assert json.loads((tmp_path / CACHE_NAME / "last-run.json").read_text())["episodes_cached"] == 3 * suite.episodes
+    assert "run" not in first.document
+
+
+def test_no_cache_scores_everything_again_with_the_same_results(tmp_path, suite, good_policies):
+    first = run(suite, good_policies, tmp_path).document
+    calls = []
+    again = run(suite, good_policies, tmp_path, on_outcome=calls.append, use_cache=False)
+    assert len(calls) == 3 * len(suite.scenarios) and again.episodes_run == 3 * suite.episodes
+    assert again.document == first
+
+
+def test_a_changed_suite_is_scored_again(tmp_path, suite, good_policies):
+    run(suite, good_policies, tmp_path)
+    longer = Suite(suite.name, suite.version, (Scenario(**{**suite.scenarios[0].__dict__, "seeds": (0, 1)}),))
+    calls = []
+    document = run(longer, good_policies, tmp_path, on_outcome=calls.append).document
+    assert len(calls) == 3 and {e["seed"] for e in document["episodes"]} == {0, 1}
+    # and back: the first suite is still cached
+    run(suite, good_policies, tmp_path, on_outcome=calls.append)
+    assert len(calls) == 3
+
+
+def _write_policy_module(folder, gain):
+    (folder / "fake_policy_module.py").write_text(
+        "from tests.leaderboard.policies import Proportional\n\n\n"
+        f"def make(env):\n    return Proportional(env, gain={gain})\n"
+    )
+
+
+def test_a_changed_policy_module_is_scored_again_and_a_renamed_one_is_not(tmp_path, suite, monkeypatch):
+    monkeypatch.syspath_prepend(str(tmp_path))
+    _write_policy_module(tmp_path, 200.0)
+    policies = {"mine": "fake_policy_module:make"}
+    out = tmp_path / "out"
+    first = run(suite, policies, out).document
+    calls = []
+    run(suite, {"renamed": "fake_policy_module:make"}, out, on_outcome=calls.append)
     assert calls == []
-    run(suite, {"zero": f"{P}:zero", "prop": f"{P}:proportional"}, tmp_path, resume=True, on_outcome=calls.append)
-    assert {c.policy for c in calls} == {"prop"}
-    document = read_results(tmp_path / RESULTS_NAME)
-    assert {e["policy"] for e in document["episodes"]} == {"zero", "prop"}
+    _write_policy_module(tmp_path, 20.0)
+    sys.modules.pop("fake_policy_module", None)
+    second = run(suite, policies, out, on_outcome=calls.append).document
+    assert len(calls) == len(suite.scenarios)
+    error = lambda d: [e["metrics"]["mean_abs_error"] for e in d["episodes"]]  # noqa: E731
+    assert error(first) != error(second)
 
 
-def test_resume_retries_failures_and_refuses_another_suite(tmp_path, suite):
-    run(suite, {"p": f"{P}:raises"}, tmp_path)
-    assert read_results(tmp_path / RESULTS_NAME)["failures"]
-    run(suite, {"p": f"{P}:raises"}, tmp_path, resume=True)
-    assert len(read_results(tmp_path / RESULTS_NAME)["failures"]) == 1
-    with pytest.raises(ResumeError, match="holds suite 'tiny' version t1"):
-        run(tiny_suite(version="t2"), {"p": f"{P}:zero"}, tmp_path, resume=True)
-    with pytest.raises(ResumeError, match="policy 'p' is"):
-        run(suite, {"p": f"{P}:zero"}, tmp_path, resume=True)
+def test_an_agent_fingerprint_follows_every_file_of_its_model_folder(tmp_path):
+    model = tmp_path / "my-agent"
+    (model / "sub").mkdir(parents=True)
+    (model / "model.zip").write_bytes(b"weights")
+    (model / "sub" / "stats.json").write_text("{}")
+    first = cache.policy_fingerprint("agent:my-agent", models_dir=tmp_path)
+    assert first is not None and first == cache.policy_fingerprint("agent:my-agent", models_dir=tmp_path)
+    (model / "sub" / "stats.json").write_text('{"mean": 1}')
+    second = cache.policy_fingerprint("agent:my-agent", models_dir=tmp_path)
+    (model / "extra.txt").write_text("")
+    third = cache.policy_fingerprint("agent:my-agent", models_dir=tmp_path)
+    assert len({first, second, third}) == 3
+    assert cache.policy_fingerprint("agent:absent", models_dir=tmp_path) is None
+    assert cache.policy_fingerprint("no_such_package_anywhere:make") is None
 
 
-def test_plan_batches_all_seeds_of_a_scenario_into_one_job(suite):
-    jobs = plan_jobs(suite, {"a": "m:f"}, done={("a", "random-delay/random/20-150ms", 1)})
-    assert [(j.scenario.name, j.seeds) for j in jobs] == [
-        ("paper/paper-ramp/30ms", (0,)),
-        ("paper/paper-ramp/90ms", (0,)),
-        ("random-delay/random/20-150ms", (0, 2)),
+def test_failed_policies_are_not_cached_and_are_tried_again(tmp_path, suite):
+    calls = []
+    run(suite, {"late": f"{P}:late_nan"}, tmp_path)
+    document = run(suite, {"late": f"{P}:late_nan"}, tmp_path, on_outcome=calls.append).document
+    assert len(calls) == len(suite.scenarios) and len(document["failures"]) == len(suite.scenarios)
+
+
+def test_plan_batches_all_seeds_of_a_scenario_into_one_job_policy_by_policy(suite):
+    jobs = plan_jobs(suite, {"a": "m:f", "b": "m:g"}, unbatched=frozenset({"b"}))
+    assert [(j.policy, j.scenario.name, j.seeds, j.index) for j in jobs] == [
+        ("a", "paper/paper-ramp/30ms", (0,), 0),
+        ("a", "paper/paper-ramp/90ms", (0,), 1),
+        ("a", "random-delay/random/20-150ms", (0, 1, 2), 2),
+        ("b", "paper/paper-ramp/30ms", (0,), 0),
+        ("b", "paper/paper-ramp/90ms", (0,), 1),
+        ("b", "random-delay/random/20-150ms", (0,), 2),
+        ("b", "random-delay/random/20-150ms", (1,), 3),
+        ("b", "random-delay/random/20-150ms", (2,), 4),
     ]
+
+
+def test_held_and_stepped_scoring_give_the_same_episodes(tmp_path):
+    """IMC runs held in the simulator by the runner; one episode at a time through predict is the answer."""
+    from baselines import make_policy
+    from sbw_gym.evaluation import evaluate
+    from sbw_gym.vector_env import SteerByWireVectorEnv
+
+    scenario = Scenario("sweep/random/60ms", "sweep", "sim", "random", 0.06, seeds=(0, 1, 2), episode_duration=0.5)
+    suite = Suite("one", "1", (scenario,))
+    document = run(suite, {"imc": "baselines.factories:imc_allpole"}, tmp_path).document
+
+    class Stepped:
+        def __init__(self, env):
+            self.policy = make_policy("imc-allpole", env)
+
+        def predict(self, *args, **kwargs):
+            return self.policy.predict(*args, **kwargs)
+
+    for seed, episode in zip(scenario.seeds, document["episodes"], strict=True):
+        env = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs())
+        alone = evaluate(Stepped(env), env=env, seeds=(seed,))[0]
+        assert episode["seed"] == seed and episode["metrics"] == {
+            k: (int(v) if k == "steps" else float(v)) for k, v in alone.metrics._asdict().items()
+        }
 
 
 def test_bad_arguments_are_refused(tmp_path, suite):

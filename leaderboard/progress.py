@@ -1,0 +1,106 @@
+"""What a run tells while it runs: one line per policy as it finishes, and an estimate of the time left.
+
+The estimate weighs every job to score by its expected cost, measured before
+the run: each policy is probed once (:func:`leaderboard.runner.probe_entry`,
+a few control steps on a batch of the suite's largest scenario), which gives
+its seconds per control step; a job's expected cost is that times the job's
+control steps. Cached policies cost nothing and are left out of the
+estimate. As jobs finish, the expected costs are scaled by how long the
+finished jobs actually took against what was expected of them, so the
+estimate is sensible from the first line and corrects itself as the run goes::
+
+    scoring 12 policies (1260 episodes), 4 cached; expected about 41 s with 2 workers
+    imc-allpole: 105 episodes, cached
+    pid: 105 episodes in 6.1 s, scored            [ 18% done, 9 s elapsed, about 38 s left]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Mapping
+from typing import TextIO
+
+__all__ = ["Progress"]
+
+#: Seconds between two status lines while no policy finishes.
+_STATUS_SECONDS = 10.0
+
+
+class Progress:
+    """Per-policy lines and the estimate of the time left, on ``stream`` (stderr by default), or nothing.
+
+    Parameters
+    ----------
+    expected
+        (policy, job index) -> the job's expected cost (s), for every job to score.
+    workers
+        Processes the jobs share.
+    enabled
+        Write anything at all.
+    stream
+        Where to write (default ``sys.stderr``).
+    """
+
+    def __init__(
+        self,
+        expected: Mapping[tuple[str, int], float],
+        workers: int,
+        enabled: bool = True,
+        stream: TextIO | None = None,
+    ) -> None:
+        self.expected = dict(expected)
+        self.workers = max(1, workers)
+        self.enabled = enabled
+        self.stream = stream
+        self.start = time.perf_counter()
+        self._done_expected = 0.0
+        self._done_actual = 0.0
+        self._last_status = self.start
+        self._remaining = sum(self.expected.values())
+
+    def write(self, message: str) -> None:
+        """One line, if enabled."""
+        if self.enabled:
+            print(message, file=self.stream or sys.stderr, flush=True)
+
+    def elapsed(self) -> float:
+        """Seconds since the run started."""
+        return time.perf_counter() - self.start
+
+    def seconds_left(self) -> float:
+        """The expected cost of the jobs not yet done, scaled by how the done ones went, over the workers."""
+        scale = self._done_actual / self._done_expected if self._done_expected > 0 else 1.0
+        return self._remaining * scale / self.workers
+
+    def _status(self) -> str:
+        total = sum(self.expected.values())
+        done = 1.0 - self._remaining / total if total > 0 else 1.0
+        return f"[{100 * done:3.0f}% done, {self.elapsed():.0f} s elapsed, about {self.seconds_left():.0f} s left]"
+
+    def started(self, scored: int, episodes: int, cached: int) -> None:
+        """The opening line: what will be scored, what comes from the cache, the first estimate."""
+        self.write(
+            f"scoring {scored} policies ({episodes} episodes), {cached} cached; "
+            f"expected about {self.seconds_left():.0f} s with {self.workers} worker(s)"
+        )
+
+    def job_done(self, job: tuple[str, int], seconds: float) -> None:
+        """A job finished after ``seconds`` of work; a status line now and then."""
+        expected = self.expected.get(job, 0.0)
+        self._remaining -= expected
+        self._done_expected += expected
+        self._done_actual += seconds
+        now = time.perf_counter()
+        if now - self._last_status > _STATUS_SECONDS:
+            self._last_status = now
+            self.write(f"  {self._status()}")
+
+    def policy_done(self, policy: str, episodes: int, seconds: float | None, failed: bool = False) -> None:
+        """The line of a finished policy: scored (with its seconds of work), cached (None) or failed."""
+        if seconds is None:
+            self.write(f"{policy}: {episodes} episodes, cached")
+            return
+        self._last_status = time.perf_counter()
+        outcome = "FAILED" if failed else "scored"
+        self.write(f"{policy}: {episodes} episodes in {seconds:.1f} s, {outcome}  {self._status()}")
