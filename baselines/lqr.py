@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import control as ct
 import numpy as np
+from numba import njit
 from scipy.linalg import solve_discrete_are
 
 from baselines.policy import Controller, make_design, non_negative, positive
@@ -88,6 +89,121 @@ def _observer(
         r = measurement_noise**2
     cov = solve_discrete_are(a.T, c[:, None], noise, np.array([[r]]))
     return a, b, c, cov @ c / (c @ cov @ c + r)
+
+
+@njit(cache=True, inline="always")
+def _delay_line_block(commands, i, d, spread, j, start, n):
+    """The ``pairwise_sum`` of numpy over at most 128 terms (commands[i, k] + d) * spread[j, k], k from ``start``."""
+    if n < 8:
+        s = -0.0
+        for k in range(start, start + n):
+            s += (commands[i, k] + d) * spread[j, k]
+        return s
+    r0, r1, r2, r3, r4, r5, r6, r7 = (
+        (commands[i, start + 0] + d) * spread[j, start + 0], (commands[i, start + 1] + d) * spread[j, start + 1],
+        (commands[i, start + 2] + d) * spread[j, start + 2], (commands[i, start + 3] + d) * spread[j, start + 3],
+        (commands[i, start + 4] + d) * spread[j, start + 4], (commands[i, start + 5] + d) * spread[j, start + 5],
+        (commands[i, start + 6] + d) * spread[j, start + 6], (commands[i, start + 7] + d) * spread[j, start + 7],
+    )  # fmt: skip
+    k = start + 8
+    last = start + n - n % 8
+    while k < last:
+        r0 += (commands[i, k + 0] + d) * spread[j, k + 0]
+        r1 += (commands[i, k + 1] + d) * spread[j, k + 1]
+        r2 += (commands[i, k + 2] + d) * spread[j, k + 2]
+        r3 += (commands[i, k + 3] + d) * spread[j, k + 3]
+        r4 += (commands[i, k + 4] + d) * spread[j, k + 4]
+        r5 += (commands[i, k + 5] + d) * spread[j, k + 5]
+        r6 += (commands[i, k + 6] + d) * spread[j, k + 6]
+        r7 += (commands[i, k + 7] + d) * spread[j, k + 7]
+        k += 8
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while k < start + n:
+        s += (commands[i, k] + d) * spread[j, k]
+        k += 1
+    return s
+
+
+@njit(cache=True)
+def _delay_line_sum(commands, i, d, spread, j, n, frames, values):
+    """sum_k (commands[i, k] + d) * spread[j, k] over the first ``n`` commands, in numpy's pairwise order.
+
+    numpy adds fewer than 8 terms left to right, up to 128 in 8 interleaved
+    partial sums combined as a tree, and more as the sum of two halves (its
+    ``pairwise_sum``); the halves are walked here with an explicit stack
+    (``frames`` (depth, 3) int64, ``values`` (depth,) float64), so that
+    :meth:`PredictorLQR.current`'s array code and this loop agree bit for bit.
+    """
+    top, count = 0, 0
+    frames[0, 0], frames[0, 1], frames[0, 2] = 0, n, 0
+    while top >= 0:
+        start, size, visits = frames[top, 0], frames[top, 1], frames[top, 2]
+        if size <= 128:
+            values[count] = _delay_line_block(commands, i, d, spread, j, start, size)
+            count += 1
+            top -= 1
+            continue
+        half = size // 2
+        half -= half % 8
+        frames[top, 2] = visits + 1
+        if visits == 0:
+            top += 1
+            frames[top, 0], frames[top, 1], frames[top, 2] = start, half, 0
+        elif visits == 1:
+            top += 1
+            frames[top, 0], frames[top, 1], frames[top, 2] = start + half, size - half, 0
+        else:
+            count -= 1
+            values[count - 1] = values[count - 1] + values[count]
+            top -= 1
+    return values[0]
+
+
+@njit(cache=True)
+def _lqr_actions(
+    obs, ri, yi, limit, period, horizon, extrapolate, friction, stiffness, damping, input_gain, friction_current,
+    gain, c, observer_gain, phi_n, spread, a, b, prior, estimate, commands, reference, started, action,
+):  # fmt: skip
+    """:meth:`PredictorLQR.current`, the clip and :meth:`PredictorLQR.applied` for every row, in the same order."""
+    nz = c.shape[0]
+    lag = commands.shape[1] - 1
+    frames = np.empty((64, 3), dtype=np.int64)  # enough halving for any delay line that fits in memory
+    values = np.empty(64)
+    for i in range(obs.shape[0]):
+        r = np.float64(obs[i, ri])
+        y = np.float64(obs[i, yi])
+        innovation = prior[i, 0] * c[0]
+        for m in range(1, nz):
+            innovation += prior[i, m] * c[m]
+        innovation = y - innovation
+        for m in range(nz):
+            estimate[i, m] = prior[i, m] + innovation * observer_gain[m]
+        d = estimate[i, nz - 1]
+        p0 = estimate[i, 0] * phi_n[0, 0] + estimate[i, 1] * phi_n[0, 1]
+        p1 = estimate[i, 0] * phi_n[1, 0] + estimate[i, 1] * phi_n[1, 1]
+        if lag > 0:
+            p0 = p0 + _delay_line_sum(commands, i, d, spread, 0, lag, frames, values)
+            p1 = p1 + _delay_line_sum(commands, i, d, spread, 1, lag, frames, values)
+        else:
+            p0, p1 = p0 + 0.0, p1 + 0.0
+        previous = reference[i, 0] if started[i, 0] > 0 else r
+        rate = (r - previous) / period if extrapolate else 0.0
+        reference[i, 0], started[i, 0] = r, 1.0
+        target = r + horizon * rate
+        feedforward = (stiffness * target + damping * rate) / input_gain
+        if friction:
+            feedforward = feedforward + friction_current * np.sign(rate)
+        u = feedforward - d - ((p0 - target) * gain[0] + (p1 - rate) * gain[1])
+        applied = min(max(u, -limit), limit)
+        for k in range(lag, 0, -1):
+            commands[i, k] = commands[i, k - 1]
+        commands[i, 0] = applied
+        for j in range(nz):
+            s = estimate[i, 0] * a[j, 0]
+            for m in range(1, nz):
+                s += estimate[i, m] * a[j, m]
+            prior[i, j] = s + commands[i, lag] * b[j]
+        action[i] = applied / limit
 
 
 class PredictorLQR(Controller):
@@ -186,6 +302,20 @@ class PredictorLQR(Controller):
             feedforward = feedforward + params.friction_current * np.sign(rate)
         error = p - np.stack([target, rate], axis=1)
         return feedforward - d - (error * self.gain).sum(axis=-1)
+
+    def compiled_step(self, batch, action):
+        """:meth:`current` and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
+        if len(self._c) >= 8:  # the observer's sums in plain order are numpy's only below 8 terms
+            return False
+        layout, state, params = self.design.layout, self._state, self.design.params
+        _lqr_actions(
+            batch, layout.index("reference"), layout.index("angle"), self.max_current, self.control_period,
+            self._horizon, self.extrapolate, self.friction_compensation, params.stiffness, params.damping,
+            params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain, self._phi_n,
+            self._spread, self._a, self._b, state["prior"], state["estimate"], state["commands"],
+            state["reference"], state["started"], action,
+        )  # fmt: skip
+        return True
 
     def applied(self, current, state):
         commands = state["commands"]

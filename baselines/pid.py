@@ -23,18 +23,69 @@ from __future__ import annotations
 
 import control as ct
 import numpy as np
+from numba import njit
 
 from baselines.policy import Controller, make_design, non_negative, positive
 from baselines.state_space import DiscreteFilter
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
-__all__ = ["PID", "pid_transfer_function"]
+__all__ = ["PID", "filter_advance", "filter_output", "pid_current", "pid_transfer_function"]
+
+#: The largest filter order the compiled path takes: it adds a row's terms left to right, which is
+#: numpy's sum whatever its summation order for up to two terms; beyond, the array code runs.
+COMPILED_MAX_ORDER = 2
 
 
 def pid_transfer_function(P: float, I: float, D: float, N: float) -> ct.TransferFunction:  # noqa: E741 (Simulink names)
     """P + I/s + D N s/(s + N): the continuous parallel-form PID (A per rad)."""
     return ct.tf([P], [1]) + ct.tf([I], [1, 0]) + ct.tf([D * N, 0], [1, N])
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def filter_output(C, D, x, i, u):
+    """Row ``i``'s output C x + D u of a :class:`~baselines.state_space.DiscreteFilter`, summed as numpy does."""
+    n = C.shape[0]
+    s = 0.0
+    if n > 0:
+        s = x[i, 0] * C[0]
+        for j in range(1, n):
+            s += x[i, j] * C[j]
+    return s + D * u
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def filter_advance(A, B, x, i, u, scratch):
+    """Row ``i``'s state moved on, x <- A x + B u, summed as :func:`~baselines.state_space.row_products` does."""
+    n = A.shape[0]
+    for j in range(n):
+        s = x[i, 0] * A[j, 0]
+        for m in range(1, n):
+            s += x[i, m] * A[j, m]
+        scratch[j] = s + u * B[j]
+    for j in range(n):
+        x[i, j] = scratch[j]
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def pid_current(P, limit, anti_windup, iA, iB, iC, iD, xi, dA, dB, dC, dD, xd, i, e, scratch):
+    """Row ``i``'s PID current (A) for the error ``e``, its integrator and derivative filter moved on."""
+    integral = filter_output(iC, iD, xi, i, e)
+    derivative = filter_output(dC, dD, xd, i, e)
+    filter_advance(dA, dB, xd, i, e, scratch)
+    u = P * e + integral + derivative
+    if not (anti_windup and ((u > limit and e > 0) or (u < -limit and e < 0))):
+        filter_advance(iA, iB, xi, i, e, scratch)
+    return u
+
+
+@njit(cache=True)
+def _pid_actions(obs, ri, yi, P, limit, anti_windup, iA, iB, iC, iD, xi, dA, dB, dC, dD, xd, action):
+    scratch = np.empty(max(iA.shape[0], dA.shape[0], 1))
+    for i in range(obs.shape[0]):
+        e = obs[i, ri] - obs[i, yi]
+        u = pid_current(P, limit, anti_windup, iA, iB, iC, iD, xi, dA, dB, dC, dD, xd, i, e, scratch)
+        action[i] = min(max(u, -limit), limit) / limit
 
 
 class PID(Controller):
@@ -110,6 +161,26 @@ class PID(Controller):
         else:
             self._integral.advance(state["integral"], e)
         return u
+
+    def _filters(self) -> tuple:
+        """The integrator's and the derivative filter's matrices and states, as the compiled kernels take them."""
+        i, d = self._integral, self._derivative
+        state = self._state
+        return (i.A, i.B, i.C, i.D, state["integral"], d.A, d.B, d.C, d.D, state["derivative"])
+
+    def _compilable(self) -> bool:
+        return max(self._integral.order, self._derivative.order) <= COMPILED_MAX_ORDER
+
+    def compiled_step(self, batch, action):
+        """:meth:`current` in a compiled loop (the hook of :class:`~baselines.policy.Controller`)."""
+        if type(self).error is not PID.error or not self._compilable():
+            return False
+        layout = self.design.layout
+        _pid_actions(
+            batch, layout.index("reference"), layout.index("angle"), self.P, self.max_current, self.anti_windup,
+            *self._filters(), action,
+        )  # fmt: skip
+        return True
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(P={self.P:g}, I={self.I:g}, D={self.D:g}, N={self.N:g})"

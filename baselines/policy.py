@@ -27,7 +27,10 @@ and its rows' state to the env; :meth:`Controller.hold` then lets
 :func:`sbw_gym.evaluation.evaluate` run it inside the simulator's compiled
 step for the whole episode (the hold protocol of :mod:`sbw_gym.evaluation`),
 the same arithmetic as :meth:`Controller.predict` at every step. The others
-are stepped through :meth:`Controller.predict`.
+are stepped through :meth:`Controller.predict`, which runs a third hook,
+:meth:`Controller.compiled_step`, where a controller has one: the same law
+as :meth:`Controller.current` in a compiled loop, without the per-step cost
+of the array code.
 """
 
 from __future__ import annotations
@@ -176,6 +179,8 @@ class Controller:
 
     #: The observation fields :meth:`current` receives.
     fields: Sequence[str] = ("reference", "angle")
+    #: Step through :meth:`compiled_step` where the controller has one (False: always the array code).
+    compiled: bool = True
 
     def __init__(self, design: DesignInputs, initial_state: Mapping[str, np.ndarray] | None = None) -> None:
         self.design = design
@@ -243,6 +248,10 @@ class Controller:
         batch = obs.reshape(1, size) if single else obs
         n = batch.shape[0]
         self._prepare(n, episode_start)
+        if self.compiled:
+            action = np.empty(n)
+            if self.compiled_step(batch, action):
+                return (action.reshape(1) if single else action.reshape(n, 1)), None
         layout = self.design.layout
         fields = {name: batch[:, layout[name]] for name in self.fields}
         fields = {name: (v[:, 0] if v.shape[1] == 1 else v) for name, v in fields.items()}
@@ -263,6 +272,18 @@ class Controller:
 
     def applied(self, current: np.ndarray, state: dict[str, np.ndarray]) -> None:
         """Called with the current actually commanded (clipped to +-max_current), to update ``state``."""
+
+    def compiled_step(self, batch: np.ndarray, action: np.ndarray) -> bool:
+        """The fast-path hook: write the batch's actions into ``action`` (N,) with compiled code; False if none.
+
+        A controller that has one computes in a compiled loop exactly what
+        :meth:`current` and :meth:`applied` compute on arrays, in the same
+        order of operations, so both give the same actions bit for bit
+        (``tests/baselines`` hold them to it); the array code stays the
+        readable definition of the law. ``batch`` (N, obs_dim) float64, the
+        state already prepared for the batch.
+        """
+        return False
 
     def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> FeedbackLoop | None:
         """The linear-law hook: the law with this controller's state for ``num_envs`` rows, or None.

@@ -27,15 +27,39 @@ from __future__ import annotations
 
 import control as ct
 import numpy as np
+from numba import njit
 
 from baselines.imc import plant_model
-from baselines.pid import PID
+from baselines.pid import COMPILED_MAX_ORDER, PID, filter_advance, filter_output, pid_current
 from baselines.policy import make_design
 from baselines.state_space import DiscreteFilter
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
 __all__ = ["SmithPID"]
+
+
+@njit(cache=True)
+def _smith_actions(
+    obs, ri, yi, P, limit, anti_windup, iA, iB, iC, iD, xi, dA, dB, dC, dD, xd,
+    mA, mB, mC, mD, xm, outputs, measured, gain, action,
+):  # fmt: skip
+    """:meth:`SmithPID.error`, the PID and :meth:`SmithPID.applied` for every row, as the array code computes them."""
+    lag = outputs.shape[1] - 1
+    scratch = np.empty(max(iA.shape[0], dA.shape[0], mA.shape[0], 1))
+    for i in range(obs.shape[0]):
+        for j in range(lag, 0, -1):
+            outputs[i, j] = outputs[i, j - 1]
+        outputs[i, 0] = filter_output(mC, mD, xm, i, 0.0)
+        if gain > 0:
+            measured[i, 0] += gain * (outputs[i, lag] - measured[i, 0])
+        else:
+            measured[i, 0] = outputs[i, lag]
+        e = obs[i, ri] - obs[i, yi] - (outputs[i, 0] - measured[i, 0])
+        u = pid_current(P, limit, anti_windup, iA, iB, iC, iD, xi, dA, dB, dC, dD, xd, i, e, scratch)
+        applied = min(max(u, -limit), limit)
+        filter_advance(mA, mB, xm, i, applied, scratch)
+        action[i] = applied / limit
 
 
 class SmithPID(PID):
@@ -102,3 +126,15 @@ class SmithPID(PID):
 
     def applied(self, current, state):
         self._model.advance(state["model"], current)
+
+    def compiled_step(self, batch, action):
+        """:meth:`error`, the PID and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
+        if not self._compilable() or self._model.order > COMPILED_MAX_ORDER:
+            return False
+        layout, model, state = self.design.layout, self._model, self._state
+        _smith_actions(
+            batch, layout.index("reference"), layout.index("angle"), self.P, self.max_current, self.anti_windup,
+            *self._filters(), model.A, model.B, model.C, model.D, state["model"], state["outputs"],
+            state["measured"], self._filter_gain, action,
+        )  # fmt: skip
+        return True
