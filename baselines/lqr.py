@@ -303,19 +303,18 @@ class PredictorLQR(Controller):
         error = p - np.stack([target, rate], axis=1)
         return feedforward - d - (error * self.gain).sum(axis=-1)
 
-    def compiled_step(self, batch, action):
+    def compiled_kernel(self):
         """:meth:`current` and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
         if len(self._c) >= 8:  # the observer's sums in plain order are numpy's only below 8 terms
-            return False
+            return None
         layout, state, params = self.design.layout, self._state, self.design.params
-        _lqr_actions(
-            batch, layout.index("reference"), layout.index("angle"), self.max_current, self.control_period,
+        return _lqr_actions, (
+            layout.index("reference"), layout.index("angle"), self.max_current, self.control_period,
             self._horizon, self.extrapolate, self.friction_compensation, params.stiffness, params.damping,
             params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain, self._phi_n,
             self._spread, self._a, self._b, state["prior"], state["estimate"], state["commands"],
-            state["reference"], state["started"], action,
+            state["reference"], state["started"],
         )  # fmt: skip
-        return True
 
     def applied(self, current, state):
         commands = state["commands"]

@@ -171,16 +171,10 @@ class PID(Controller):
     def _compilable(self) -> bool:
         return max(self._integral.order, self._derivative.order) <= COMPILED_MAX_ORDER
 
-    def compiled_step(self, batch, action):
+    def compiled_kernel(self):
         """:meth:`current` in a compiled loop (the hook of :class:`~baselines.policy.Controller`)."""
         if type(self).error is not PID.error or not self._compilable():
-            return False
+            return None
         layout = self.design.layout
-        _pid_actions(
-            batch, layout.index("reference"), layout.index("angle"), self.P, self.max_current, self.anti_windup,
-            *self._filters(), action,
-        )  # fmt: skip
-        return True
-
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}(P={self.P:g}, I={self.I:g}, D={self.D:g}, N={self.N:g})"
+        arguments = (layout.index("reference"), layout.index("angle"), self.P, self.max_current, self.anti_windup)
+        return _pid_actions, arguments + self._filters()

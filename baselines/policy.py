@@ -28,7 +28,7 @@ and its rows' state to the env; :meth:`Controller.hold` then lets
 step for the whole episode (the hold protocol of :mod:`sbw_gym.evaluation`),
 the same arithmetic as :meth:`Controller.predict` at every step. The others
 are stepped through :meth:`Controller.predict`, which runs a third hook,
-:meth:`Controller.compiled_step`, where a controller has one: the same law
+:meth:`Controller.compiled_kernel`, where a controller has one: the same law
 as :meth:`Controller.current` in a compiled loop, without the per-step cost
 of the array code.
 """
@@ -179,7 +179,7 @@ class Controller:
 
     #: The observation fields :meth:`current` receives.
     fields: Sequence[str] = ("reference", "angle")
-    #: Step through :meth:`compiled_step` where the controller has one (False: always the array code).
+    #: Step through :meth:`compiled_kernel` where the controller has one (False: always the array code).
     compiled: bool = True
 
     def __init__(self, design: DesignInputs, initial_state: Mapping[str, np.ndarray] | None = None) -> None:
@@ -190,6 +190,7 @@ class Controller:
         self._initial = {k: np.asarray(v, dtype=float) for k, v in (initial_state or {}).items()}
         self._state: dict[str, np.ndarray] = {}
         self._num_envs = 0
+        self._kernel: tuple | None = None
 
     @property
     def max_current(self) -> float:
@@ -209,6 +210,7 @@ class Controller:
     def _resize(self, num_envs: int) -> None:
         self._state = {k: np.tile(v, (num_envs,) + (1,) * v.ndim) for k, v in self._initial.items()}
         self._num_envs = num_envs
+        self._kernel = None  # its arguments are the state arrays just replaced
 
     def _reset_rows(self, rows: np.ndarray) -> None:
         for name, value in self._state.items():
@@ -249,8 +251,12 @@ class Controller:
         n = batch.shape[0]
         self._prepare(n, episode_start)
         if self.compiled:
-            action = np.empty(n)
-            if self.compiled_step(batch, action):
+            if self._kernel is None:
+                self._kernel = self.compiled_kernel() or ()
+            if self._kernel:
+                function, arguments = self._kernel
+                action = np.empty(n)
+                function(batch, *arguments, action)
                 return (action.reshape(1) if single else action.reshape(n, 1)), None
         layout = self.design.layout
         fields = {name: batch[:, layout[name]] for name in self.fields}
@@ -273,17 +279,19 @@ class Controller:
     def applied(self, current: np.ndarray, state: dict[str, np.ndarray]) -> None:
         """Called with the current actually commanded (clipped to +-max_current), to update ``state``."""
 
-    def compiled_step(self, batch: np.ndarray, action: np.ndarray) -> bool:
-        """The fast-path hook: write the batch's actions into ``action`` (N,) with compiled code; False if none.
+    def compiled_kernel(self) -> tuple | None:
+        """The fast-path hook: ``(function, arguments)`` such that ``function(batch, *arguments, action)`` steps.
 
-        A controller that has one computes in a compiled loop exactly what
+        ``function`` is compiled code that writes the batch's actions into
+        ``action`` (N,) and moves the state on, computing exactly what
         :meth:`current` and :meth:`applied` compute on arrays, in the same
-        order of operations, so both give the same actions bit for bit
-        (``tests/baselines`` hold them to it); the array code stays the
-        readable definition of the law. ``batch`` (N, obs_dim) float64, the
-        state already prepared for the batch.
+        order of operations, so that both give the same actions bit for bit
+        (``tests/baselines/test_compiled.py``); the array code stays the
+        readable definition of the law. ``batch`` is (N, obs_dim) float64;
+        ``arguments`` may hold the state arrays, since the kernel is asked
+        for again whenever they are replaced. None (the default): no fast path.
         """
-        return False
+        return None
 
     def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> FeedbackLoop | None:
         """The linear-law hook: the law with this controller's state for ``num_envs`` rows, or None.

@@ -127,14 +127,11 @@ class SmithPID(PID):
     def applied(self, current, state):
         self._model.advance(state["model"], current)
 
-    def compiled_step(self, batch, action):
+    def compiled_kernel(self):
         """:meth:`error`, the PID and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
         if not self._compilable() or self._model.order > COMPILED_MAX_ORDER:
-            return False
+            return None
         layout, model, state = self.design.layout, self._model, self._state
-        _smith_actions(
-            batch, layout.index("reference"), layout.index("angle"), self.P, self.max_current, self.anti_windup,
-            *self._filters(), model.A, model.B, model.C, model.D, state["model"], state["outputs"],
-            state["measured"], self._filter_gain, action,
-        )  # fmt: skip
-        return True
+        arguments = (layout.index("reference"), layout.index("angle"), self.P, self.max_current, self.anti_windup)
+        model_arguments = (model.A, model.B, model.C, model.D, state["model"], state["outputs"], state["measured"])
+        return _smith_actions, arguments + self._filters() + model_arguments + (self._filter_gain,)

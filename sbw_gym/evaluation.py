@@ -267,8 +267,11 @@ def evaluate(
         k += taken
         episode_start = restarted
         ended = terminated | truncated
-        restarted = ended if ended.any() else none_restarted
-        episodes.conclude(terminated, truncated, infos)
+        if ended.any():
+            episodes.conclude(terminated, truncated, infos)
+            restarted = ended
+        else:
+            restarted = none_restarted
     return episodes.finished()
 
 
