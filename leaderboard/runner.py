@@ -42,9 +42,11 @@ from __future__ import annotations
 import copy
 import json
 import multiprocessing
+import multiprocessing.pool
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -331,14 +333,46 @@ def _worker_init() -> None:
     _limit_threads()
 
 
-def _outcomes(jobs: Sequence[Job], workers: int) -> Iterator[JobOutcome]:
-    """The jobs' outcomes as they finish: in this process, or in a pool of ``workers``."""
-    if workers == 1 or len(jobs) <= 1:
-        for job in jobs:
-            yield run_job(job)
-        return
-    with _pool_context().Pool(min(workers, len(jobs)), initializer=_worker_init) as pool:
-        yield from pool.imap_unordered(run_job, jobs)
+class _Workers:
+    """The pool of worker processes, started in a background thread so that its start-up overlaps the probes.
+
+    With one worker (or one job) the jobs run in this process.
+    """
+
+    def __init__(self, workers: int, jobs_hint: int) -> None:
+        self.size = min(workers, jobs_hint)
+        self._pool: multiprocessing.pool.Pool | None = None
+        self._error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        if self.size > 1:
+            self._thread = threading.Thread(target=self._start, daemon=True)
+            self._thread.start()
+
+    def _start(self) -> None:
+        try:
+            self._pool = _pool_context().Pool(self.size, initializer=_worker_init)
+        except BaseException as error:  # re-raised in the main thread
+            self._error = error
+
+    def outcomes(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
+        """The jobs' outcomes as they finish."""
+        if self._thread is None or len(jobs) <= 1:
+            for job in jobs:
+                yield run_job(job)
+            return
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        assert self._pool is not None
+        yield from self._pool.imap_unordered(run_job, jobs)
+
+    def close(self) -> None:
+        """Stop the workers (at once: on an error or Ctrl-C, nothing of theirs is wanted)."""
+        if self._thread is not None:
+            self._thread.join()
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
 
 
 class _Collector:
@@ -423,8 +457,28 @@ def run_suite(
     _DESIGNS.clear()  # designed anew by each run: its code may have changed since the last
     store = ResultCache(cache if cache is not None else out / CACHE_NAME)
     plans = plan_policies(suite, policies, store, use_cache)
-    cached = [p for p in plans.values() if p.cached is not None]
     to_score = {name: p.entry for name, p in plans.items() if p.cached is None}
+    workers = _Workers(jobs, len(to_score) * len(suite.scenarios))
+    try:
+        return _score(suite, policies, out, plans, to_score, workers, store, progress, on_outcome, start)
+    finally:
+        workers.close()
+
+
+def _score(
+    suite: Suite,
+    policies: Mapping[str, str],
+    out: Path,
+    plans: Mapping[str, PolicyPlan],
+    to_score: Mapping[str, str],
+    workers: _Workers,
+    store: ResultCache,
+    progress: bool,
+    on_outcome: Callable[[JobOutcome], None] | None,
+    start: float,
+) -> RunSummary:
+    """:func:`run_suite` from the probes on: check, plan, run, collect, write."""
+    cached = [p for p in plans.values() if p.cached is not None]
     probes = _probe(suite, to_score)
     failures = {(name, None): probe.reason for name, probe in probes.items() if probe.reason is not None}
     runnable = {name: entry for name, entry in to_score.items() if (name, None) not in failures}
@@ -432,7 +486,7 @@ def run_suite(
     planned = plan_jobs(suite, runnable, unbatched)
     steps = {s.name: _episode_steps(s) for s in suite.scenarios}
     expected = {(j.policy, j.index): probes[j.policy].seconds_per_step * steps[j.scenario.name] for j in planned}
-    report = Progress(expected, min(jobs, max(1, len(planned))), enabled=progress)
+    report = Progress(expected, min(workers.size, max(1, len(planned))), enabled=progress)
     for (name, _), reason in failures.items():
         report.write(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}")
     for name in unbatched:
@@ -443,7 +497,7 @@ def run_suite(
     for plan in cached:
         collector.add_cached(plan)
         report.policy_done(plan.name, len(plan.cached or ()), None)
-    for outcome in _outcomes(planned, jobs):
+    for outcome in workers.outcomes(planned):
         collector.collect(outcome, report)
         if on_outcome is not None:
             on_outcome(outcome)
@@ -460,7 +514,7 @@ def run_suite(
         tuple(p.name for p in cached),
         collector.cpu_time,
     )
-    _record_run(store, summary, jobs)
+    _record_run(store, summary, max(1, workers.size))
     return summary
 
 
