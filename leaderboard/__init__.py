@@ -8,7 +8,9 @@ One module per concept:
 
 - :mod:`leaderboard.suite`: the scenarios, their groups, seeds and version;
 - :mod:`leaderboard.policies`: finding, building and checking policies by name;
-- :mod:`leaderboard.runner`: batched, parallel, resumable runs with atomic checkpoints;
+- :mod:`leaderboard.runner`: batched, parallel runs that score only what changed;
+- :mod:`leaderboard.cache`: the results kept between runs, and the fingerprints they are kept under;
+- :mod:`leaderboard.progress`: a line per finished policy and the estimate of the time left;
 - :mod:`leaderboard.results`: the results file's schema, validation and atomic writes;
 - :mod:`leaderboard.aggregate`: means, 95% intervals and the overall rank;
 - :mod:`leaderboard.table`: the Markdown table and the README block;

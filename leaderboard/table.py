@@ -176,7 +176,8 @@ def readme_block(document: Mapping[str, Any], out: str | os.PathLike, readme_dir
     parts += [
         "",
         "Add your controller with `sbw-leaderboard --policy NAME=package.module:factory` (`factory(env)` returns a "
-        "Stable-Baselines3 `PolicyPredictor`). Per-episode results: "
+        "Stable-Baselines3 `PolicyPredictor`): only it is scored, the shipped policies come from the cache "
+        f"(`{relative}/.cache/`, untracked; `--no-cache` scores everything). Per-episode results: "
         f"`{relative}/results.csv`; per-group and per-scenario means with 95% intervals: `{relative}/summary.csv`.",
         "",
         f"Regenerate: `sbw-leaderboard` then `sbw-leaderboard readme` (files in `{relative}/`).",
