@@ -1,0 +1,44 @@
+from __future__ import annotations
+
+import io
+
+import pytest
+
+from leaderboard.progress import Progress
+
+
+def test_the_estimate_weighs_jobs_by_their_expected_cost_and_learns_from_the_finished_ones():
+    stream = io.StringIO()
+    progress = Progress({("a", 0): 1.0, ("a", 1): 1.0, ("b", 0): 8.0}, workers=2, stream=stream)
+    assert progress.seconds_left() == pytest.approx(5.0)  # 10 s of expected work over two workers
+    progress.job_done(("a", 0), 2.0)  # took twice what was expected: the rest will too
+    assert progress.seconds_left() == pytest.approx(9.0)
+    progress.job_done(("a", 1), 1.0)  # 3 s for 2 s expected so far
+    assert progress.seconds_left() == pytest.approx(8.0 * 1.5 / 2)
+    progress.policy_done("a", 4, 3.0)
+    progress.job_done(("b", 0), 12.0)
+    assert progress.seconds_left() == 0.0
+    progress.policy_done("b", 2, 12.0, failed=True)
+    lines = stream.getvalue().splitlines()
+    assert lines[0].startswith("a: 4 episodes in 3.0 s, scored  [ 20% done,")
+    assert lines[1].startswith("b: 2 episodes in 12.0 s, FAILED  [100% done,")
+
+
+def test_cached_policies_say_so_and_cost_nothing():
+    stream = io.StringIO()
+    progress = Progress({("new", 0): 3.0}, workers=1, stream=stream)
+    progress.started(scored=1, episodes=5, cached=1)
+    progress.policy_done("old", 105, None)
+    assert progress.seconds_left() == pytest.approx(3.0)  # the cached policy is not in the estimate
+    assert stream.getvalue().splitlines() == [
+        "scoring 1 policies (5 episodes), 1 cached; expected about 3 s with 1 worker(s)",
+        "old: 105 episodes, cached",
+    ]
+
+
+def test_disabled_progress_writes_nothing():
+    stream = io.StringIO()
+    progress = Progress({("a", 0): 1.0}, workers=1, enabled=False, stream=stream)
+    progress.started(1, 1, 0)
+    progress.policy_done("a", 1, 0.5)
+    assert stream.getvalue() == ""
