@@ -3,7 +3,8 @@
 Targets on 2 cores: the quick suite under 20 s, the default suite under 60 s.
 Runs the command itself (a fresh process: imports, worker start-up, scoring,
 tables and figures) into a temporary folder, so that no result comes from
-the cache, and prints its wall time. Then times the batched simulator alone
+the cache, and prints its wall time, its first estimate of the time and each
+policy's seconds of work. Then times the batched simulator alone
 on the same episodes: every scenario's episodes for every policy in one
 vector env, stepped with zero actions in one held call (``step_held``), and
 prints the ratio of the two. Not a test: the times depend on the machine and
@@ -58,7 +59,7 @@ def main() -> None:
     policies = registered_policies()
     episodes = suite.episodes * len(policies)
     with tempfile.TemporaryDirectory() as out:
-        command = [sys.executable, "-m", "leaderboard.cli", "--out", out, "--jobs", str(args.jobs), "--no-progress"]
+        command = [sys.executable, "-m", "leaderboard.cli", "--out", out, "--jobs", str(args.jobs)]
         command += ["--quick"] if args.quick else []
         command += ["--no-plots"] if args.no_plots else []
         load = _load()
@@ -68,6 +69,8 @@ def main() -> None:
         lines = run.stderr.strip().splitlines()
         figures = sorted(p.name for p in Path(out).glob("*.png"))
     print(f"sbw-leaderboard{' --quick' if args.quick else ''} --jobs {args.jobs}: exit status {run.returncode}")
+    # its progress: the first estimate, then each policy's seconds of work (summed over its jobs)
+    print("\n".join(f"  {line}" for line in lines if line.startswith("scoring ") or ", scored" in line))
     print(f"  {lines[-1] if lines else '(no output)'}")
     if run.returncode != 0:
         print("\n".join(f"  {line}" for line in lines if "FAILED" in line or "Error" in line))
