@@ -5,9 +5,12 @@ the run: each policy is probed once (:func:`leaderboard.runner.probe_entry`,
 a few control steps on a batch of the suite's largest scenario), which gives
 its seconds per control step; a job's expected cost is that times the job's
 control steps. Cached policies cost nothing and are left out of the
-estimate. As jobs finish, the expected costs are scaled by how long the
-finished jobs actually took against what was expected of them, so the
-estimate is sensible from the first line and corrects itself as the run goes::
+estimate. As a policy's jobs finish, its remaining jobs' expected costs are
+scaled by how long its finished ones took against what was expected of
+them; no policy's pace is taken for another's (a held linear controller
+runs a hundred times faster than a network stepped at every control period),
+so the estimate is sensible from the first line and corrects itself as the
+run goes::
 
     scoring 12 policies (1260 episodes), 4 cached; expected about 41 s with 2 workers
     imc-allpole: 105 episodes, cached
@@ -54,10 +57,13 @@ class Progress:
         self.enabled = enabled
         self.stream = stream
         self.start = time.perf_counter()
-        self._done_expected = 0.0
-        self._done_actual = 0.0
+        self._remaining: dict[str, float] = {}
+        for (policy, _), cost in self.expected.items():
+            self._remaining[policy] = self._remaining.get(policy, 0.0) + cost
+        self._done_expected = dict.fromkeys(self._remaining, 0.0)
+        self._done_actual = dict.fromkeys(self._remaining, 0.0)
+        self._total = sum(self.expected.values())
         self._last_status = self.start
-        self._remaining = sum(self.expected.values())
 
     def write(self, message: str) -> None:
         """One line, if enabled."""
@@ -69,13 +75,16 @@ class Progress:
         return time.perf_counter() - self.start
 
     def seconds_left(self) -> float:
-        """The expected cost of the jobs not yet done, scaled by how the done ones went, over the workers."""
-        scale = self._done_actual / self._done_expected if self._done_expected > 0 else 1.0
-        return self._remaining * scale / self.workers
+        """The expected cost of the jobs not yet done, each policy's scaled by its done ones, over the workers."""
+        left = 0.0
+        for policy, remaining in self._remaining.items():
+            done = self._done_expected[policy]
+            left += remaining * (self._done_actual[policy] / done if done > 0 else 1.0)
+        return left / self.workers
 
     def _status(self) -> str:
-        total = sum(self.expected.values())
-        done = 1.0 - self._remaining / total if total > 0 else 1.0
+        remaining = sum(self._remaining.values())
+        done = 1.0 - remaining / self._total if self._total > 0 else 1.0
         return f"[{100 * done:3.0f}% done, {self.elapsed():.0f} s elapsed, about {self.seconds_left():.0f} s left]"
 
     def started(self, scored: int, episodes: int, cached: int) -> None:
@@ -88,9 +97,11 @@ class Progress:
     def job_done(self, job: tuple[str, int], seconds: float) -> None:
         """A job finished after ``seconds`` of work; a status line now and then."""
         expected = self.expected.get(job, 0.0)
-        self._remaining -= expected
-        self._done_expected += expected
-        self._done_actual += seconds
+        policy = job[0]
+        if policy in self._remaining:
+            self._remaining[policy] -= expected
+            self._done_expected[policy] += expected
+            self._done_actual[policy] += seconds
         now = time.perf_counter()
         if now - self._last_status > _STATUS_SECONDS:
             self._last_status = now

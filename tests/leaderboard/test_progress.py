@@ -7,20 +7,22 @@ import pytest
 from leaderboard.progress import Progress
 
 
-def test_the_estimate_weighs_jobs_by_their_expected_cost_and_learns_from_the_finished_ones():
+def test_the_estimate_weighs_jobs_by_their_expected_cost_and_learns_each_policys_pace():
     stream = io.StringIO()
-    progress = Progress({("a", 0): 1.0, ("a", 1): 1.0, ("b", 0): 8.0}, workers=2, stream=stream)
-    assert progress.seconds_left() == pytest.approx(5.0)  # 10 s of expected work over two workers
-    progress.job_done(("a", 0), 2.0)  # took twice what was expected: the rest will too
-    assert progress.seconds_left() == pytest.approx(9.0)
-    progress.job_done(("a", 1), 1.0)  # 3 s for 2 s expected so far
-    assert progress.seconds_left() == pytest.approx(8.0 * 1.5 / 2)
+    expected = {("a", 0): 1.0, ("a", 1): 1.0, ("a", 2): 2.0, ("b", 0): 8.0}
+    progress = Progress(expected, workers=2, stream=stream)
+    assert progress.seconds_left() == pytest.approx(6.0)  # 12 s of expected work over two workers
+    progress.job_done(("a", 0), 2.0)  # took twice what was expected: a's other jobs will too, b's not
+    assert progress.seconds_left() == pytest.approx((3.0 * 2 + 8.0) / 2)
+    progress.job_done(("a", 1), 0.5)  # a: 2.5 s for 2 s expected so far
+    progress.job_done(("a", 2), 2.5)
+    assert progress.seconds_left() == pytest.approx(8.0 / 2)
     progress.policy_done("a", 4, 3.0)
     progress.job_done(("b", 0), 12.0)
     assert progress.seconds_left() == 0.0
     progress.policy_done("b", 2, 12.0, failed=True)
     lines = stream.getvalue().splitlines()
-    assert lines[0].startswith("a: 4 episodes in 3.0 s, scored  [ 20% done,")
+    assert lines[0].startswith("a: 4 episodes in 3.0 s, scored  [ 33% done,")
     assert lines[1].startswith("b: 2 episodes in 12.0 s, FAILED  [100% done,")
 
 
