@@ -304,12 +304,17 @@ def results_document(
 
 
 def _preloaded_modules() -> list[str]:
+    """What the forkserver imports once for all workers: the simulator, the baselines, the agents and SB3.
+
+    Loading the first SB3 model imports Stable-Baselines3 and torch (seconds);
+    done in the server, no worker pays it. A module that is not installed is skipped.
+    """
+    import importlib.util
+
     modules = ["leaderboard.runner", "baselines"]
     try:
-        import importlib.util
-
         if importlib.util.find_spec("agents") is not None:
-            modules.append("agents")
+            modules += ["agents", "agents.algorithms"]
     except (ImportError, ValueError):
         pass
     return modules
