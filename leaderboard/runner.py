@@ -18,7 +18,7 @@ A run, in named steps:
 1. :func:`plan_policies`: each policy's fingerprint and, unless ``use_cache``
    is False, its complete results from the cache (:mod:`leaderboard.cache`);
 2. :func:`probe_entry` for each policy to score: import, build, one
-   ``predict`` on a batch of two, then a few timed control steps; a policy
+   ``predict`` on a batch of two, then a few timed control steps (:data:`PROBE_STEPS`); a policy
    that fails is recorded as a failure with the reason and skipped, unless
    it passes on a batch of one: then its episodes run one per job. The
    timing is the progress estimate's expected cost (:mod:`leaderboard.progress`);
@@ -223,7 +223,8 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
     The check builds the policy and runs one ``predict`` on a batch of two,
     else of one (a policy that takes one observation at a time); the timed
     run scores ``scenario``'s seeds as its jobs would (all in one batch, or
-    one at a time). A failure within the timed run is left to the jobs to report.
+    one at a time), after an untimed one that pays the one-off costs. A
+    failure within these runs is left to the jobs to report.
     """
     reason = None
     for batch in (2, 1):
@@ -238,6 +239,8 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
         calls = 1 if batch == 2 else len(scenario.seeds)
         try:
             env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario.env_kwargs())
+            # the first run pays the one-off costs (a network's first calls, compiled code's first dispatch)
+            evaluate(_policy_for(entry, env), env=env, seeds=seeds)
             start = time.perf_counter()
             results = evaluate(_policy_for(entry, env), env=env, seeds=seeds)
             seconds = time.perf_counter() - start
