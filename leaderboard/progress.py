@@ -2,9 +2,9 @@
 
 The estimate weighs every job to score by its expected cost, measured before
 the run: each policy is probed once (:func:`leaderboard.runner.probe_entry`,
-a few control steps on a batch of the suite's largest scenario), which gives
-its seconds per control step; a job's expected cost is that times the job's
-control steps. Cached policies cost nothing and are left out of the
+a short and a long run on a batch of the suite's largest scenario), which
+gives its seconds per job and per control step; a job's expected cost is the
+first plus the second times the job's control steps. Cached policies cost nothing and are left out of the
 estimate. As a policy's jobs finish, its remaining jobs' expected costs are
 scaled by how long its finished ones took against what was expected of
 them; no policy's pace is taken for another's (a held linear controller

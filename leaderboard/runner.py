@@ -85,8 +85,8 @@ __all__ = [
 
 RESULTS_NAME = "results.json"
 RUN_RECORD_NAME = "last-run.json"
-#: Control steps of a policy's timed probe.
-PROBE_STEPS = 100
+#: Control steps of a policy's short and long timed probes.
+PROBE_STEPS = (50, 250)
 
 
 @dataclass(frozen=True)
@@ -126,11 +126,20 @@ class PolicyPlan:
 
 @dataclass(frozen=True)
 class Probe:
-    """A policy's check: the reason it fails (None if it works), whether it takes a batch, seconds per step."""
+    """A policy's check: the reason it fails (None if it works), whether it takes a batch, what a job costs.
+
+    A job of ``steps`` control steps is expected to take
+    ``seconds_per_job + seconds_per_step * steps`` (s).
+    """
 
     reason: str | None
     batched: bool = True
     seconds_per_step: float = 0.0
+    seconds_per_job: float = 0.0
+
+    def expected(self, steps: int) -> float:
+        """The expected seconds of a job of ``steps`` control steps."""
+        return self.seconds_per_job + self.seconds_per_step * steps
 
 
 @dataclass(frozen=True)
@@ -211,19 +220,28 @@ def run_job(job: Job) -> JobOutcome:
 
 
 def _probe_scenario(suite: Suite) -> Scenario:
-    """The suite's scenario with the most seeds, shortened to :data:`PROBE_STEPS` control steps."""
-    widest = max(suite.scenarios, key=lambda s: len(s.seeds))
-    period = SteerByWireVectorEnv(**widest.env_kwargs()).config.control_period
-    return Scenario(**{**widest.__dict__, "episode_duration": PROBE_STEPS * period})
+    """The suite's scenario with the most seeds: the probes run on it."""
+    return max(suite.scenarios, key=lambda s: len(s.seeds))
+
+
+def _timed_run(entry: str, scenario: Scenario, seeds: Sequence[int], steps: int) -> float:
+    """Seconds to score ``seeds`` of ``scenario`` cut at ``steps`` control steps (the env built beforehand)."""
+    env = SteerByWireVectorEnv(num_envs=len(seeds), max_episode_steps=steps, **scenario.env_kwargs())
+    start = time.perf_counter()
+    evaluate(_policy_for(entry, env), env=env, seeds=seeds)
+    return time.perf_counter() - start
 
 
 def probe_entry(entry: str, scenario: Scenario) -> Probe:
-    """Check ``entry`` and time a run of ``scenario`` (see the module docstring).
+    """Check ``entry`` and time it on ``scenario`` (see the module docstring).
 
     The check builds the policy and runs one ``predict`` on a batch of two,
-    else of one (a policy that takes one observation at a time); the timed
-    run scores ``scenario``'s seeds as its jobs would (all in one batch, or
-    one at a time), after an untimed one that pays the one-off costs. A
+    else of one (a policy that takes one observation at a time). Then it
+    scores ``scenario``'s seeds as its jobs would (all in one batch, or one
+    at a time) three times, cut at :data:`PROBE_STEPS` control steps: once
+    untimed, paying the one-off costs (a network's first calls, compiled
+    code's first dispatch), then short and long, whose difference gives the
+    cost per control step and the rest the cost per job (reset, design). A
     failure within these runs is left to the jobs to report.
     """
     reason = None
@@ -237,17 +255,19 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
             continue
         seeds = scenario.seeds if batch == 2 else scenario.seeds[:1]
         calls = 1 if batch == 2 else len(scenario.seeds)
+        long = min(PROBE_STEPS[1], _episode_steps(scenario))
+        short = max(1, min(PROBE_STEPS[0], long // 2))
         try:
-            env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario.env_kwargs())
-            # the first run pays the one-off costs (a network's first calls, compiled code's first dispatch)
-            evaluate(_policy_for(entry, env), env=env, seeds=seeds)
-            start = time.perf_counter()
-            results = evaluate(_policy_for(entry, env), env=env, seeds=seeds)
-            seconds = time.perf_counter() - start
+            _timed_run(entry, scenario, seeds, short)
+            short_seconds = _timed_run(entry, scenario, seeds, short)
+            long_seconds = _timed_run(entry, scenario, seeds, long)
         except Exception:
             return Probe(None, batch == 2)
-        steps = max(r.metrics.steps for r in results)
-        return Probe(None, batch == 2, seconds * calls / steps)
+        per_step = (long_seconds - short_seconds) / (long - short) if long > short else 0.0
+        if per_step <= 0:  # timing noise on a busy machine: no split, all of it per step
+            per_step = long_seconds / long
+        per_job = max(0.0, short_seconds - per_step * short)
+        return Probe(None, batch == 2, per_step * calls, per_job * calls)
     return Probe(reason)
 
 
@@ -493,7 +513,7 @@ def _score(
     unbatched = frozenset(name for name in runnable if not probes[name].batched)
     planned = plan_jobs(suite, runnable, unbatched)
     steps = {s.name: _episode_steps(s) for s in suite.scenarios}
-    expected = {(j.policy, j.index): probes[j.policy].seconds_per_step * steps[j.scenario.name] for j in planned}
+    expected = {(j.policy, j.index): probes[j.policy].expected(steps[j.scenario.name]) for j in planned}
     report = Progress(expected, min(workers.size, max(1, len(planned))), enabled=progress)
     for (name, _), reason in failures.items():
         report.write(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}")
@@ -536,7 +556,7 @@ def _probe(suite: Suite, policies: Mapping[str, str]) -> dict[str, Probe]:
     if not policies:
         return {}
     scenario = _probe_scenario(suite)
-    env = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs())
+    env = SteerByWireVectorEnv(num_envs=1, max_episode_steps=PROBE_STEPS[0], **scenario.env_kwargs())
     evaluate(_Zero(), env=env, seeds=(0,))
     return {name: probe_entry(entry, scenario) for name, entry in policies.items()}
 
