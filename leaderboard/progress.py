@@ -2,7 +2,7 @@
 
 The estimate weighs every job to score by its expected cost, measured before
 the run: each policy is probed once (:func:`leaderboard.runner.probe_entry`,
-a short and a long run on a batch of the suite's largest scenario), which
+a short and a long run on a typical batch of the suite), which
 gives its seconds per job and per control step; a job's expected cost is the
 first plus the second times the job's control steps. Cached policies cost nothing and are left out of the
 estimate. As a policy's jobs finish, its remaining jobs' expected costs are
@@ -80,7 +80,7 @@ class Progress:
         for policy, remaining in self._remaining.items():
             done = self._done_expected[policy]
             left += remaining * (self._done_actual[policy] / done if done > 0 else 1.0)
-        return left / self.workers
+        return max(0.0, left) / self.workers
 
     def _status(self) -> str:
         remaining = sum(self._remaining.values())

@@ -220,8 +220,13 @@ def run_job(job: Job) -> JobOutcome:
 
 
 def _probe_scenario(suite: Suite) -> Scenario:
-    """The suite's scenario with the most seeds: the probes run on it."""
-    return max(suite.scenarios, key=lambda s: len(s.seeds))
+    """The scenario the probes run on: the first whose batch is nearest the suite's mean batch.
+
+    A stepped policy's cost per step grows with its batch; probed on a
+    typical one, the estimate fits the run as a whole.
+    """
+    mean = suite.episodes / len(suite.scenarios)
+    return min(suite.scenarios, key=lambda s: abs(len(s.seeds) - mean))
 
 
 def _timed_run(entry: str, scenario: Scenario, seeds: Sequence[int], steps: int) -> float:
