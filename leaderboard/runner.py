@@ -85,8 +85,9 @@ __all__ = [
 
 RESULTS_NAME = "results.json"
 RUN_RECORD_NAME = "last-run.json"
-#: Control steps of a policy's short and long timed probes.
-PROBE_STEPS = (50, 250)
+#: Control steps of a policy's short and long timed probes, and of the untimed run before them.
+PROBE_STEPS = (25, 125)
+PROBE_WARM_UP_STEPS = 10
 
 
 @dataclass(frozen=True)
@@ -243,8 +244,8 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
     The check builds the policy and runs one ``predict`` on a batch of two,
     else of one (a policy that takes one observation at a time). Then it
     scores ``scenario``'s seeds as its jobs would (all in one batch, or one
-    at a time) three times, cut at :data:`PROBE_STEPS` control steps: once
-    untimed, paying the one-off costs (a network's first calls, compiled
+    at a time) three times, cut at :data:`PROBE_WARM_UP_STEPS` and
+    :data:`PROBE_STEPS` control steps: once untimed, paying the one-off costs (a network's first calls, compiled
     code's first dispatch), then short and long, whose difference gives the
     cost per control step and the rest the cost per job (reset, design). A
     failure within these runs is left to the jobs to report.
@@ -263,7 +264,7 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
         long = min(PROBE_STEPS[1], _episode_steps(scenario))
         short = max(1, min(PROBE_STEPS[0], long // 2))
         try:
-            _timed_run(entry, scenario, seeds, short)
+            _timed_run(entry, scenario, seeds, min(short, PROBE_WARM_UP_STEPS))
             short_seconds = _timed_run(entry, scenario, seeds, short)
             long_seconds = _timed_run(entry, scenario, seeds, long)
         except Exception:
