@@ -20,6 +20,17 @@ commanded motor current in A. The base class turns that into the action
 :meth:`Controller.applied` with the clipped current, so a controller that
 models its own commands (IMC's internal model, the Smith predictor) sees
 exactly what reached the plant.
+
+A controller whose law is linear (:class:`sbw_gym.feedback.LinearFeedback`)
+overrides a second hook, :meth:`Controller.feedback_loop`, handing the law
+and its rows' state to the env; :meth:`Controller.hold` then lets
+:func:`sbw_gym.evaluation.evaluate` run it inside the simulator's compiled
+step for the whole episode (the hold protocol of :mod:`sbw_gym.evaluation`),
+the same arithmetic as :meth:`Controller.predict` at every step. The others
+are stepped through :meth:`Controller.predict`, which runs a third hook,
+:meth:`Controller.compiled_kernel`, where a controller has one: the same law
+as :meth:`Controller.current` in a compiled loop, without the per-step cost
+of the array code.
 """
 
 from __future__ import annotations
@@ -31,6 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sbw_gym.config import DEFAULT_HISTORY_LENGTH, DEFAULT_MAX_CURRENT, history_steps, non_negative, positive
+from sbw_gym.evaluation import WHOLE_EPISODE, Hold
+from sbw_gym.feedback import FeedbackLoop
 from sbw_gym.nominal import NominalModel, nominal_model
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
@@ -168,6 +181,8 @@ class Controller:
     fields: Sequence[str] = ("reference", "angle")
     #: For messages and tables; :func:`baselines.make_policy` sets the policy's registered name.
     name: str = "controller"
+    #: Step through :meth:`compiled_kernel` where the controller has one (False: always the array code).
+    compiled: bool = True
 
     def __init__(self, design: DesignInputs, initial_state: Mapping[str, np.ndarray] | None = None) -> None:
         self.design = design
@@ -177,6 +192,7 @@ class Controller:
         self._initial = {k: np.asarray(v, dtype=float) for k, v in (initial_state or {}).items()}
         self._state: dict[str, np.ndarray] = {}
         self._num_envs = 0
+        self._kernel: tuple | None = None
 
     @property
     def max_current(self) -> float:
@@ -196,6 +212,7 @@ class Controller:
     def _resize(self, num_envs: int) -> None:
         self._state = {k: np.tile(v, (num_envs,) + (1,) * v.ndim) for k, v in self._initial.items()}
         self._num_envs = num_envs
+        self._kernel = None  # its arguments are the state arrays just replaced
 
     def _reset_rows(self, rows: np.ndarray) -> None:
         for name, value in self._state.items():
@@ -235,6 +252,14 @@ class Controller:
         batch = obs.reshape(1, size) if single else obs
         n = batch.shape[0]
         self._prepare(n, episode_start)
+        if self.compiled:
+            if self._kernel is None:
+                self._kernel = self.compiled_kernel() or ()
+            if self._kernel:
+                function, arguments = self._kernel
+                action = np.empty(n)
+                function(batch, *arguments, action)
+                return (action.reshape(1) if single else action.reshape(n, 1)), None
         layout = self.design.layout
         fields = {name: batch[:, layout[name]] for name in self.fields}
         fields = {name: (v[:, 0] if v.shape[1] == 1 else v) for name, v in fields.items()}
@@ -255,6 +280,45 @@ class Controller:
 
     def applied(self, current: np.ndarray, state: dict[str, np.ndarray]) -> None:
         """Called with the current actually commanded (clipped to +-max_current), to update ``state``."""
+
+    def compiled_kernel(self) -> tuple | None:
+        """The fast-path hook: ``(function, arguments)`` such that ``function(batch, *arguments, action)`` steps.
+
+        ``function`` is compiled code that writes the batch's actions into
+        ``action`` (N,) and moves the state on, computing exactly what
+        :meth:`current` and :meth:`applied` compute on arrays, in the same
+        order of operations, so that both give the same actions bit for bit
+        (``tests/baselines/test_compiled.py``); the array code stays the
+        readable definition of the law. ``batch`` is (N, obs_dim) float64;
+        ``arguments`` may hold the state arrays, since the kernel is asked
+        for again whenever they are replaced. None (the default): no fast path.
+        """
+        return None
+
+    def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> FeedbackLoop | None:
+        """The linear-law hook: the law with this controller's state for ``num_envs`` rows, or None.
+
+        A controller whose law is a :class:`~sbw_gym.feedback.LinearFeedback`
+        returns it with the state arrays it steps itself (those of the rows
+        of ``episode_start`` reset first), so that the env moving them on in
+        place is the same as :meth:`predict` at every step. None (the
+        default): the law is not linear, the controller is stepped through
+        :meth:`predict`.
+        """
+        return None
+
+    def hold(self, observation: np.ndarray, episode_start: np.ndarray) -> Hold | None:
+        """The hold protocol (:mod:`sbw_gym.evaluation`): the whole episode on the simulator's feedback loop.
+
+        No offset is added to the loop's command; None when the controller
+        has no linear law (:meth:`feedback_loop`).
+        """
+        n = len(observation)
+        loop = self.feedback_loop(n, episode_start)
+        return None if loop is None else Hold(np.zeros(n), WHOLE_EPISODE, loop)
+
+    def held(self, sent: np.ndarray) -> None:
+        """After a hold: nothing to do, the env moved the loop's state (this controller's own) on in place."""
 
     @classmethod
     def from_env(cls, env: object, **overrides: object) -> Controller:
