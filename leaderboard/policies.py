@@ -32,9 +32,11 @@ __all__ = [
     "PolicyError",
     "build_policy",
     "check_policy",
+    "is_privileged",
     "load_factory",
     "parse_policy_argument",
     "registered_policies",
+    "scenario_env_kwargs",
 ]
 
 AGENT_PREFIX = "agent:"
@@ -118,6 +120,26 @@ def load_factory(entry: str) -> Callable[[object], PolicyPredictor]:
     if not callable(target):
         raise PolicyError(f"{entry!r} is a {type(target).__name__}, not a callable factory(env)")
     return target
+
+
+def is_privileged(entry: str) -> bool:
+    """Whether the entry's policy reads privileged information: its factory's ``observe_delay`` is True.
+
+    Such a policy (the delay oracle) is scored on envs that tell it each
+    episode's true delay (``observe_delay=True``), and marked as such in the tables.
+    """
+    try:
+        return bool(getattr(load_factory(entry), "observe_delay", False))
+    except PolicyError:
+        return False
+
+
+def scenario_env_kwargs(entry: str, scenario: object) -> dict[str, Any]:
+    """The env arguments of ``scenario`` for the entry's policy (the observed delay for a privileged one)."""
+    kwargs = scenario.env_kwargs()
+    if is_privileged(entry):
+        kwargs["observe_delay"] = True
+    return kwargs
 
 
 def build_policy(entry: str, env: object) -> PolicyPredictor:

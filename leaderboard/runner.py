@@ -57,7 +57,7 @@ import numpy as np
 
 import sbw_gym
 from leaderboard.cache import CACHE_NAME, ResultCache, policy_fingerprint
-from leaderboard.policies import PolicyError, build_policy, check_policy
+from leaderboard.policies import PolicyError, build_policy, check_policy, scenario_env_kwargs
 from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Scenario, Suite
@@ -210,7 +210,7 @@ def run_job(job: Job) -> JobOutcome:
     """Run one job; an exception becomes the outcome's ``error`` (never propagates)."""
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
-        env = SteerByWireVectorEnv(num_envs=len(job.seeds), **job.scenario.env_kwargs())
+        env = SteerByWireVectorEnv(num_envs=len(job.seeds), **scenario_env_kwargs(job.entry, job.scenario))
         results = evaluate(_policy_for(job.entry, env), env=env, seeds=job.seeds)
         episodes = tuple(_episode_record(job.policy, job.scenario, r) for r in results)
         error = None
@@ -232,7 +232,7 @@ def _probe_scenario(suite: Suite) -> Scenario:
 
 def _timed_run(entry: str, scenario: Scenario, seeds: Sequence[int], steps: int) -> float:
     """Seconds to score ``seeds`` of ``scenario`` cut at ``steps`` control steps (the env built beforehand)."""
-    env = SteerByWireVectorEnv(num_envs=len(seeds), max_episode_steps=steps, **scenario.env_kwargs())
+    env = SteerByWireVectorEnv(num_envs=len(seeds), max_episode_steps=steps, **scenario_env_kwargs(entry, scenario))
     start = time.perf_counter()
     evaluate(_policy_for(entry, env), env=env, seeds=seeds)
     return time.perf_counter() - start
@@ -253,7 +253,7 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
     reason = None
     for batch in (2, 1):
         try:
-            env = SteerByWireVectorEnv(num_envs=batch, **scenario.env_kwargs())
+            env = SteerByWireVectorEnv(num_envs=batch, **scenario_env_kwargs(entry, scenario))
             observations, _ = env.reset(seed=list(range(batch)))
             check_policy(_policy_for(entry, env), observations)
         except Exception as exception:
@@ -589,7 +589,7 @@ def _record_run(store: ResultCache, summary: RunSummary, jobs: int) -> None:
 
 def record_trajectories(entry: str, scenario: Scenario, seeds: Sequence[int] = (0,)) -> list[EpisodeResult]:
     """Re-run ``entry`` on ``scenario`` with trajectories recorded (for plots)."""
-    env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario.env_kwargs())
+    env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario_env_kwargs(entry, scenario))
     return evaluate(_policy_for(entry, env), env=env, seeds=seeds, record=True)
 
 

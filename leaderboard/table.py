@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from leaderboard.aggregate import Interval, Standing, rank_policies
+from leaderboard.policies import is_privileged
 from leaderboard.results import atomic_write_text
 
 __all__ = [
@@ -63,13 +64,14 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
         "|" + "|".join(["---:", ":---", "---:"] + ["---:"] * (len(header) - 3)) + "|",
     ]
     notes = []
+    privileged = {name for name, entry in document["policies"].items() if is_privileged(entry)}
     for s in rows:
         summaries = list(s.groups.values())
         episodes = sum(g.episodes for g in summaries)
         terminated = sum(g.terminated_fraction * g.episodes for g in summaries) / episodes if episodes else math.nan
         cells = [
             str(s.rank) if s.rank is not None else "–",
-            f"`{s.policy}`",
+            f"`{s.policy}`" + (" †" if s.policy in privileged else ""),
             f"{s.score:.2f}" if s.score is not None else "–",
             *(_mrad(s.groups[g].metrics["mean_abs_error"]) if g in s.groups else "–" for g in groups),
             f"{s.mean_abs_error * 1e3:.2f}" if not math.isnan(s.mean_abs_error) else "–",
@@ -90,6 +92,11 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
         "of the average and maximum tracking errors (mrad). Sat.: steps at the current limit; Term.: episodes "
         "ended by |δ| > max angle."
     )
+    if privileged & {s.policy for s in rows}:
+        legend += (
+            " †: uses privileged information (told each episode's true delay, which no real controller is): "
+            "an oracle that shows the headroom, not a competitor."
+        )
     if not document.get("complete", True):
         legend += " **Incomplete run.**"
     parts = [*lines, "", legend, *(["", *notes] if notes else [])]

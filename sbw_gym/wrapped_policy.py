@@ -173,19 +173,24 @@ class WrappedPolicy:
         raw = np.asarray(observation)
         if raw.ndim != 2:
             return None
-        if self.base is not None and not hasattr(self.base, "feedback_loop"):
+        make_loop = getattr(self.base, "feedback_loop", None)
+        if self.base is not None and make_loop is None:
             return None
         starts = self._begin(raw, episode_start)
         decision = self._state
         if not decision.due().all():
             return None
+        loop = None
+        if self.base is not None:
+            loop = make_loop(len(raw), self._fresh.copy())
+            if loop is None:  # the base's law is not linear: step it through predict
+                return None
+            self._fresh[:] = False
         everyone = np.ones(len(raw), dtype=bool)
         self._decide(raw, everyone, starts, deterministic=True)
         steps = self.features.decision_period
-        if self.base is None:
+        if loop is None:
             return Hold(decision.held.copy(), steps)
-        loop = self.base.feedback_loop(len(raw), self._fresh.copy())
-        self._fresh[:] = False
         return Hold(self.residual_scale * decision.held, steps, loop)
 
     def held(self, sent: np.ndarray) -> None:

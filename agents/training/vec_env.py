@@ -199,9 +199,9 @@ class SB3VecEnv(VecEnv):
             out = self.venv.step_held(state.held.reshape(self.num_envs, 1), repeats)
         else:
             make_loop = getattr(self.base, "feedback_loop", None)
-            if make_loop is None:
+            loop = make_loop(self.num_envs, self._fresh.copy()) if make_loop is not None else None
+            if loop is None:  # the base's law is not linear: step it through predict
                 return None
-            loop = make_loop(self.num_envs, self._fresh.copy())
             self._fresh[:] = False
             out = self.venv.step_held(self.residual_scale * state.held, repeats, feedback=loop, sent=self._sent)
         state.clock += out[-1]

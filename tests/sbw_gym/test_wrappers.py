@@ -104,8 +104,9 @@ def test_the_wrapped_policy_acts_as_the_wrappers_do_bit_for_bit(residual):
     assert scored.metrics._asdict() == info["episode_metrics"]
 
 
-@pytest.mark.parametrize("residual", [None, "baselines.factories:imc_allpole"])
+@pytest.mark.parametrize("residual", [None, "baselines.factories:imc_allpole", "baselines.factories:lqr"])
 def test_a_hold_in_one_call_gives_what_predict_gives_at_every_step(residual):
+    """Plain and on the IMC's linear law the hold runs in the kernel; on the LQR (no linear law) it declines."""
     kwargs = {**gym.spec("sbw_gym/SteerByWireRandom-v1").kwargs, **SHORT}
     runs = []
     for use_hold in (False, True):

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from agents.training.vec_env import SB3VecEnv
-from baselines import IMC2DOF
+from baselines import IMC2DOF, PredictorLQR
 from sbw_gym import SteerByWireVectorEnv
 from sbw_gym.features import HistoryFeatures
 
@@ -83,17 +83,17 @@ class _StepOnly:
         return getattr(self._venv, name)
 
 
-def _pair(residual: bool, **kwargs) -> tuple[SB3VecEnv, SB3VecEnv]:
+def _pair(residual: str | None, **kwargs) -> tuple[SB3VecEnv, SB3VecEnv]:
     """The adapter over the vector env, and over the same env without ``step_held``."""
     envs = []
     for wrap in (lambda v: v, _StepOnly):
         venv = SteerByWireVectorEnv(num_envs=3, **kwargs)
-        base = IMC2DOF.from_env(venv) if residual else None
+        base = {"imc": IMC2DOF, "lqr": PredictorLQR}[residual].from_env(venv) if residual else None
         envs.append(SB3VecEnv(wrap(venv), HistoryFeatures(decision_period=10), base, 0.2))
     return envs[0], envs[1]
 
 
-@pytest.mark.parametrize("residual", [False, True])
+@pytest.mark.parametrize("residual", [None, "imc", "lqr"])
 def test_a_hold_in_one_call_has_the_same_result(residual):
     """The one-call hold (plain, or residual on the IMC's law) equals stepping each control period.
 
@@ -121,7 +121,9 @@ def test_a_hold_in_one_call_has_the_same_result(residual):
             if "episode" in info_a:
                 assert info_a["episode"]["l"] == info_b["episode"]["l"]
                 np.testing.assert_array_equal(info_a["terminal_observation"], info_b["terminal_observation"])
-    assert len(holds) == 20 and all(("feedback" in kwargs) == residual for kwargs in holds)
+    # the IMC's law runs inside the env's hold; the LQR has none, so its holds are stepped through predict
+    assert len(holds) == (0 if residual == "lqr" else 20)
+    assert all(("feedback" in kwargs) == (residual == "imc") for kwargs in holds)
 
 
 def test_the_action_rate_penalty_is_subtracted_from_each_decision_reward():
