@@ -88,7 +88,15 @@ def _scheduled(env: object, schedule: str) -> Controller:
 
 
 def lqr_delay_oracle(env: object) -> Controller:
-    """The LQR told each episode's true base delay (privileged: it needs the env's ``observe_delay=True``)."""
+    """The LQR told each episode's true base delay (privileged: it needs the env's ``observe_delay=True``).
+
+    Where every episode has the same delay and no jitter, knowing it is knowing
+    the nominal model's: the oracle is then the LQR designed for it (the same law,
+    ``tests/baselines/test_scheduled_lqr.py``), stepped by its compiled kernel.
+    """
+    low, high = nominal_model(env).delay_range
+    if low == high and "delay" in nominal_model(env).layout:
+        return _build("lqr", env)
     return _scheduled(env, "oracle")
 
 

@@ -88,6 +88,7 @@ class DelayScheduledLQR(PredictorLQR):
             )
         self._leak = T / positive("estimator_time", estimator_time)
         self.hysteresis = positive("hysteresis", hysteresis)
+        self._measured = int(np.flatnonzero(self._c)[0])  # the observer state the sensor reads (c is a unit row)
         longest = int(self.lags[-1])
         powers = [np.eye(2)]
         for _ in range(longest):
@@ -115,7 +116,7 @@ class DelayScheduledLQR(PredictorLQR):
             lag = np.rint(fields["delay"] / self.control_period)
             return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
         priors, score = state["priors"], state["score"]
-        innovation = fields["angle"][:, None] - (priors * self._c).sum(axis=-1)
+        innovation = fields["angle"][:, None] - priors[:, :, self._measured]
         score += self._leak * (innovation**2 - score)
         state["estimates"] = priors + innovation[:, :, None] * self.observer_gain
         best = np.argmin(score, axis=1)
@@ -158,8 +159,13 @@ class DelayScheduledLQR(PredictorLQR):
         delayed = commands[np.arange(len(lag)), lag]
         state["prior"][:] = row_products(state["estimate"], self._a) + delayed[:, None] * self._b
         if self.schedule == "estimate":
-            bank = (state.pop("estimates")[:, :, None, :] * self._a).sum(axis=-1)
-            state["priors"][:] = bank + commands[:, self.lags, None] * self._b
+            # z <- A z + b u_{k-n} for every candidate n: the small matrix written out, elementwise (exact per row).
+            estimates, priors, delayed = state.pop("estimates"), state["priors"], commands[:, self.lags]
+            for j, row in enumerate(self._a):
+                total = delayed * self._b[j]
+                for m in np.flatnonzero(row):
+                    total = total + row[m] * estimates[:, :, m]
+                priors[:, :, j] = total
 
     def __repr__(self) -> str:
         return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"
