@@ -21,6 +21,7 @@ from baselines.reproduction.experiments import (
 from baselines.reproduction.figures import make_figures
 from baselines.reproduction.report import describe_reading, render_report
 from baselines.reproduction.sensitivity import FACTORS, Factor, run_sensitivity
+from sbw_gym.cli import HelpFormatter
 from sbw_gym.config import EnvConfig
 from sbw_gym.files import write_text_atomic
 
@@ -34,7 +35,13 @@ QUICK_FACTORS = tuple(
 
 def main(argv: list[str] | None = None) -> int:
     """Run the study and write the figures and ``REPORT.md`` into ``--out``."""
-    parser = argparse.ArgumentParser(prog="sbw-reproduce", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="sbw-reproduce",
+        description="Regenerate the reproduction of the paper from scratch: the paper's cases under both friction "
+        "laws, the sensitivity study, the claims C1-C6, the figures and REPORT.md (about 5-10 minutes on a 2-core "
+        "machine; --quick about half a minute).",
+        formatter_class=HelpFormatter,
+    )
     parser.add_argument("--out", type=Path, default=Path("results/reproduction"), help="output folder")
     parser.add_argument(
         "--quick", action="store_true", help="three delays, one bench seed, 1.5 s episodes, two factors (for tests)"
@@ -72,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     command = "sbw-reproduce" + (" --quick" if args.quick else "")
     max_current = EnvConfig.from_kwargs(**gym.spec(SIM_ID).kwargs).max_current
     seconds = time.perf_counter() - start
-    report = render_report(study, figures, command, seconds, max_current, sensitivity, best_sweep)
+    report = render_report(study, figures, command, max_current, sensitivity, best_sweep)
     write_text_atomic(args.out / "REPORT.md", report)
     print(f"sbw-reproduce: wrote {args.out / 'REPORT.md'} and {len(figures)} figures in {seconds:.0f} s",
           file=sys.stderr)  # fmt: skip
