@@ -4,9 +4,10 @@ A *job* is one policy on one scenario: all the scenario's seeds as one batch
 in :class:`sbw_gym.SteerByWireVectorEnv` through
 :func:`sbw_gym.evaluation.evaluate`, which holds a policy with the hold
 protocol through the simulator's compiled steps and steps the others one
-control step at a time. With ``jobs > 1`` the jobs run in a pool of fresh
-processes (forkserver where available, else spawn; the forkserver imports
-the packages once, so workers start warm); each worker imports the policy's
+control step at a time. With ``jobs > 1`` and more than one policy to
+score, the jobs run in a pool of fresh processes (forkserver where
+available, else spawn; the forkserver imports the packages once, so workers
+start warm); each worker imports the policy's
 factory and builds its own env and policy, so nothing but job descriptions
 and plain results cross process boundaries. Within a process, a policy is
 designed once per (entry, nominal model) and deep-copied for each job
@@ -57,7 +58,7 @@ import numpy as np
 
 import sbw_gym
 from leaderboard.cache import CACHE_NAME, ResultCache, policy_fingerprint
-from leaderboard.policies import PolicyError, build_policy, check_policy
+from leaderboard.policies import AGENT_PREFIX, PolicyError, build_policy, check_policy
 from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Scenario, Suite
@@ -332,28 +333,24 @@ def results_document(
     }
 
 
-def _preloaded_modules() -> list[str]:
-    """What the forkserver imports once for all workers: the simulator, the baselines, the agents and SB3.
+def _preloaded_modules(entries: Sequence[str]) -> list[str]:
+    """What the forkserver imports once for all workers: the simulator and baselines, the agents and SB3 if needed.
 
     Loading the first SB3 model imports Stable-Baselines3 and torch (seconds);
-    done in the server, no worker pays it. A module that is not installed is skipped.
+    done in the server, no worker pays it, and only when an agent is to be
+    scored. A module that is not installed is skipped.
     """
-    import importlib.util
-
     modules = ["leaderboard.runner", "baselines"]
-    try:
-        if importlib.util.find_spec("agents") is not None:
-            modules += ["agents", "agents.algorithms"]
-    except (ImportError, ValueError):
-        pass
+    if any(entry.startswith(AGENT_PREFIX) for entry in entries):
+        modules += ["agents", "agents.algorithms"]
     return modules
 
 
-def _pool_context() -> multiprocessing.context.BaseContext:
+def _pool_context(entries: Sequence[str]) -> multiprocessing.context.BaseContext:
     if "forkserver" in multiprocessing.get_all_start_methods():
         context = multiprocessing.get_context("forkserver")
         # the server imports these once; every worker forked from it starts with them
-        context.set_forkserver_preload(_preloaded_modules())
+        context.set_forkserver_preload(_preloaded_modules(entries))
         return context
     return multiprocessing.get_context("spawn")
 
@@ -373,8 +370,9 @@ class _Workers:
     With one worker (or one job) the jobs run in this process.
     """
 
-    def __init__(self, workers: int, jobs_hint: int) -> None:
+    def __init__(self, workers: int, entries: Sequence[str], jobs_hint: int) -> None:
         self.size = min(workers, jobs_hint)
+        self._entries = list(entries)
         self._pool: multiprocessing.pool.Pool | None = None
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
@@ -384,7 +382,7 @@ class _Workers:
 
     def _start(self) -> None:
         try:
-            self._pool = _pool_context().Pool(self.size, initializer=_worker_init)
+            self._pool = _pool_context(self._entries).Pool(self.size, initializer=_worker_init)
         except BaseException as error:  # re-raised in the main thread
             self._error = error
 
@@ -472,7 +470,7 @@ def run_suite(
     out
         The output folder.
     jobs
-        Worker processes; 1 runs in this process.
+        Worker processes; 1 runs in this process, as does a run that scores one policy.
     progress
         Write a line per finished policy and an estimate of the time left (on stderr).
     on_outcome
@@ -492,7 +490,8 @@ def run_suite(
     store = ResultCache(cache if cache is not None else out / CACHE_NAME)
     plans = plan_policies(suite, policies, store, use_cache)
     to_score = {name: p.entry for name, p in plans.items() if p.cached is None}
-    workers = _Workers(jobs, len(to_score) * len(suite.scenarios))
+    # one policy to score runs here: the workers' start-up would cost more than they save
+    workers = _Workers(jobs if len(to_score) > 1 else 1, list(to_score.values()), len(to_score) * len(suite.scenarios))
     try:
         return _score(suite, policies, out, plans, to_score, workers, store, progress, on_outcome, start)
     finally:
