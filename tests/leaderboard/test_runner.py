@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 import sys
 
+import numpy as np
 import pytest
 
 from leaderboard import cache
@@ -251,3 +252,22 @@ def test_a_policy_without_batches_runs_one_episode_per_job(tmp_path, suite):
     assert len(single) == suite.episodes and all(o.planned == 1 for o in single)
     mean = {(e["policy"], e["scenario"], e["seed"]): e["metrics"]["mean_abs_error"] for e in document["episodes"]}
     assert all(mean[("single", s, seed)] == mean[("zero", s, seed)] for _, s, seed in mean)
+
+
+def test_tracking_trajectories_are_recorded_once_then_read_from_the_cache(tmp_path, suite, monkeypatch):
+    from leaderboard import runner
+    from leaderboard.cache import ResultCache
+
+    document = run(suite, {"prop": f"{P}:proportional"}, tmp_path).document
+    store = ResultCache(tmp_path / CACHE_NAME)
+    first = runner.tracking_trajectories(document, ["prop"], store)
+    assert set(first) == {("prop", "paper/paper-ramp/90ms")}
+
+    def no_recording(*args, **kwargs):
+        raise AssertionError("recorded again")
+
+    monkeypatch.setattr(runner, "record_trajectories", no_recording)
+    second = runner.tracking_trajectories(document, ["prop"], store)
+    (seed, a), (again, b) = first[("prop", "paper/paper-ramp/90ms")], second[("prop", "paper/paper-ramp/90ms")]
+    assert seed == again == 0
+    assert all(np.array_equal(getattr(a, name), getattr(b, name)) for name in ("time", "reference", "angle", "command"))
