@@ -29,6 +29,7 @@ horizon follow N.
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from baselines.lqr import PredictorLQR
 from baselines.policy import positive
@@ -103,6 +104,7 @@ class DelayScheduledLQR(PredictorLQR):
             # One observer per candidate lag (the estimate's bank), and each one's innovation score;
             # a small prior for the nominal lag wins until the angle has answered some command.
             priors=np.zeros((candidates, len(self._c))),
+            estimates=np.zeros((candidates, len(self._c))),
             score=1e-18 * ((self.lags[:candidates] - nominal) / max(candidates, 1)) ** 2,
         )
 
@@ -115,17 +117,12 @@ class DelayScheduledLQR(PredictorLQR):
         if self.schedule == "oracle":
             lag = np.rint(fields["delay"] / self.control_period)
             return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
-        priors, score = state["priors"], state["score"]
-        innovation = fields["angle"][:, None] - priors[:, :, self._measured]
-        score += self._leak * (innovation**2 - score)
-        state["estimates"] = priors + innovation[:, :, None] * self.observer_gain
-        best = np.argmin(score, axis=1)
-        rows = np.arange(len(best))
-        current = np.searchsorted(self.lags, state["lag"][:, 0].astype(np.int64))
-        switch = score[rows, best] < self.hysteresis * score[rows, current]
-        chosen = np.where(switch, best, current)
-        # The controller's own observer is the chosen candidate's, which has tracked the plant all along.
-        state["prior"][:] = priors[rows, chosen]
+        chosen = np.empty(len(fields["angle"]), dtype=np.int64)
+        _observe_bank(
+            np.ascontiguousarray(fields["angle"], dtype=np.float64), state["priors"], state["estimates"],
+            state["score"], state["lag"][:, 0], state["prior"], self.observer_gain, self._measured, self._leak,
+            self.hysteresis, int(self.lags[0]), chosen,
+        )  # fmt: skip
         return self.lags[chosen]
 
     def current(self, fields, state):
@@ -136,10 +133,8 @@ class DelayScheduledLQR(PredictorLQR):
         state["estimate"][:] = estimate
         x, d = estimate[:, :2], estimate[:, -1]
         state["lag"][:, 0] = lag
-        inflight = state["commands"][:, : self._spreads.shape[0]] + d[:, None]
-        inflight = np.where(np.arange(inflight.shape[1]) < lag[:, None], inflight, 0.0)
-        # Elementwise products summed along the last axis (not BLAS): a batch is exactly its rows run alone.
-        p = (self._powers[lag] * x[:, None, :]).sum(axis=-1) + row_products(inflight, self._spreads.T)
+        p = np.empty((len(lag), 2))
+        _predicted_state(np.ascontiguousarray(x), d.copy(), state["commands"], lag, self._powers, self._spreads, p)
         previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)
         rate = (r - previous) / self.control_period if self.extrapolate else np.zeros_like(r)
         state["reference"][:, 0], state["started"][:, 0] = r, 1.0
@@ -159,13 +154,57 @@ class DelayScheduledLQR(PredictorLQR):
         delayed = commands[np.arange(len(lag)), lag]
         state["prior"][:] = row_products(state["estimate"], self._a) + delayed[:, None] * self._b
         if self.schedule == "estimate":
-            # z <- A z + b u_{k-n} for every candidate n: the small matrix written out, elementwise (exact per row).
-            estimates, priors, delayed = state.pop("estimates"), state["priors"], commands[:, self.lags]
-            for j, row in enumerate(self._a):
-                total = delayed * self._b[j]
-                for m in np.flatnonzero(row):
-                    total = total + row[m] * estimates[:, :, m]
-                priors[:, :, j] = total
+            _advance_bank(state["estimates"], state["priors"], commands, self.lags, self._a, self._b)
 
     def __repr__(self) -> str:
         return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"
+
+
+@njit(cache=True)
+def _observe_bank(y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first, chosen):
+    """Every candidate observer's measurement update and innovation score; each row's chosen candidate.
+
+    Row by row, so a batch is exactly its rows run alone. The chosen candidate's
+    prior becomes the controller's own (``prior``), its index goes to ``chosen``.
+    """
+    for i in range(priors.shape[0]):
+        best = 0
+        for j in range(priors.shape[1]):
+            innovation = y[i] - priors[i, j, measured]
+            score[i, j] += leak * (innovation * innovation - score[i, j])
+            for m in range(priors.shape[2]):
+                estimates[i, j, m] = priors[i, j, m] + innovation * gain[m]
+            if score[i, j] < score[i, best]:
+                best = j
+        current = int(lag[i]) - first
+        # Switch only on clear evidence: the best candidate's score under hysteresis times the current lag's.
+        pick = best if score[i, best] < hysteresis * score[i, current] else current
+        chosen[i] = pick
+        for m in range(priors.shape[2]):
+            prior[i, m] = priors[i, pick, m]
+
+
+@njit(cache=True)
+def _advance_bank(estimates, priors, commands, lags, a, b):
+    """Z <- A z + b u_{k-n}: every candidate observer's time update, with the command its lag n ago (A)."""
+    for i in range(priors.shape[0]):
+        for j in range(priors.shape[1]):
+            delayed = commands[i, lags[j]]
+            for r in range(priors.shape[2]):
+                total = delayed * b[r]
+                for m in range(priors.shape[2]):
+                    if a[r, m] != 0.0:
+                        total += a[r, m] * estimates[i, j, m]
+                priors[i, j, r] = total
+
+
+@njit(cache=True)
+def _predicted_state(x, d, commands, lag, powers, spreads, out):
+    """P = Phi^N x + sum_{j<N} Phi^j Gamma (u_{k-1-j} + d), row by row with each row's own lag N (the LQR's step 2)."""
+    for i in range(x.shape[0]):
+        n = lag[i]
+        for r in range(2):
+            total = powers[n, r, 0] * x[i, 0] + powers[n, r, 1] * x[i, 1]
+            for j in range(n):
+                total += spreads[j, r] * (commands[i, j] + d[i])
+            out[i, r] = total
