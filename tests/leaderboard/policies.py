@@ -97,3 +97,12 @@ class SingleOnly(Zero):
 
 def single_only(env):
     return SingleOnly()
+
+
+def trained_agent(env):
+    """The model folder named by ``SBW_TEST_MODEL``, loaded for ``env`` (a user's trained agent)."""
+    import os
+
+    import agents
+
+    return agents.load(os.environ["SBW_TEST_MODEL"], env=env)
