@@ -13,13 +13,12 @@ controller designed from its nominal model::
 
 from __future__ import annotations
 
-import importlib
-
 from baselines.imc import IMC2DOF
 from baselines.lqr import PredictorLQR
 from baselines.pid import PID
 from baselines.policy import Controller
 from baselines.smith import SmithPID
+from sbw_gym.entry_points import load
 
 __all__ = ["IMC2DOF", "PID", "POLICIES", "PRIVILEGED", "Controller", "PredictorLQR", "SmithPID", "make_policy"]
 
@@ -45,7 +44,6 @@ def make_policy(name: str, env: object) -> Controller:
     """A fresh controller called ``name`` (a key of :data:`POLICIES`), designed for ``env``."""
     if name not in POLICIES:
         raise ValueError(f"name must be one of {sorted(POLICIES)}, got {name!r}")
-    module, _, factory = POLICIES[name].partition(":")
-    policy = getattr(importlib.import_module(module), factory)(env)
+    policy = load(POLICIES[name])(env)
     policy.name = name
     return policy

@@ -38,10 +38,9 @@ class Preset:
 
     def controller_class(self) -> type[Controller]:
         """The controller class this preset builds."""
-        import importlib
+        from sbw_gym.entry_points import load
 
-        module, _, name = self.controller.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return load(self.controller)
 
     def build(self, env: object | None = None, **design: Any) -> Controller:
         """A fresh controller with this tuning, designed from ``env``'s nominal model (and ``design`` overrides)."""

@@ -57,7 +57,6 @@ The procedure, for each controller (:data:`TUNABLES`) and each objective
 from __future__ import annotations
 
 import argparse
-import importlib
 import itertools
 import math
 import time
@@ -69,6 +68,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from baselines.policy import Controller
+from sbw_gym.entry_points import load
 from sbw_gym.evaluation import evaluate
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
@@ -156,8 +156,7 @@ class Tunable:
 
     def controller_class(self) -> type[Controller]:
         """The controller class."""
-        module, _, name = self.controller.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return load(self.controller)
 
 
 #: Controller name -> what is tuned, from where (the earlier grid-search optima).

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from sbw_gym.entry_points import load
 from sbw_gym.evaluation import PolicyPredictor, policy_actions
 
 __all__ = [
@@ -106,17 +107,10 @@ def load_factory(entry: str) -> Callable[[object], PolicyPredictor]:
     """Import the factory an entry names; :class:`PolicyError` saying why if it cannot."""
     if entry.startswith(AGENT_PREFIX):
         return _agent_factory(entry[len(AGENT_PREFIX) :])
-    module_name, sep, attribute = entry.partition(":")
-    if not sep or not module_name or not attribute:
-        raise PolicyError(f"entry {entry!r} is not of the form package.module:factory")
     try:
-        target: Any = importlib.import_module(module_name)
-    except Exception as error:
-        raise PolicyError(f"cannot import module {module_name!r}: {type(error).__name__}: {error}") from error
-    for part in attribute.split("."):
-        if not hasattr(target, part):
-            raise PolicyError(f"module {module_name!r} has no attribute {attribute!r}")
-        target = getattr(target, part)
+        target = load(entry)
+    except ValueError as error:
+        raise PolicyError(str(error)) from error
     if not callable(target):
         raise PolicyError(f"{entry!r} is a {type(target).__name__}, not a callable factory(env)")
     return target

@@ -73,9 +73,9 @@ def test_bad_wrapper_arguments_are_named(kwargs, message):
 
 def test_bad_residual_arguments_are_named():
     env = gym.make("sbw_gym/SteerByWire-v1")
-    with pytest.raises(ValueError, match=r"residual must be a 'package.module:attribute' string, got 'lqr'"):
+    with pytest.raises(ValueError, match=r"residual: entry 'lqr' is not of the form package.module:attribute"):
         ResidualAction(env, "lqr")
-    with pytest.raises(ValueError, match=r"cannot import 'nowhere'"):
+    with pytest.raises(ValueError, match=r"residual: cannot import module 'nowhere'"):
         ResidualAction(env, "nowhere:lqr")
     with pytest.raises(ValueError, match=r"residual_scale must be a number in \(0, 1\], got 1.5"):
         ResidualAction(env, "baselines.factories:lqr", scale=1.5)
