@@ -81,6 +81,7 @@ from baselines.delay_approximations import APPROXIMATIONS, delay_approximation, 
 from baselines.policy import Controller, DesignInputs, make_design, positive
 from baselines.state_space import DiscreteFilter
 from sbw_gym import feedback
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -236,9 +237,9 @@ class IMC2DOF(Controller):
         m: int | None = None,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = 0.09,
-        control_period: float = 1e-3,
-        max_current: float = 60.0,
+        delay: float = DEFAULT_DELAY,
+        control_period: float = DEFAULT_CONTROL_PERIOD,
+        max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
         discretization: str = DISCRETIZATION,
         model_delay: bool | None = None,

@@ -45,6 +45,7 @@ from scipy.linalg import solve_discrete_are
 
 from baselines.policy import Controller, make_design, non_negative, positive
 from baselines.state_space import row_products
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -242,9 +243,9 @@ class PredictorLQR(Controller):
         friction_compensation: bool = True,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = 0.09,
-        control_period: float = 1e-3,
-        max_current: float = 60.0,
+        delay: float = DEFAULT_DELAY,
+        control_period: float = DEFAULT_CONTROL_PERIOD,
+        max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
     ) -> None:
         design = make_design(params, delay, control_period, max_current, layout)

@@ -27,6 +27,7 @@ from numba import njit
 
 from baselines.policy import Controller, make_design, non_negative, positive
 from baselines.state_space import DiscreteFilter
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -122,9 +123,9 @@ class PID(Controller):
         N: float = 100.0,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = 0.09,
-        control_period: float = 1e-3,
-        max_current: float = 60.0,
+        delay: float = DEFAULT_DELAY,
+        control_period: float = DEFAULT_CONTROL_PERIOD,
+        max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
         anti_windup: bool = True,
     ) -> None:

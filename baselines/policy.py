@@ -41,7 +41,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbw_gym.config import DEFAULT_HISTORY_LENGTH, DEFAULT_MAX_CURRENT, history_steps, non_negative, positive
+from sbw_gym.config import (
+    DEFAULT_CONTROL_PERIOD,
+    DEFAULT_DELAY,
+    DEFAULT_HISTORY_LENGTH,
+    DEFAULT_MAX_CURRENT,
+    history_steps,
+    non_negative,
+    positive,
+)
 from sbw_gym.evaluation import WHOLE_EPISODE, Hold
 from sbw_gym.feedback import FeedbackLoop
 from sbw_gym.nominal import NominalModel, nominal_model
@@ -149,8 +157,8 @@ def design_inputs(
 
 def make_design(
     params: str | SteerByWireParams = "sim",
-    delay: float = 0.09,
-    control_period: float = 1e-3,
+    delay: float = DEFAULT_DELAY,
+    control_period: float = DEFAULT_CONTROL_PERIOD,
     max_current: float = DEFAULT_MAX_CURRENT,
     layout: ObservationLayout | None = None,
 ) -> DesignInputs:

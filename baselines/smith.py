@@ -33,6 +33,7 @@ from baselines.imc import plant_model
 from baselines.pid import COMPILED_MAX_ORDER, PID, filter_advance, filter_output, pid_current
 from baselines.policy import make_design
 from baselines.state_space import DiscreteFilter
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -77,9 +78,9 @@ class SmithPID(PID):
         N: float = 100.0,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = 0.09,
-        control_period: float = 1e-3,
-        max_current: float = 60.0,
+        delay: float = DEFAULT_DELAY,
+        control_period: float = DEFAULT_CONTROL_PERIOD,
+        max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
         anti_windup: bool = True,
     ) -> None:

@@ -49,6 +49,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from sbw_gym.config import DEFAULT_EPISODE_DURATION
 from sbw_gym.params import PRESETS, SteerByWireParams
 from sbw_gym.references import PRESET_REFERENCES
 
@@ -124,7 +125,7 @@ class Scenario:
     delay: float | tuple[float, float]
     delay_jitter: float = 0.0
     seeds: tuple[int, ...] = (0,)
-    episode_duration: float = 5.0
+    episode_duration: float = DEFAULT_EPISODE_DURATION
 
     def __post_init__(self) -> None:
         if not self.name or not self.group:

@@ -19,6 +19,10 @@ from sbw_gym.params import SteerByWireParams, get_params
 from sbw_gym.references import RandomReference, Reference, make_reference
 
 __all__ = [
+    "DEFAULT_CONTROL_PERIOD",
+    "DEFAULT_DELAY",
+    "DEFAULT_EPISODE_DURATION",
+    "DEFAULT_EPISODE_STEPS",
     "DEFAULT_HISTORY_LENGTH",
     "DEFAULT_MAX_CURRENT",
     "FRICTION_LAWS",
@@ -33,6 +37,13 @@ __all__ = [
 # paper's IMC tunings peak near 40 A on its references; 60 A leaves them
 # unsaturated while still bounding what an RL agent can command.
 DEFAULT_MAX_CURRENT = 60.0
+
+# The paper's dSPACE bench samples at 1 kHz; its simulation study (sec. 4.1) uses a 90 ms delay and runs 5 s.
+DEFAULT_CONTROL_PERIOD = 1e-3
+DEFAULT_DELAY = 0.09
+DEFAULT_EPISODE_DURATION = 5.0
+DEFAULT_EPISODE_STEPS = round(DEFAULT_EPISODE_DURATION / DEFAULT_CONTROL_PERIOD)
+"""The registered time limit: the default episode at the default control period."""
 
 # Every registered id and every leaderboard scenario shares one observation
 # space, so that a policy trained on one acts on all: 200 past commands, 200 ms
@@ -153,12 +164,12 @@ class EnvConfig:
         cls,
         params: str | SteerByWireParams = "sim",
         nominal_params: str | SteerByWireParams | None = None,
-        delay: float | tuple[float, float] = 0.09,
+        delay: float | tuple[float, float] = DEFAULT_DELAY,
         delay_jitter: float = 0.0,
         reference: object = "paper-ramp",
-        control_period: float = 1e-3,
+        control_period: float = DEFAULT_CONTROL_PERIOD,
         physics_step: float = 1e-4,
-        episode_duration: float = 5.0,
+        episode_duration: float = DEFAULT_EPISODE_DURATION,
         max_current: float = DEFAULT_MAX_CURRENT,
         max_angle: float = 1.0,
         friction: str | bool = "stick-slip",

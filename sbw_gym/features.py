@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.observation import ObservationLayout
 
 __all__ = ["LEADING", "HistoryFeatures"]
@@ -69,7 +70,7 @@ class HistoryFeatures:
 
     history: int = 150
     decision_period: int = 10
-    control_period: float = 1e-3
+    control_period: float = DEFAULT_CONTROL_PERIOD
 
     def __post_init__(self) -> None:
         _whole("history", self.history)

@@ -11,9 +11,10 @@ import copy
 
 import gymnasium as gym
 
+from sbw_gym.config import DEFAULT_EPISODE_STEPS
+
 __all__ = ["ENV_IDS", "ENV_KWARGS", "register_envs"]
 
-_EPISODE_STEPS = 5000  # 5 s at the default 1 ms control period
 
 ENV_KWARGS: dict[str, dict] = {
     # The paper's simulation study (section 4.1): Table 1-2 plant, 90 ms delay, the ramp of Fig. 3.
@@ -71,6 +72,6 @@ def register_envs() -> None:
                 id=env_id,
                 entry_point="sbw_gym.env:SteerByWireEnv",
                 vector_entry_point="sbw_gym.vector_env:SteerByWireVectorEnv",
-                max_episode_steps=_EPISODE_STEPS,
+                max_episode_steps=DEFAULT_EPISODE_STEPS,
                 kwargs=copy.deepcopy(kwargs),
             )

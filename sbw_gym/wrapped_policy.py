@@ -24,6 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.evaluation import Hold
 from sbw_gym.features import LEADING, HistoryFeatures
 from sbw_gym.nominal import nominal_model
@@ -110,7 +111,7 @@ class WrappedPolicy:
     ) -> None:
         if not hasattr(model, "predict"):
             raise ValueError(f"model must have a predict(features, deterministic=...) method, got {model!r}")
-        control_period = nominal_model(env).control_period if env is not None else 1e-3
+        control_period = nominal_model(env).control_period if env is not None else DEFAULT_CONTROL_PERIOD
         self.features = HistoryFeatures(history, decision_period, control_period)
         if env is not None:
             self.features.check_layout(nominal_model(env).layout)
