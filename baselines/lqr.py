@@ -285,17 +285,29 @@ class PredictorLQR(Controller):
         )
 
     def current(self, fields, state):
-        r, y = fields["reference"], fields["angle"]
+        x, d = self._measure(fields["angle"], state)
+        N = self._lag
+        p = row_products(x, self._phi_n) + row_products(state["commands"][:, :N] + d[:, None], self._spread)
+        r = fields["reference"]
+        rate = self._reference_rate(r, state)
+        return self._law(p, d, r + self._horizon * rate, rate)
+
+    def _measure(self, y: np.ndarray, state: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """Step 1: the observer's measurement update; the estimated state x (N, 2) and disturbance d (N,)."""
         prior = state["prior"]
         estimate = prior + np.outer(y - (prior * self._c).sum(axis=-1), self.observer_gain)
         state["estimate"][:] = estimate
-        x, d = estimate[:, :2], estimate[:, -1]
-        N = self._lag
-        p = row_products(x, self._phi_n) + row_products(state["commands"][:, :N] + d[:, None], self._spread)
+        return estimate[:, :2], estimate[:, -1]
+
+    def _reference_rate(self, r: np.ndarray, state: dict[str, np.ndarray]) -> np.ndarray:
+        """The reference's rate over the last period (0 at an episode's start, or without extrapolation)."""
         previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)
         rate = (r - previous) / self.control_period if self.extrapolate else np.zeros_like(r)
         state["reference"][:, 0], state["started"][:, 0] = r, 1.0
-        target = r + self._horizon * rate
+        return rate
+
+    def _law(self, p: np.ndarray, d: np.ndarray, target: np.ndarray, rate: np.ndarray) -> np.ndarray:
+        """Step 3: u = u_ff(r*) - d - K (p - x*(r*)) for the predicted state ``p`` and the target ``target``."""
         params = self.design.params
         feedforward = (params.stiffness * target + params.damping * rate) / params.input_gain
         if self.friction_compensation:

@@ -127,24 +127,13 @@ class DelayScheduledLQR(PredictorLQR):
 
     def current(self, fields, state):
         lag = self._lag_of(fields, state)
-        r, y = fields["reference"], fields["angle"]
-        prior = state["prior"]
-        estimate = prior + np.outer(y - (prior * self._c).sum(axis=-1), self.observer_gain)
-        state["estimate"][:] = estimate
-        x, d = estimate[:, :2], estimate[:, -1]
+        x, d = self._measure(fields["angle"], state)
         state["lag"][:, 0] = lag
         p = np.empty((len(lag), 2))
         _predicted_state(np.ascontiguousarray(x), d.copy(), state["commands"], lag, self._powers, self._spreads, p)
-        previous = np.where(state["started"][:, 0] > 0, state["reference"][:, 0], r)
-        rate = (r - previous) / self.control_period if self.extrapolate else np.zeros_like(r)
-        state["reference"][:, 0], state["started"][:, 0] = r, 1.0
-        target = r + (lag + 1) * self.control_period * rate
-        params = self.design.params
-        feedforward = (params.stiffness * target + params.damping * rate) / params.input_gain
-        if self.friction_compensation:
-            feedforward = feedforward + params.friction_current * np.sign(rate)
-        error = p - np.stack([target, rate], axis=1)
-        return feedforward - d - (error * self.gain).sum(axis=-1)
+        r = fields["reference"]
+        rate = self._reference_rate(r, state)
+        return self._law(p, d, r + (lag + 1) * self.control_period * rate, rate)
 
     def applied(self, current, state):
         commands = state["commands"]

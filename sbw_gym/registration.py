@@ -13,29 +13,30 @@ import gymnasium as gym
 
 from sbw_gym.config import DEFAULT_EPISODE_STEPS
 
-__all__ = ["ENV_IDS", "ENV_KWARGS", "register_envs"]
+__all__ = ["ENV_IDS", "ENV_KWARGS", "PLANT_RANDOMIZATION", "register_envs"]
 
+# The plant drawn per episode (domain randomization): mass and damping +-25% (load and temperature
+# of the rack), aligning coefficient and friction +-30% (road grip, speed, wear), motor current gain
+# +-10%; the nominal model stays the paper's, so controllers are designed on it as on a real car.
+PLANT_RANDOMIZATION: dict[str, tuple[float, float]] = {
+    "mass": (0.75, 1.25),
+    "damping": (0.75, 1.25),
+    "aligning_coefficient": (0.7, 1.3),
+    "friction_torque": (0.7, 1.3),
+    "current_gain": (0.9, 1.1),
+}
 
 ENV_KWARGS: dict[str, dict] = {
     # The paper's simulation study (section 4.1): Table 1-2 plant, 90 ms delay, the ramp of Fig. 3.
     "SteerByWire-v1": {"params": "sim", "delay": 0.09, "reference": "paper-ramp"},
     # Training: any delay from 20 to 150 ms (the range of Fig. 4), random references.
     "SteerByWireRandom-v1": {"params": "sim", "delay": (0.02, 0.15), "reference": "random"},
-    # Training for robustness: as SteerByWireRandom-v1 with the plant drawn per episode (domain
-    # randomization). Mass and damping +-25% (load and temperature of the rack), aligning
-    # coefficient and friction +-30% (road grip, speed, wear), motor current gain +-10%; the
-    # nominal model stays the paper's, so controllers are designed on it as on a real car.
+    # Training for robustness: as SteerByWireRandom-v1 with the plant drawn per episode (PLANT_RANDOMIZATION).
     "SteerByWireRandomPlant-v1": {
         "params": "sim",
         "delay": (0.02, 0.15),
         "reference": "random",
-        "randomize_params": {
-            "mass": (0.75, 1.25),
-            "damping": (0.75, 1.25),
-            "aligning_coefficient": (0.7, 1.3),
-            "friction_torque": (0.7, 1.3),
-            "current_gain": (0.9, 1.1),
-        },
+        "randomize_params": PLANT_RANDOMIZATION,
     },
     # Every randomized condition at once, for agents that must hold up under all of them: the base
     # delay drawn per episode (20-150 ms), the plant drawn per episode (as SteerByWireRandomPlant-v1)
@@ -45,13 +46,7 @@ ENV_KWARGS: dict[str, dict] = {
         "delay": (0.02, 0.15),
         "delay_jitter": 0.03,
         "reference": "random",
-        "randomize_params": {
-            "mass": (0.75, 1.25),
-            "damping": (0.75, 1.25),
-            "aligning_coefficient": (0.7, 1.3),
-            "friction_torque": (0.7, 1.3),
-            "current_gain": (0.9, 1.1),
-        },
+        "randomize_params": PLANT_RANDOMIZATION,
     },
     # The bench (section 5): 45 ms transport delay, a noisy sensor behind a 35 ms low-pass.
     "SteerByWireBench-v1": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
