@@ -176,7 +176,7 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
         if env is None:
             env = design_env(meta["env_id"], meta.get("env_kwargs"))
         base = base_controller(env, agent["base"])
-    scale = float(agent.get("residual_scale") or 0.2)
+    scale = float(agent.get("residual_scale") or 0.0)
     return AgentPolicy(network, features, normalize, env, base, scale, folder.name)
 
 

@@ -333,7 +333,11 @@ class PredictorLQR(Controller):
         commands = state["commands"]
         commands[:, 1:] = commands[:, :-1]
         commands[:, 0] = current
-        state["prior"][:] = row_products(state["estimate"], self._a) + np.outer(commands[:, self._lag], self._b)
+        state["prior"][:] = row_products(state["estimate"], self._a) + np.outer(self._delayed(commands, state), self._b)
+
+    def _delayed(self, commands: np.ndarray, state: dict[str, np.ndarray]) -> np.ndarray:
+        """The command (A) the observer's model applies now: the one ``N`` periods old, shape (N_envs,)."""
+        return commands[:, self._lag]
 
     def __repr__(self) -> str:
         return f"PredictorLQR(q_angle={self.q_angle:g}, q_rate={self.q_rate:g}, delay={self.design.delay:g})"

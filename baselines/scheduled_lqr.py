@@ -33,7 +33,6 @@ from numba import njit
 
 from baselines.lqr import PredictorLQR
 from baselines.policy import positive
-from baselines.state_space import row_products
 
 __all__ = ["SCHEDULES", "DelayScheduledLQR"]
 
@@ -135,15 +134,14 @@ class DelayScheduledLQR(PredictorLQR):
         rate = self._reference_rate(r, state)
         return self._law(p, d, r + (lag + 1) * self.control_period * rate, rate)
 
-    def applied(self, current, state):
-        commands = state["commands"]
-        commands[:, 1:] = commands[:, :-1]
-        commands[:, 0] = current
+    def _delayed(self, commands, state):
         lag = state["lag"][:, 0].astype(np.int64)
-        delayed = commands[np.arange(len(lag)), lag]
-        state["prior"][:] = row_products(state["estimate"], self._a) + delayed[:, None] * self._b
+        return commands[np.arange(len(lag)), lag]
+
+    def applied(self, current, state):
+        super().applied(current, state)
         if self.schedule == "estimate":
-            _advance_bank(state["estimates"], state["priors"], commands, self.lags, self._a, self._b)
+            _advance_bank(state["estimates"], state["priors"], state["commands"], self.lags, self._a, self._b)
 
     def __repr__(self) -> str:
         return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sbw_gym.config import DEFAULT_CONTROL_PERIOD
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, positive
 from sbw_gym.observation import ObservationLayout
 
 __all__ = ["LEADING", "HistoryFeatures"]
@@ -80,10 +80,7 @@ class HistoryFeatures:
                 f"history must be a multiple of decision_period, got history={self.history}, "
                 f"decision_period={self.decision_period}"
             )
-        if not (isinstance(self.control_period, (int, float)) and np.isfinite(self.control_period)):
-            raise ValueError(f"control_period must be a finite number > 0 s, got {self.control_period!r}")
-        if self.control_period <= 0:
-            raise ValueError(f"control_period must be a finite number > 0 s, got {self.control_period!r}")
+        positive("control_period", self.control_period)
 
     @property
     def size(self) -> int:

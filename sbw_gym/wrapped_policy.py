@@ -111,10 +111,11 @@ class WrappedPolicy:
     ) -> None:
         if not hasattr(model, "predict"):
             raise ValueError(f"model must have a predict(features, deterministic=...) method, got {model!r}")
-        control_period = nominal_model(env).control_period if env is not None else DEFAULT_CONTROL_PERIOD
+        nominal = nominal_model(env) if env is not None else None
+        control_period = nominal.control_period if nominal is not None else DEFAULT_CONTROL_PERIOD
         self.features = HistoryFeatures(history, decision_period, control_period)
-        if env is not None:
-            self.features.check_layout(nominal_model(env).layout)
+        if nominal is not None:
+            self.features.check_layout(nominal.layout)
         self.model = model
         self.base = make_base(residual, env) if residual is not None else None
         self.residual_scale = check_scale(residual_scale) if self.base is not None else 0.0

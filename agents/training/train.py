@@ -94,7 +94,7 @@ def build_env(
     venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     controller = base_controller(venv, base) if base else None
     env = SB3VecEnv(
-        venv, features, base=controller, residual_scale=residual_scale or 0.2, action_rate_weight=action_rate_weight
+        venv, features, base=controller, residual_scale=residual_scale, action_rate_weight=action_rate_weight
     )
     if seed is not None:
         env.seed(seed)
@@ -202,7 +202,7 @@ def train(config: TrainConfig) -> TrainResult:
 
     def make_policy(network: object, normalize: tuple | None) -> AgentPolicy:
         controller = base_controller(design, base) if base else None
-        return AgentPolicy(network, features, normalize, design, controller, residual_scale or 0.2, name)
+        return AgentPolicy(network, features, normalize, design, controller, residual_scale, name)
 
     seeds = VALIDATION_SEEDS[: config.eval_episodes]
     reference = None
