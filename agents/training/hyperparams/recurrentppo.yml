@@ -24,3 +24,14 @@ sbw_gym/SteerByWireRandom-v1: &random
 # The same on the randomized plant (domain randomization): only the id differs.
 sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random
+
+# Every randomized condition at once (delay, plant, per-command jitter): delays up to 150 + 30 ms, so the
+# features summarize the whole 200-command history; the LSTM can infer the delay from how the angle answers.
+# Larger minibatches and fewer epochs: the LSTM's backward pass over padded sequences dominates the time
+# on a CPU (about 190 decisions/s with the settings above, against 5000 for PPO).
+sbw_gym/SteerByWireRandomAll-v1:
+  <<: *random
+  batch_size: 4000
+  n_epochs: 5
+  env_wrapper:
+    - sbw_gym.wrappers.wrap: {decision_period: 10, history: 200}
