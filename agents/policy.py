@@ -5,16 +5,23 @@ was trained with (decision period, history features, residual base) done in a
 batch on the env's raw observations, plus what SB3 adds: the saved observation
 normalization (``VecNormalize``) and, for a recurrent network, its memory per
 row, restarted with the episode.
+
+Deterministic decisions skip what SB3's ``policy.predict`` does on every call
+for any caller (switching the modules to evaluation mode, building a
+distribution object to take its mode): :func:`deterministic_actions` computes
+the same numbers, bit for bit, with the network already in evaluation mode,
+at about a third of the cost per call (``tests/agents/test_policy.py``).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from sbw_gym.features import HistoryFeatures
 from sbw_gym.wrapped_policy import WrappedPolicy
 
-__all__ = ["AgentPolicy", "normalized"]
+__all__ = ["AgentPolicy", "deterministic_actions", "normalized"]
 
 
 def normalized(features: np.ndarray, normalize: tuple[np.ndarray, np.ndarray, float, float] | None) -> np.ndarray:
@@ -26,6 +33,34 @@ def normalized(features: np.ndarray, normalize: tuple[np.ndarray, np.ndarray, fl
         return features
     mean, var, clip, epsilon = normalize
     return np.clip((features - mean) / np.sqrt(var + epsilon), -clip, clip).astype(np.float32)
+
+
+def deterministic_actions(network: object, features: np.ndarray) -> np.ndarray:
+    """What ``network.predict(features, deterministic=True)[0]`` returns, for a network in evaluation mode.
+
+    An actor-critic network with a Gaussian action distribution (PPO's) gives
+    the mean of its action head, the distribution's mode; any other
+    (SAC's squashed Gaussian, TD3's deterministic actor) its own ``_predict``.
+    Then, as SB3 does, a squashing network's actions are mapped to the action
+    space and any other's are clipped to it.
+    """
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+
+    with torch.no_grad():
+        obs = torch.as_tensor(features, device=network.device)
+        if isinstance(network, ActorCriticPolicy) and isinstance(network.action_dist, DiagGaussianDistribution):
+            # ActorCriticPolicy.get_distribution's features and latent, then its action head (the mode).
+            latent = network.mlp_extractor.forward_actor(
+                BaseModel.extract_features(network, obs, network.pi_features_extractor)
+            )
+            actions = network.action_net(latent)
+        else:
+            actions = network._predict(obs, deterministic=True)
+    actions = actions.cpu().numpy().reshape((-1, *network.action_space.shape))
+    if network.squash_output:
+        return network.unscale_action(actions)
+    return np.clip(actions, network.action_space.low, network.action_space.high)
 
 
 class AgentPolicy(WrappedPolicy):
@@ -72,6 +107,13 @@ class AgentPolicy(WrappedPolicy):
         )
         self.network = network
         self.statistics = normalize
+        from stable_baselines3.common.policies import BasePolicy
+
+        # An SB3 network acts through deterministic_actions, in evaluation mode set once here (SB3's
+        # predict sets it on every call); any other network (a stand-in) through its predict.
+        self._sb3 = isinstance(network, BasePolicy)
+        if self._sb3:
+            network.set_training_mode(False)
         # A recurrent network (RecurrentPPO) carries its LSTM state per row, restarted with the episode.
         self._recurrent = hasattr(network, "lstm_hidden_state_shape")
         self._lstm: tuple[np.ndarray, np.ndarray] | None = None
@@ -85,7 +127,11 @@ class AgentPolicy(WrappedPolicy):
             self._first = np.ones(num_envs, dtype=bool)
 
     def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
-        if not self._recurrent or self._lstm is None:
+        if not self._recurrent:
+            if deterministic and self._sb3:
+                return deterministic_actions(self.network, features)
+            return super()._network(features, due, starts, deterministic)
+        if self._lstm is None:
             return super()._network(features, due, starts, deterministic)
         self._first |= starts
         lstm = tuple(s[:, due] for s in self._lstm)

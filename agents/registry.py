@@ -19,6 +19,7 @@ that is ``agents:make`` with the model's name, ``make(env, name=...)``, or
 
 from __future__ import annotations
 
+import functools
 import json
 import pickle
 import zipfile
@@ -134,11 +135,23 @@ def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
 
 
 def load_network(algo: str, path: Path) -> Any:
-    """The policy (network) of the ``algo`` model saved at ``path``; a ``ModelFileError`` names a bad file."""
-    from agents.algorithms import algorithm_class
+    """The policy (network) of the ``algo`` model saved at ``path``; a ``ModelFileError`` names a bad file.
 
+    Loaded once per process and file version (path, size, modification time):
+    the leaderboard builds a model's policy for every scenario, and a network
+    that only acts (its weights never change) can serve them all.
+    """
+    path = Path(path)
     if not path.is_file():
         raise ModelFileError(f"model file {path} is missing")
+    stat = path.stat()
+    return _load_network(algo, path.resolve(), stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_network(algo: str, path: Path, size: int, mtime_ns: int) -> Any:
+    from agents.algorithms import algorithm_class
+
     try:
         model = algorithm_class(algo).load(path, device="cpu")
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as error:

@@ -26,11 +26,13 @@ overrides a second hook, :meth:`Controller.feedback_loop`, handing the law
 and its rows' state to the env; :meth:`Controller.hold` then lets
 :func:`sbw_gym.evaluation.evaluate` run it inside the simulator's compiled
 step for the whole episode (the hold protocol of :mod:`sbw_gym.evaluation`),
-the same arithmetic as :meth:`Controller.predict` at every step. The others
-are stepped through :meth:`Controller.predict`, which runs a third hook,
-:meth:`Controller.compiled_kernel`, where a controller has one: the same law
-as :meth:`Controller.current` in a compiled loop, without the per-step cost
-of the array code.
+the same arithmetic as :meth:`Controller.predict` at every step. A third
+hook, :meth:`Controller.compiled_kernel`, is the same law as
+:meth:`Controller.current` in a compiled loop; :meth:`Controller.predict`
+runs it, and by default :meth:`Controller.feedback_loop` hands it to the env
+(a :class:`sbw_gym.feedback.CompiledLoop`), which calls it at every control
+period of a hold: the whole episode with no Python per step. Controllers
+with neither hook are stepped through :meth:`Controller.predict`.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ from sbw_gym.config import (
     positive,
 )
 from sbw_gym.evaluation import WHOLE_EPISODE, Hold
-from sbw_gym.feedback import FeedbackLoop
+from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.nominal import NominalModel, nominal_model
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
@@ -260,14 +262,12 @@ class Controller:
         batch = obs.reshape(1, size) if single else obs
         n = batch.shape[0]
         self._prepare(n, episode_start)
-        if self.compiled:
-            if self._kernel is None:
-                self._kernel = self.compiled_kernel() or ()
-            if self._kernel:
-                function, arguments = self._kernel
-                action = np.empty(n)
-                function(batch, *arguments, action)
-                return (action.reshape(1) if single else action.reshape(n, 1)), None
+        kernel = self._compiled()
+        if kernel:
+            function, arguments = kernel
+            action = np.empty(n)
+            function(batch, *arguments, action)
+            return (action.reshape(1) if single else action.reshape(n, 1)), None
         layout = self.design.layout
         fields = {name: batch[:, layout[name]] for name in self.fields}
         fields = {name: (v[:, 0] if v.shape[1] == 1 else v) for name, v in fields.items()}
@@ -277,6 +277,14 @@ class Controller:
         self.applied(applied, self._state)
         action = applied / limit
         return (action.reshape(1) if single else action.reshape(n, 1)), None
+
+    def _compiled(self) -> tuple:
+        """The compiled kernel for the current state arrays, ``()`` without one (or with ``compiled`` False)."""
+        if not self.compiled:
+            return ()
+        if self._kernel is None:
+            self._kernel = self.compiled_kernel() or ()
+        return self._kernel
 
     def current(self, fields: Mapping[str, np.ndarray], state: dict[str, np.ndarray]) -> np.ndarray:
         """The design hook: commanded current (A), shape (N,), from the fields read and the state.
@@ -303,23 +311,27 @@ class Controller:
         """
         return None
 
-    def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> FeedbackLoop | None:
-        """The linear-law hook: the law with this controller's state for ``num_envs`` rows, or None.
+    def feedback_loop(self, num_envs: int, episode_start: np.ndarray) -> FeedbackLoop | CompiledLoop | None:
+        """The law the env can run at every control period, with this controller's state for ``num_envs`` rows.
 
         A controller whose law is a :class:`~sbw_gym.feedback.LinearFeedback`
         returns it with the state arrays it steps itself (those of the rows
         of ``episode_start`` reset first), so that the env moving them on in
-        place is the same as :meth:`predict` at every step. None (the
-        default): the law is not linear, the controller is stepped through
-        :meth:`predict`.
+        place is the same as :meth:`predict` at every step. By default: the
+        compiled kernel (:meth:`compiled_kernel`) as a
+        :class:`~sbw_gym.feedback.CompiledLoop`, the same function
+        :meth:`predict` calls on the same state; None without one (the
+        controller is stepped through :meth:`predict`).
         """
-        return None
+        self._prepare(num_envs, episode_start)
+        kernel = self._compiled()
+        return CompiledLoop(*kernel) if kernel else None
 
     def hold(self, observation: np.ndarray, episode_start: np.ndarray) -> Hold | None:
         """The hold protocol (:mod:`sbw_gym.evaluation`): the whole episode on the simulator's feedback loop.
 
         No offset is added to the loop's command; None when the controller
-        has no linear law (:meth:`feedback_loop`).
+        has no law the env can run (:meth:`feedback_loop`).
         """
         n = len(observation)
         loop = self.feedback_loop(n, episode_start)

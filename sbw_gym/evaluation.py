@@ -13,7 +13,8 @@ Holding: running many steps in one call
 ---------------------------------------
 A policy whose action stays fixed for several control steps (an agent that
 decides every few steps), or whose law the simulator can run itself (a
-linear controller, :class:`~sbw_gym.feedback.FeedbackLoop`), may also
+linear controller, :class:`~sbw_gym.feedback.FeedbackLoop`, or one with a
+compiled step, :class:`~sbw_gym.feedback.CompiledLoop`), may also
 implement the *hold* protocol::
 
     hold(observation, episode_start) -> Hold | None
@@ -48,7 +49,7 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-from sbw_gym.feedback import FeedbackLoop
+from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
@@ -95,12 +96,15 @@ class Hold(NamedTuple):
         Control steps to hold them, >= 1 (:data:`WHOLE_EPISODE` for as long
         as possible); the evaluator may stop earlier when an episode ends.
     feedback
-        A linear law with its rows' state that the simulator steps in place, or None.
+        A linear law with its rows' state that the simulator steps in place
+        (:class:`~sbw_gym.feedback.FeedbackLoop`), a controller's compiled step
+        that the env calls each period (:class:`~sbw_gym.feedback.CompiledLoop`),
+        or None.
     """
 
     actions: np.ndarray
     steps: int
-    feedback: FeedbackLoop | None = None
+    feedback: FeedbackLoop | CompiledLoop | None = None
 
 
 class HoldingPolicy(PolicyPredictor, Protocol):
@@ -150,7 +154,9 @@ def policy_actions(actions: object, num_envs: int, argument: str = "policy") -> 
     return array.reshape(num_envs, 1)
 
 
-def hold_plan(plan: object, num_envs: int, remaining: int) -> tuple[np.ndarray, int, FeedbackLoop | None]:
+def hold_plan(
+    plan: object, num_envs: int, remaining: int
+) -> tuple[np.ndarray, int, FeedbackLoop | CompiledLoop | None]:
     """Check a policy's :class:`Hold`: (actions (N,), steps capped at ``remaining``, feedback); ValueError if bad."""
     if not isinstance(plan, tuple) or len(plan) not in (2, 3):
         raise ValueError(f"hold must return a Hold(actions, steps, feedback) or None, got a {type(plan).__name__}")
@@ -158,8 +164,10 @@ def hold_plan(plan: object, num_envs: int, remaining: int) -> tuple[np.ndarray, 
     loop = plan[2] if len(plan) == 3 else None
     if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
         raise ValueError(f"hold returned steps={steps!r}, expected an integer >= 1")
-    if loop is not None and not isinstance(loop, FeedbackLoop):
-        raise ValueError(f"hold returned feedback of type {type(loop).__name__}, expected a FeedbackLoop or None")
+    if loop is not None and not isinstance(loop, (FeedbackLoop, CompiledLoop)):
+        raise ValueError(
+            f"hold returned feedback of type {type(loop).__name__}, expected a FeedbackLoop, a CompiledLoop or None"
+        )
     return policy_actions(actions, num_envs, argument="hold").reshape(num_envs), min(int(steps), remaining), loop
 
 

@@ -17,6 +17,13 @@ model with it). The controller itself calls :func:`command` and
 :func:`advance`, on the same compiled helpers as the kernel, so its own steps and the
 kernel's are the same arithmetic, bit for bit.
 
+A controller that is not linear but has a compiled step of its own
+(``function(batch, *arguments, action)``, writing every row's action and
+moving its state, held in ``arguments``, on) is a :class:`CompiledLoop`: the
+env calls it once per control period between its own compiled steps, with no
+Python of the controller's in between (a few microseconds a period instead of
+a hundred).
+
 This module knows nothing of any particular controller; ``baselines`` builds
 its laws (for instance ``IMC2DOF.feedback_law``).
 """
@@ -28,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["FeedbackLoop", "LinearFeedback", "advance", "advance_row", "command", "command_row"]
+__all__ = ["CompiledLoop", "FeedbackLoop", "LinearFeedback", "advance", "advance_row", "command", "command_row"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +118,31 @@ class FeedbackLoop:
                 raise ValueError(
                     f"{name} must be a C-contiguous float64 array of shape (N, {width}), got {array.shape}"
                 )
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledLoop:
+    """A controller's compiled step, which the env calls at every control period of a hold.
+
+    Attributes
+    ----------
+    function
+        A compiled function ``function(batch, *arguments, action)``: from the
+        observations ``batch`` (N, obs_dim) float64 it writes every row's
+        action in [-1, 1] (the command over the current limit) into ``action``
+        (N,) float64 and moves the controller's state on in place.
+    arguments
+        The rest of its arguments (settings and the state arrays), a tuple.
+    """
+
+    function: object
+    arguments: tuple
+
+    def __post_init__(self) -> None:
+        if not callable(self.function):
+            raise ValueError(f"function must be a compiled function, got {self.function!r}")
+        if not isinstance(self.arguments, tuple):
+            raise ValueError(f"arguments must be a tuple, got {type(self.arguments).__name__}")
 
 
 @njit(cache=True, inline="always", _nrt=False)

@@ -37,7 +37,7 @@ from sbw_gym import feedback as _feedback_module
 from sbw_gym import plant as _plant_module
 from sbw_gym.config import EnvConfig
 from sbw_gym.delay import DelayModel, next_arrival, pop_arrived, push_command
-from sbw_gym.feedback import FeedbackLoop, advance_row, command_row
+from sbw_gym.feedback import CompiledLoop, FeedbackLoop, advance_row, command_row
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.plant import PlantCoefficients, aligning_remainder, coefficient_count, plant_segment, table_length
 from sbw_gym.references import RandomReference, make_reference, sample_reference
@@ -281,6 +281,15 @@ def _compile_kernels(fingerprint: int) -> tuple:
         return repeats
 
     @njit(cache=True, _nrt=False)
+    def advance_once(fa, ia, hist, obs, max_angle, episode_steps, rewards):
+        """One control step (:func:`_advance`), its rewards added to ``rewards``; whether a row ended in it."""
+        if fingerprint < 0:
+            return False
+        _, _, _, out, _, _, _, _, _, ix, _ = _views(fa, ia)
+        _advance(fa, ia, hist, obs)
+        return _collect(out, ix, rewards, max_angle, episode_steps)
+
+    @njit(cache=True, _nrt=False)
     def advance_feedback(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, law, loop, sent):
         """:func:`advance_held` with each step's actions from a linear law plus ``offsets``.
 
@@ -307,10 +316,10 @@ def _compile_kernels(fingerprint: int) -> tuple:
                 return step + 1
         return repeats
 
-    return advance, observe, advance_held, advance_feedback
+    return advance, observe, advance_held, advance_once, advance_feedback
 
 
-advance, observe, advance_held, advance_feedback = _compile_kernels(_source_fingerprint())
+advance, observe, advance_held, advance_once, advance_feedback = _compile_kernels(_source_fingerprint())
 
 
 def _buffer(sizes: dict[str, int], dtype: type) -> tuple[np.ndarray, dict[str, slice]]:
@@ -488,6 +497,38 @@ class Simulator:
                 (loop.z, loop.commands, np.empty(law.order)), sent,
             )
         )  # fmt: skip
+
+    def step_compiled(
+        self,
+        repeats: int,
+        max_angle: float,
+        episode_steps: int,
+        rewards: np.ndarray,
+        offsets: np.ndarray,
+        loop: CompiledLoop,
+        sent: np.ndarray,
+    ) -> int:
+        """:meth:`step_feedback` with each step's actions from a compiled controller plus ``offsets``.
+
+        Each step the controller's function reads the observations (as float64,
+        as its ``predict`` would) and writes its actions; with ``offsets`` all
+        zero they are applied as they are, else ``clip(action + offset, -1, 1)``.
+        """
+        function, arguments = loop.function, loop.arguments
+        batch = np.empty(self.obs.shape)
+        action = np.empty(self.actions.shape[0])
+        add = bool(offsets.any())
+        for step in range(repeats):
+            batch[...] = self.obs
+            function(batch, *arguments, action)
+            if add:
+                np.clip(action + offsets, -1.0, 1.0, out=self.actions)
+            else:
+                self.actions[:] = action
+            sent[step] = self.actions
+            if advance_once(self._floats, self._ints, self.hist, self.obs, max_angle, episode_steps, rewards):
+                return step + 1
+        return repeats
 
     def renew_observations(self) -> None:
         """Point :attr:`obs` at a fresh array, so that observations handed out before are never overwritten."""

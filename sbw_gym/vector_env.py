@@ -30,7 +30,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from sbw_gym.config import EnvConfig
-from sbw_gym.feedback import FeedbackLoop
+from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, REFERENCE, REWARD, Simulator
@@ -127,7 +127,11 @@ class SteerByWireVectorEnv(VectorEnv):
         return sim.obs, outcomes[REWARD], terminated, truncated, infos
 
     def step_held(
-        self, actions: object, repeats: int, feedback: FeedbackLoop | None = None, sent: np.ndarray | None = None
+        self,
+        actions: object,
+        repeats: int,
+        feedback: FeedbackLoop | CompiledLoop | None = None,
+        sent: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
         """Hold ``actions`` for up to ``repeats`` steps in one compiled call (action repeat, frame skip).
 
@@ -137,11 +141,11 @@ class SteerByWireVectorEnv(VectorEnv):
         truncated and infos, each sub-env's rewards summed over the steps, and
         the number of steps taken.
 
-        With ``feedback`` (a :class:`~sbw_gym.feedback.FeedbackLoop`, the base
-        of a residual policy), each step's action is instead the loop's command
+        With ``feedback`` (a :class:`~sbw_gym.feedback.FeedbackLoop` or a
+        :class:`~sbw_gym.feedback.CompiledLoop`: a controller, or the base of a
+        residual policy), each step's action is instead the loop's command
         (as a fraction of its limit) plus ``actions``, clipped to [-1, 1]: the
-        same as stepping with the controller's own ``command``/``advance`` at
-        every step. The loop's state moves on in place, and the actions taken
+        same as stepping with the controller's own ``predict`` at every step. The loop's state moves on in place, and the actions taken
         go to ``sent[:steps]`` (float64, shape (repeats, num_envs)). No sub-env
         may be waiting for its autoreset (step once after an episode ends).
         """
@@ -169,7 +173,7 @@ class SteerByWireVectorEnv(VectorEnv):
         return sim.obs, rewards, terminated, truncated, infos, steps
 
     def _step_feedback(
-        self, actions: object, repeats: int, loop: FeedbackLoop, sent: np.ndarray | None
+        self, actions: object, repeats: int, loop: FeedbackLoop | CompiledLoop, sent: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
         if self._autoreset.any():
             raise RuntimeError(
@@ -177,8 +181,10 @@ class SteerByWireVectorEnv(VectorEnv):
                 "step() once before a hold with feedback"
             )
         n = self.num_envs
-        if loop.z.shape[0] != n:
+        if isinstance(loop, FeedbackLoop) and loop.z.shape[0] != n:
             raise ValueError(f"feedback must hold {n} rows (one per sub-env), got {loop.z.shape[0]}")
+        if not isinstance(loop, (FeedbackLoop, CompiledLoop)):
+            raise ValueError(f"feedback must be a FeedbackLoop or a CompiledLoop, got {type(loop).__name__}")
         if sent is None or sent.dtype != np.float64 or not sent.flags.c_contiguous or sent.shape != (repeats, n):
             raise ValueError(f"sent must be a C-contiguous float64 array of shape ({repeats}, {n})")
         sim = self._sim
@@ -189,7 +195,8 @@ class SteerByWireVectorEnv(VectorEnv):
         current = sim.obs
         sim.renew_observations()
         sim.obs[...] = current
-        steps = sim.step_feedback(repeats, self.config.max_angle, self.episode_steps, rewards, offsets, loop, sent)
+        step = sim.step_feedback if isinstance(loop, FeedbackLoop) else sim.step_compiled
+        steps = step(repeats, self.config.max_angle, self.episode_steps, rewards, offsets, loop, sent)
         _, terminated, truncated, infos = self._conclude()
         return sim.obs, rewards, terminated, truncated, infos, steps
 

@@ -170,7 +170,7 @@ class WrappedPolicy:
         """The next ``decision_period`` steps in one compiled call (see :class:`sbw_gym.evaluation.Hold`).
 
         None where the rows' clocks are not all at a decision, or where the base
-        controller is not a linear law the env can run (it has no ``feedback_loop``).
+        controller hands the env no law it can run (no ``feedback_loop``, or it returns None).
         """
         raw = np.asarray(observation)
         if raw.ndim != 2:
@@ -185,7 +185,7 @@ class WrappedPolicy:
         loop = None
         if self.base is not None:
             loop = make_loop(len(raw), self._fresh.copy())
-            if loop is None:  # the base's law is not linear: step it through predict
+            if loop is None:  # the env cannot run the base's law: step it through predict
                 return None
             self._fresh[:] = False
         everyone = np.ones(len(raw), dtype=bool)

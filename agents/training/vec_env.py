@@ -9,11 +9,11 @@ adapter provides that, plus what the agents need on top:
 
 * the decision period: one SB3 step holds the agent's decision for
   ``features.decision_period`` control periods (rewards summed), the plant and
-  its 1 ms samples unchanged; in one compiled call (``step_held`` of the
-  project's vector env) for a plain agent, whose command is its decision all
-  through the hold, and for a residual agent whose base controller is a linear
-  law the env can run (the IMC's ``feedback_loop``); otherwise one control step
-  at a time;
+  its 1 ms samples unchanged; in one call of the project's vector env
+  (``step_held``) for a plain agent, whose command is its decision all
+  through the hold, and for a residual agent whose base controller hands the
+  env a law it can run (``feedback_loop``: the IMC's linear law, the PID's,
+  Smith's or LQR's compiled step); otherwise one control step at a time;
 * a residual mode: the decision corrects a base controller's command at every
   control period (:func:`sbw_gym.residual.residual_command`);
 * the history features (:class:`sbw_gym.features.HistoryFeatures`) as observations;
@@ -192,7 +192,7 @@ class SB3VecEnv(VecEnv):
         """The whole hold in one compiled call of the env, or None where the commands need Python each step.
 
         A plain agent's command is its decision all through the hold; a
-        residual agent's base runs inside the call when it is a linear law.
+        residual agent's base runs inside the call when it hands the env a law.
         """
         state = self.state
         if self.base is None:
@@ -200,7 +200,7 @@ class SB3VecEnv(VecEnv):
         else:
             make_loop = getattr(self.base, "feedback_loop", None)
             loop = make_loop(self.num_envs, self._fresh.copy()) if make_loop is not None else None
-            if loop is None:  # the base's law is not linear: step it through predict
+            if loop is None:  # the env cannot run the base's law: step it through predict
                 return None
             self._fresh[:] = False
             out = self.venv.step_held(self.residual_scale * state.held, repeats, feedback=loop, sent=self._sent)

@@ -66,3 +66,15 @@ def test_bad_observation_shape_is_refused():
     policy = AgentPolicy(CountingNetwork(), HistoryFeatures())
     with pytest.raises(ValueError, match="observation must have shape"):
         policy.predict(np.zeros((1, 2, 3)))
+
+
+@pytest.mark.parametrize("name", ["ppo-plain", "sac-residual"])
+def test_deterministic_actions_are_sb3_predict_bit_for_bit(name):
+    from agents.policy import deterministic_actions
+    from agents.registry import load
+
+    network = load(name).network
+    features = np.random.default_rng(0).normal(size=(64, network.observation_space.shape[0])).astype(np.float32)
+    features[:8] *= 100.0  # far outside the training data: the clipping / squashing matters
+    expected, _ = network.predict(features, deterministic=True)
+    np.testing.assert_array_equal(deterministic_actions(network, features), expected)

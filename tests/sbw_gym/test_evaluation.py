@@ -51,9 +51,10 @@ def _metrics(results):
     return [(r.seed, r.metrics, r.terminated, r.delay) for r in results]
 
 
-@pytest.mark.parametrize("name", ["imc-allpole", "imc-nodelay"])
+# The IMCs hand the env a linear law (FeedbackLoop); PID, Smith-PID and LQR their compiled step (CompiledLoop).
+@pytest.mark.parametrize("name", ["imc-allpole", "imc-nodelay", "pid", "smith-pid", "lqr"])
 @pytest.mark.parametrize("kwargs", [{}, {"params": "bench", "delay": 0.045}, {"delay": (0.02, 0.15)}])
-def test_a_linear_controller_held_for_the_episode_scores_bit_for_bit_as_stepped(name, kwargs):
+def test_a_controller_the_env_runs_held_for_the_episode_scores_bit_for_bit_as_stepped(name, kwargs):
     held = Counted(make_policy(name, _env(len(SEEDS), **kwargs)))
     through_hold = evaluate(held, env=_env(len(SEEDS), **kwargs), seeds=SEEDS)
     stepped = evaluate(PredictOnly(make_policy(name, _env(1, **kwargs))), env=_env(len(SEEDS), **kwargs), seeds=SEEDS)
@@ -150,7 +151,7 @@ def test_a_residual_hold_on_a_feedback_loop_that_saturates_terminates_as_stepped
         (Hold(np.zeros(2), 2.5), "steps=2.5, expected an integer >= 1"),
         (Hold(np.zeros(3), 1), r"hold returned actions of shape \(3,\), expected \(2, 1\)"),
         (Hold(np.array([0.0, np.nan]), 1), "hold returned non-finite actions"),
-        (Hold(np.zeros(2), 1, "loop"), "feedback of type str, expected a FeedbackLoop or None"),
+        (Hold(np.zeros(2), 1, "loop"), "feedback of type str, expected a FeedbackLoop, a CompiledLoop or None"),
         (np.zeros(2), "must return a Hold"),
     ],
 )

@@ -95,10 +95,10 @@ def _pair(residual: str | None, **kwargs) -> tuple[SB3VecEnv, SB3VecEnv]:
 
 @pytest.mark.parametrize("residual", [None, "imc", "lqr"])
 def test_a_hold_in_one_call_has_the_same_result(residual):
-    """The one-call hold (plain, or residual on the IMC's law) equals stepping each control period.
+    """The one-call hold (plain, or residual on the IMC's law or the LQR's compiled step) equals stepping.
 
-    Across episode ends, and bit for bit: the IMC's own steps and the env's
-    run of its law are the same compiled arithmetic.
+    Across episode ends, and bit for bit: the controller's own steps and the
+    env's run of its law are the same compiled arithmetic.
     """
     kwargs = {**KWARGS, "episode_duration": 0.075}  # 75 steps: the 8th hold of 10 ends after 5
     fast, slow = _pair(residual, **kwargs)
@@ -121,9 +121,9 @@ def test_a_hold_in_one_call_has_the_same_result(residual):
             if "episode" in info_a:
                 assert info_a["episode"]["l"] == info_b["episode"]["l"]
                 np.testing.assert_array_equal(info_a["terminal_observation"], info_b["terminal_observation"])
-    # the IMC's law runs inside the env's hold; the LQR has none, so its holds are stepped through predict
-    assert len(holds) == (0 if residual == "lqr" else 20)
-    assert all(("feedback" in kwargs) == (residual == "imc") for kwargs in holds)
+    # every hold in one call of the env: the IMC's linear law inside its kernel, the LQR's compiled step beside it
+    assert len(holds) == 20
+    assert all(("feedback" in kwargs) == (residual is not None) for kwargs in holds)
 
 
 def test_the_action_rate_penalty_is_subtracted_from_each_decision_reward():
