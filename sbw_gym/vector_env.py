@@ -145,9 +145,10 @@ class SteerByWireVectorEnv(VectorEnv):
         :class:`~sbw_gym.feedback.CompiledLoop`: a controller, or the base of a
         residual policy), each step's action is instead the loop's command
         (as a fraction of its limit) plus ``actions``, clipped to [-1, 1]: the
-        same as stepping with the controller's own ``predict`` at every step. The loop's state moves on in place, and the actions taken
-        go to ``sent[:steps]`` (float64, shape (repeats, num_envs)). No sub-env
-        may be waiting for its autoreset (step once after an episode ends).
+        same as stepping with the controller's own ``predict`` at every step.
+        The loop's state moves on in place, and the actions taken go to
+        ``sent[:steps]`` (float64, shape (repeats, num_envs)). No sub-env may
+        be waiting for its autoreset (step once after an episode ends).
         """
         if not isinstance(repeats, (int, np.integer)) or isinstance(repeats, bool) or repeats < 1:
             raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
