@@ -81,7 +81,7 @@ from baselines.delay_approximations import APPROXIMATIONS, delay_approximation, 
 from baselines.policy import Controller, DesignInputs, make_design, positive
 from baselines.state_space import DiscreteFilter
 from sbw_gym import feedback
-from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -207,11 +207,17 @@ class IMC2DOF(Controller):
     n, m
         Their orders; default the smallest making Q_r, Q_d proper.
     params, delay, control_period, max_current, layout
-        Design inputs: nominal parameters, design delay tau_hat (s, >= 0; the
-        internal model's buffer holds ``round(delay / control_period)``
-        commands), sample time (s), current limit (A), observation layout
-        (default: the env's default layout for that delay). Use
-        :meth:`from_env` to take them from an env's nominal model.
+        Design inputs: nominal parameters, design delay tau_hat (s, >= 0: the
+        whole identified input-to-measurement delay, a sensor filter counted
+        as a delay of its time constant; the internal model's buffer holds
+        ``delay / control_period`` commands, to the nearest), sample time (s),
+        current limit (A), observation layout (default: the env's default
+        layout for that delay). Use :meth:`from_env` to take them from an
+        env's nominal model.
+    transport_delay
+        Instead of ``delay``, the transport delay alone (s); the design delay
+        is then it plus the sensor lag of ``params`` (see
+        :func:`baselines.policy.design_inputs`).
     discretization
         ``ct.sample_system`` method for Q_r and Q_d (default ``"tustin"``).
     model_delay
@@ -237,14 +243,15 @@ class IMC2DOF(Controller):
         m: int | None = None,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = DEFAULT_DELAY,
+        delay: float | None = None,
+        transport_delay: float | None = None,
         control_period: float = DEFAULT_CONTROL_PERIOD,
         max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
         discretization: str = DISCRETIZATION,
         model_delay: bool | None = None,
     ) -> None:
-        design = make_design(params, delay, control_period, max_current, layout)
+        design = make_design(params, delay, control_period, max_current, layout, transport_delay=transport_delay)
         if model_delay is None:
             model_delay = model_delay_default(approximation)
         if not isinstance(model_delay, bool):

@@ -27,8 +27,10 @@ angle y, sampled as the env's sensor samples it,
 y_{k+1} = y_k + g (delta_{k+1} + v_{k+1} - y_k), g = 1 - exp(-T/T_f), with
 the sensor's white noise v (std ``measurement_noise``) entering through the
 filter as process noise of std g * std(v); the prediction then covers only the
-transport delay, N = (tau_hat - T_f)/T (the nominal model counts the filter as
-a delay T_f), since what is tracked is the true angle, not the measured one.
+transport delay, N = tau_t/T (the design inputs' ``transport_steps``; the
+identified delay tau_hat = tau_t + T_f counts the filter as a delay T_f), since
+what is tracked is the true angle, not the measured one. Without a filter the
+transport delay is the whole delay.
 
 The disturbance state gives integral action on the measured angle (offset-free
 tracking under friction). Commands are clipped at the current limit before
@@ -45,7 +47,7 @@ from scipy.linalg import solve_discrete_are
 
 from baselines.policy import Controller, make_design, non_negative, positive
 from baselines.state_space import row_products
-from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -227,8 +229,9 @@ class PredictorLQR(Controller):
     friction_compensation
         Add the nominal Coulomb friction current in the direction the
         reference moves (default True); the observer handles the rest.
-    params, delay, control_period, max_current, layout
-        Design inputs (see :class:`baselines.imc.IMC2DOF`).
+    params, delay, transport_delay, control_period, max_current, layout
+        Design inputs (see :class:`baselines.imc.IMC2DOF`); the prediction
+        covers the transport delay (``design.transport_steps``).
     """
 
     fields = ("reference", "angle")
@@ -243,12 +246,13 @@ class PredictorLQR(Controller):
         friction_compensation: bool = True,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = DEFAULT_DELAY,
+        delay: float | None = None,
+        transport_delay: float | None = None,
         control_period: float = DEFAULT_CONTROL_PERIOD,
         max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
     ) -> None:
-        design = make_design(params, delay, control_period, max_current, layout)
+        design = make_design(params, delay, control_period, max_current, layout, transport_delay=transport_delay)
         self.q_angle, self.q_rate = positive("q_angle", q_angle), non_negative("q_rate", q_rate)
         self.process_noise = positive("process_noise", process_noise)
         if measurement_noise is None:
@@ -266,7 +270,8 @@ class PredictorLQR(Controller):
         self._a, self._b, self._c, self.observer_gain = _observer(
             phi, gamma, design.sensor_filter_gain, self.process_noise, self.measurement_noise
         )
-        self._lag = N = design.transport_steps if design.sensor_filter_gain > 0 else design.delay_steps
+        # The observer models the sensor filter (if any): the prediction covers the transport delay alone.
+        self._lag = N = design.transport_steps
         powers = [np.eye(2)]
         for _ in range(N):
             powers.append(phi @ powers[-1])

@@ -27,7 +27,7 @@ from numba import njit
 
 from baselines.policy import Controller, make_design, non_negative, positive
 from baselines.state_space import DiscreteFilter
-from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -98,7 +98,7 @@ class PID(Controller):
         Proportional (A/rad), integral (A/(rad s)) and derivative (A s/rad) gains, >= 0.
     N
         Derivative filter coefficient (1/s, > 0).
-    params, delay, control_period, max_current, layout
+    params, delay, transport_delay, control_period, max_current, layout
         Design inputs (see :class:`baselines.imc.IMC2DOF`); PID itself uses
         only the control period and the current limit.
     anti_windup
@@ -123,13 +123,14 @@ class PID(Controller):
         N: float = 100.0,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = DEFAULT_DELAY,
+        delay: float | None = None,
+        transport_delay: float | None = None,
         control_period: float = DEFAULT_CONTROL_PERIOD,
         max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
         anti_windup: bool = True,
     ) -> None:
-        design = make_design(params, delay, control_period, max_current, layout)
+        design = make_design(params, delay, control_period, max_current, layout, transport_delay=transport_delay)
         self.P, self.I, self.D = (non_negative(k, v) for k, v in (("P", P), ("I", I), ("D", D)))
         self.N = positive("N", N)
         self.anti_windup = bool(anti_windup)

@@ -46,6 +46,7 @@ from sbw_gym.config import (
     DEFAULT_DELAY,
     DEFAULT_HISTORY_LENGTH,
     DEFAULT_MAX_CURRENT,
+    delay_steps,
     history_steps,
     non_negative,
     positive,
@@ -58,20 +59,31 @@ from sbw_gym.params import SteerByWireParams, get_params
 
 __all__ = ["DESIGN_KEYS", "Controller", "DesignInputs", "design_inputs", "make_design", "non_negative", "positive"]
 
-#: The design inputs every controller takes as keyword arguments.
-DESIGN_KEYS = ("params", "delay", "control_period", "max_current", "layout")
+#: The design inputs every controller takes as keyword arguments (``delay`` or ``transport_delay``, not both).
+DESIGN_KEYS = ("params", "delay", "transport_delay", "control_period", "max_current", "layout")
 
 
 @dataclass(frozen=True)
 class DesignInputs:
     """Everything a controller is designed from: the plant's nominal model, as an engineer knows it.
 
+    The delay comes in its two parts, the transport delay and the sensor's
+    first-order lag, and one rule says which a controller uses: a controller
+    that models the sensor filter itself (the Smith predictor, the LQR)
+    predicts over the transport delay alone (:attr:`transport_steps`); one
+    that does not (the IMC) designs with the whole identified delay
+    (:attr:`delay`, :attr:`delay_steps`), the filter counted as a delay of
+    its time constant. Without a filter the two are the same.
+
     Attributes
     ----------
     params
         Nominal plant parameters (the linear design model G_i(s), eq. 8).
-    delay
-        Design delay (s).
+    transport_delay
+        Transport delay from a command to the plant (s).
+    sensor_lag
+        Time constant (s) of the nominal first-order sensor filter
+        (``params.sensor_filter_time_constant``); 0 without a filter.
     control_period
         Sample time (s).
     max_current
@@ -81,7 +93,8 @@ class DesignInputs:
     """
 
     params: SteerByWireParams
-    delay: float
+    transport_delay: float
+    sensor_lag: float
     control_period: float
     max_current: float
     layout: ObservationLayout
@@ -91,25 +104,28 @@ class DesignInputs:
             raise TypeError(f"params must be a SteerByWireParams, got {type(self.params).__name__}")
         if not isinstance(self.layout, ObservationLayout):
             raise TypeError(f"layout must be an ObservationLayout, got {type(self.layout).__name__}")
-        non_negative("delay", self.delay)
+        non_negative("transport_delay", self.transport_delay)
+        non_negative("sensor_lag", self.sensor_lag)
         positive("control_period", self.control_period)
         positive("max_current", self.max_current)
 
     @property
+    def delay(self) -> float:
+        """The identified input-to-measurement delay (s): ``transport_delay + sensor_lag``."""
+        return self.transport_delay + self.sensor_lag
+
+    @property
     def delay_steps(self) -> int:
-        """The design delay in control periods (rounded to the nearest period)."""
-        return round(self.delay / self.control_period)
+        """:attr:`delay` in control periods (to the nearest): the lag of a design that does not model the filter."""
+        return delay_steps(self.delay, self.control_period)
 
     @property
     def transport_steps(self) -> int:
-        """The design delay less the nominal sensor filter's time constant, in control periods.
+        """:attr:`transport_delay` in control periods (to the nearest): the lag of a design that models the filter.
 
-        The nominal model's delay counts a first-order sensor lag of time
-        constant T_f as a delay T_f; a controller that models the filter
-        itself predicts only over the rest, the transport delay.
+        Without a sensor filter this is :attr:`delay_steps`.
         """
-        transport = max(self.delay - self.params.sensor_filter_time_constant, 0.0)
-        return round(transport / self.control_period)
+        return delay_steps(self.transport_delay, self.control_period)
 
     @property
     def sensor_filter_gain(self) -> float:
@@ -117,8 +133,25 @@ class DesignInputs:
 
         g = 1 - exp(-T / T_f), the first-order low-pass sampled at the control period.
         """
-        tf = self.params.sensor_filter_time_constant
+        tf = self.sensor_lag
         return 1.0 - math.exp(-self.control_period / tf) if tf > 0 else 0.0
+
+
+def _transport(delay: float | None, transport_delay: float | None, sensor_lag: float) -> float | None:
+    """The transport delay (s) that ``delay`` (the identified total) or ``transport_delay`` gives; None for neither.
+
+    The total less the sensor lag, at least 0.
+    """
+    if transport_delay is not None:
+        if delay is not None:
+            raise ValueError(
+                f"pass delay (the total) or transport_delay, not both; got delay={delay!r}, "
+                f"transport_delay={transport_delay!r}"
+            )
+        return non_negative("transport_delay", transport_delay)
+    if delay is not None:
+        return max(non_negative("delay", delay) - sensor_lag, 0.0)
+    return None
 
 
 def design_inputs(
@@ -126,18 +159,28 @@ def design_inputs(
     *,
     params: str | SteerByWireParams | None = None,
     delay: float | None = None,
+    transport_delay: float | None = None,
     control_period: float | None = None,
     max_current: float | None = None,
     layout: ObservationLayout | None = None,
 ) -> DesignInputs:
-    """The design inputs from ``sbw_gym.nominal_model(env)``, each overridable; all explicit when ``env`` is None."""
+    """The design inputs from ``sbw_gym.nominal_model(env)``, each overridable; all explicit when ``env`` is None.
+
+    The sensor lag is that of the design's params (the nominal model's unless
+    ``params`` is given). The delay may be overridden in either of two ways:
+    ``delay``, the total identified input-to-measurement delay, as the
+    nominal model's :attr:`~sbw_gym.nominal.NominalModel.delay` (the transport
+    delay is then ``delay - sensor_lag``, at least 0), or ``transport_delay``,
+    the transport delay alone; not both. Given other ``params`` and neither,
+    the identified total stays the nominal model's.
+    """
     model: NominalModel | None = nominal_model(env) if env is not None else None
     if model is None:
         missing = [
             name
             for name, value in (
                 ("params", params),
-                ("delay", delay),
+                ("delay (or transport_delay)", delay if transport_delay is None else transport_delay),
                 ("control_period", control_period),
                 ("max_current", max_current),
                 ("layout", layout),
@@ -146,9 +189,16 @@ def design_inputs(
         ]
         if missing:
             raise ValueError(f"without an env, pass {', '.join(missing)} explicitly")
+    design_params = get_params(params) if params is not None else model.params
+    sensor_lag = design_params.sensor_filter_time_constant if params is not None else model.sensor_lag
+    transport = _transport(delay, transport_delay, sensor_lag)
+    if transport is None:
+        same_sensor = sensor_lag == model.sensor_lag
+        transport = model.transport_delay if same_sensor else _transport(model.delay, None, sensor_lag)
     return DesignInputs(
-        params=get_params(params) if params is not None else model.params,
-        delay=float(delay) if delay is not None else model.delay,
+        params=design_params,
+        transport_delay=transport,
+        sensor_lag=sensor_lag,
         control_period=float(control_period) if control_period is not None else model.control_period,
         max_current=float(max_current) if max_current is not None else model.max_current,
         layout=layout if layout is not None else model.layout,
@@ -157,20 +207,29 @@ def design_inputs(
 
 def make_design(
     params: str | SteerByWireParams = "sim",
-    delay: float = DEFAULT_DELAY,
+    delay: float | None = None,
     control_period: float = DEFAULT_CONTROL_PERIOD,
     max_current: float = DEFAULT_MAX_CURRENT,
     layout: ObservationLayout | None = None,
+    *,
+    transport_delay: float | None = None,
 ) -> DesignInputs:
     """Design inputs from explicit values; the layout defaults to the env's default for that delay.
 
-    The defaults are those of ``SteerByWire-v1`` (the paper's simulation at 90 ms).
+    ``delay`` is the total identified delay (default 0.09 s when neither is
+    given) and ``transport_delay`` the transport delay alone, as in
+    :func:`design_inputs`; the sensor lag is that of ``params``. The defaults
+    are those of ``SteerByWire-v1`` (the paper's simulation at 90 ms).
     """
-    delay = non_negative("delay", delay)
+    resolved = get_params(params)
+    sensor_lag = resolved.sensor_filter_time_constant
+    if delay is None and transport_delay is None:
+        delay = DEFAULT_DELAY
+    transport = _transport(delay, transport_delay, sensor_lag)
     control_period = positive("control_period", control_period)
     if layout is None:
-        layout = ObservationLayout(max(DEFAULT_HISTORY_LENGTH, history_steps(delay, control_period)))
-    return DesignInputs(get_params(params), delay, control_period, positive("max_current", max_current), layout)
+        layout = ObservationLayout(max(DEFAULT_HISTORY_LENGTH, history_steps(transport + sensor_lag, control_period)))
+    return DesignInputs(resolved, transport, sensor_lag, control_period, positive("max_current", max_current), layout)
 
 
 class Controller:
@@ -332,16 +391,16 @@ class Controller:
     def from_env(cls, env: object, **overrides: object) -> Controller:
         """A controller designed from ``sbw_gym.nominal_model(env)``.
 
-        ``overrides`` may replace any design input (``params``, ``delay``,
-        ``control_period``, ``max_current``, ``layout``) and give the
-        subclass's tuning arguments.
+        ``overrides`` may replace any design input (``params``, ``delay`` or
+        ``transport_delay``, ``control_period``, ``max_current``, ``layout``;
+        see :func:`design_inputs`) and give the subclass's tuning arguments.
         """
         design = {k: overrides.pop(k) for k in DESIGN_KEYS if k in overrides}
         d = design_inputs(env, **design)  # type: ignore[arg-type]
         return cls(
             **overrides,
             params=d.params,
-            delay=d.delay,
+            transport_delay=d.transport_delay,
             control_period=d.control_period,
             max_current=d.max_current,
             layout=d.layout,

@@ -8,19 +8,20 @@ The PID acts on the error of the predicted, delay-free output: with a
 matched model the loop it sees is G_i(s) without the delay, so it can be
 tuned for the delay-free plant, and the delay only shifts the response. The
 delay-free model output is the zero-order-hold discretization of G_i (exact
-for held commands); its delayed copy is the same output ``round(tau_hat/T)``
-samples earlier, kept in a buffer. The model is driven by the clipped
+for held commands); its delayed copy is the same output tau_hat/T (to the
+nearest) samples earlier, kept in a buffer. The model is driven by the clipped
 commands, so the prediction stays exact when the PID saturates.
 
 With a filtered sensor (the bench: ``params.sensor_filter_time_constant``
 T_f > 0) the model of the measurement is the delayed model output passed
 through the same sampled first-order low-pass the sensor applies,
 y_k = y_{k-1} + g (x_k - y_{k-1}), g = 1 - exp(-T/T_f), and the buffer holds
-only the transport delay, the design delay less T_f (the nominal model
-counts the filter as a delay T_f). The PID then acts on the predicted error
-of the true, unfiltered angle::
+only the transport delay tau_t (the design inputs' ``transport_steps``; the
+identified delay tau_hat = tau_t + T_f counts the filter as a delay T_f;
+without a filter the two are the same). The PID then acts on the predicted
+error of the true, unfiltered angle::
 
-    e' = r - y - (G_i_hat u - F_hat e^{-(tau_hat - T_f) s} G_i_hat u)
+    e' = r - y - (G_i_hat u - F_hat e^{-tau_t s} G_i_hat u)
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from baselines.imc import plant_model
 from baselines.pid import COMPILED_MAX_ORDER, PID, filter_advance, filter_output, pid_current
 from baselines.policy import make_design
 from baselines.state_space import DiscreteFilter
-from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_DELAY, DEFAULT_MAX_CURRENT
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_MAX_CURRENT
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -67,7 +68,8 @@ class SmithPID(PID):
     """PID (:class:`baselines.pid.PID`) acting on the Smith-predicted error.
 
     Parameters are those of :class:`~baselines.pid.PID`; the design delay
-    ``delay`` and the nominal ``params`` set the predictor's model.
+    (``delay`` or ``transport_delay``) and the nominal ``params`` set the
+    predictor's model.
     """
 
     def __init__(
@@ -78,25 +80,27 @@ class SmithPID(PID):
         N: float = 100.0,
         *,
         params: str | SteerByWireParams = "sim",
-        delay: float = DEFAULT_DELAY,
+        delay: float | None = None,
+        transport_delay: float | None = None,
         control_period: float = DEFAULT_CONTROL_PERIOD,
         max_current: float = DEFAULT_MAX_CURRENT,
         layout: ObservationLayout | None = None,
         anti_windup: bool = True,
     ) -> None:
-        design = make_design(params, delay, control_period, max_current, layout)
+        design = make_design(params, delay, control_period, max_current, layout, transport_delay=transport_delay)
         self._model = DiscreteFilter.from_system(
             ct.sample_system(plant_model(design.params), design.control_period, method="zoh")
         )
         self._filter_gain = design.sensor_filter_gain
-        self._lag = design.transport_steps if self._filter_gain > 0 else design.delay_steps
+        # The model of the measurement includes the sensor filter (if any): the buffer holds the transport delay.
+        self._lag = design.transport_steps
         super().__init__(
             P,
             I,
             D,
             N,
             params=design.params,
-            delay=design.delay,
+            transport_delay=design.transport_delay,
             control_period=design.control_period,
             max_current=design.max_current,
             layout=design.layout,

@@ -28,6 +28,7 @@ __all__ = [
     "FRICTION_LAWS",
     "RANDOMIZABLE_PARAMS",
     "EnvConfig",
+    "delay_steps",
     "history_steps",
     "non_negative",
     "positive",
@@ -56,6 +57,11 @@ DEFAULT_HISTORY_LENGTH = 200
 def history_steps(delay: float, control_period: float) -> int:
     """Past commands (>= 1) an observation needs so that a command sent ``delay`` s ago is still in it."""
     return max(1, math.ceil(delay / control_period - 1e-9))
+
+
+def delay_steps(delay: float, control_period: float) -> int:
+    """``delay`` (s) in whole control periods, to the nearest: the lag a controller's buffer of commands has."""
+    return round(delay / control_period)
 
 
 def positive(name: str, value: object) -> float:
@@ -237,8 +243,8 @@ class EnvConfig:
 
     @property
     def delay_steps_max(self) -> int:
-        """The longest delay in physics steps."""
-        return math.ceil(self.delay.max_delay / self.physics_step - 1e-9)
+        """The longest delay in physics steps, rounded up (>= 1)."""
+        return history_steps(self.delay.max_delay, self.physics_step)
 
     @property
     def queue_capacity(self) -> int:
@@ -258,7 +264,8 @@ class EnvConfig:
         """The documented nominal model of this configuration."""
         return NominalModel(
             params=self.nominal_params,
-            delay=self.delay.nominal + self.nominal_params.sensor_filter_time_constant,
+            transport_delay=self.delay.nominal,
+            sensor_lag=self.nominal_params.sensor_filter_time_constant,
             delay_range=(max(0.0, self.delay.low - self.delay.jitter), self.delay.max_delay),
             control_period=self.control_period,
             max_current=self.max_current,

@@ -24,10 +24,12 @@ class NominalModel:
     ----------
     params
         The plant's datasheet parameters (may differ from the simulated plant).
-    delay
-        The identified input-to-measurement delay (s): the middle of the base
-        delay range plus the sensor filter's time constant (a first-order lag
-        of time constant T looks like a delay T, as on the paper's bench, 33).
+    transport_delay
+        The transport delay (s) from a command to the plant: the middle of the
+        base delay range.
+    sensor_lag
+        The time constant (s) of the nominal first-order sensor filter
+        (``params.sensor_filter_time_constant``); 0 without a filter.
     delay_range
         The (shortest, longest) delay any command can have (s).
     control_period
@@ -39,11 +41,22 @@ class NominalModel:
     """
 
     params: SteerByWireParams
-    delay: float
+    transport_delay: float
+    sensor_lag: float
     delay_range: tuple[float, float]
     control_period: float
     max_current: float
     layout: ObservationLayout
+
+    @property
+    def delay(self) -> float:
+        """The identified input-to-measurement delay (s): ``transport_delay + sensor_lag``.
+
+        A first-order lag of time constant T_f looks like a delay T_f (the
+        paper's bench model, eq. 33): this is the delay a design that does not
+        model the sensor filter (the IMC) is built with.
+        """
+        return self.transport_delay + self.sensor_lag
 
 
 def nominal_model(env: object) -> NominalModel:

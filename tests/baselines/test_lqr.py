@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import control as ct
+import gymnasium as gym
 import numpy as np
 import pytest
 
 import sbw_gym
+from baselines import make_policy
 from baselines.lqr import PredictorLQR
 from sbw_gym.evaluation import evaluate
 from sbw_gym.params import SteerByWireParams
@@ -80,6 +82,17 @@ def test_filtered_sensor_is_modelled():
         errors[name] = np.max(np.abs(tr.angle - np.r_[np.zeros(45), free[:-45]]))
     assert errors["filter"] < 1e-6
     assert errors["pure delay"] > 1e-2
+
+
+def test_bench_preset_predicts_over_the_transport_delay():
+    """On the bench the LQR models the 35 ms filter: it predicts 45 periods ahead, not the 80 of the whole delay."""
+    bench = make_policy("lqr", gym.make("sbw_gym/SteerByWireBench-v1"))
+    assert (bench.design.transport_steps, bench.design.delay_steps) == (45, 80)
+    assert bench._initial["commands"].shape == (45 + 1,)  # u_{k-1} .. u_{k-1-N}, N the transport delay
+    assert bench._horizon == pytest.approx(46 * T)
+    sim = make_policy("lqr", gym.make("sbw_gym/SteerByWire-v1"))  # no filter: the transport delay is the delay
+    assert sim.design.transport_steps == sim.design.delay_steps == 90
+    assert sim._initial["commands"].shape == (90 + 1,)
 
 
 def test_kalman_filter_told_the_nominal_sensor():

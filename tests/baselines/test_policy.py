@@ -91,6 +91,24 @@ def test_from_env_reads_nominal_model_and_takes_overrides():
     assert make_policy("lqr", env).measurement_noise == model.params.sensor_noise_std == 1e-3
 
 
+def test_a_delay_override_is_the_total_delay():
+    """``delay=`` is the identified total (the transport delay what the sensor lag leaves); or ``transport_delay=``."""
+    env = gym.make("sbw_gym/SteerByWireBench-v1")
+    nominal = design_inputs(env)
+    assert (nominal.transport_delay, nominal.sensor_lag, nominal.delay) == (0.045, 0.035, 0.045 + 0.035)
+    longer = design_inputs(env, delay=0.1)
+    assert longer.transport_delay == pytest.approx(0.065) and longer.sensor_lag == 0.035
+    assert design_inputs(env, transport_delay=0.065).delay == pytest.approx(0.1)
+    assert design_inputs(env, delay=0.02).transport_delay == 0.0  # shorter than the lag: no transport delay left
+    with pytest.raises(ValueError, match=r"pass delay \(the total\) or transport_delay, not both"):
+        design_inputs(env, delay=0.08, transport_delay=0.045)
+    with pytest.raises(ValueError, match="transport_delay must be a finite number >= 0"):
+        design_inputs(env, transport_delay=-0.01)
+    # A controller built from the design inputs takes them as they are.
+    assert IMC2DOF.from_env(env).design == nominal
+    assert IMC2DOF(params="bench", transport_delay=0.045).design.delay == nominal.delay
+
+
 def test_shapes_and_bad_input():
     imc = IMC2DOF()
     size = imc.design.layout.size

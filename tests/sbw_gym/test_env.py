@@ -152,6 +152,10 @@ def test_rgb_array_render_draws_the_episode():
 def test_nominal_model_reports_the_design_knowledge():
     model = nominal_model(gym.make("sbw_gym/SteerByWireBench-v1"))
     assert model.delay == pytest.approx(0.08)  # 45 ms transport + 35 ms filter, eq. (33)
+    assert (model.transport_delay, model.sensor_lag) == (0.045, 0.035)
+    assert model.delay == model.transport_delay + model.sensor_lag
+    plain = nominal_model(gym.make("sbw_gym/SteerByWire-v1"))
+    assert (plain.transport_delay, plain.sensor_lag, plain.delay) == (0.09, 0.0, 0.09)
     assert model.control_period == 1e-3 and model.max_current == 60.0
     mismatched = SteerByWireEnv(params=sbw_gym.SteerByWireParams().scaled(mass=1.2), nominal_params="sim")
     assert nominal_model(mismatched).params == sbw_gym.PRESETS["sim"]
