@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from agents.policy import AgentPolicy
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.features import HistoryFeatures
 
 __all__ = [
@@ -112,7 +113,7 @@ def design_features(design: dict[str, Any]) -> HistoryFeatures:
     return HistoryFeatures(
         history=int(design.get("history", 150)),
         decision_period=int(design["action_repeat"]),
-        control_period=float(design.get("control_period", 1e-3)),
+        control_period=float(design.get("control_period", DEFAULT_CONTROL_PERIOD)),
     )
 
 

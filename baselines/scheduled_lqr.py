@@ -33,6 +33,7 @@ from numba import njit
 
 from baselines.lqr import PredictorLQR
 from baselines.policy import positive
+from sbw_gym.config import delay_steps
 
 __all__ = ["SCHEDULES", "DelayScheduledLQR"]
 
@@ -80,7 +81,7 @@ class DelayScheduledLQR(PredictorLQR):
         low, high = (positive("delay_range low", delay_range[0]), positive("delay_range high", delay_range[1]))
         T = design.control_period
         self.schedule = schedule
-        self.lags = np.arange(max(1, round(low / T)), round(high / T) + 1)
+        self.lags = np.arange(max(1, delay_steps(low, T)), delay_steps(high, T) + 1)
         if self.lags[-1] + 2 > design.layout.history_length:
             raise ValueError(
                 f"delay_range high must leave two commands of the observation's history_length "

@@ -49,7 +49,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from sbw_gym.config import DEFAULT_EPISODE_DURATION
+from sbw_gym.config import DEFAULT_DELAY, DEFAULT_EPISODE_DURATION
 from sbw_gym.params import PRESETS, SteerByWireParams
 from sbw_gym.references import PRESET_REFERENCES
 
@@ -212,13 +212,14 @@ class Suite:
     def tracking_scenarios(self) -> tuple[Scenario, ...]:
         """One scenario per named (non-random) reference, for tracking plots.
 
-        The first with that reference, a fixed delay and no jitter, preferring 90 ms.
+        The first with that reference, a fixed delay and no jitter, preferring the default 90 ms.
         """
         chosen: dict[str, Scenario] = {}
         for s in self.scenarios:
             if s.reference == "random" or s.fixed_delay is None or s.delay_jitter:
                 continue
-            if s.reference not in chosen or (s.fixed_delay == 0.09 and chosen[s.reference].fixed_delay != 0.09):
+            earlier = chosen.get(s.reference)
+            if earlier is None or (s.fixed_delay == DEFAULT_DELAY and earlier.fixed_delay != DEFAULT_DELAY):
                 chosen[s.reference] = s
         return tuple(chosen.values())
 

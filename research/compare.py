@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from sbw_gym.config import DEFAULT_CONTROL_PERIOD, delay_steps
 from sbw_gym.files import write_text_atomic
 
 __all__ = ["SCENARIOS", "main", "policy_factories", "score"]
@@ -79,7 +80,7 @@ def delay_floor(env_kwargs: dict[str, Any], seeds: Sequence[int]) -> dict[str, f
     means, maxima = [], []
     for result in results:
         reference = result.trajectory.reference
-        lag = round(result.delay / 1e-3)
+        lag = delay_steps(result.delay, env_kwargs.get("control_period", DEFAULT_CONTROL_PERIOD))
         delayed = np.concatenate([np.zeros(lag), reference[: len(reference) - lag]])
         means.append(np.mean(np.abs(reference - delayed)))
         maxima.append(np.max(np.abs(reference - delayed)))
