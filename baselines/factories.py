@@ -2,16 +2,21 @@
 
 Each builds a fresh controller designed from ``sbw_gym.nominal_model(env)``
 (a gym env, wrapped or not, or the vector env), with the paper's bench tuning
-when the nominal model has a sensor filter
-(``params.sensor_filter_time_constant > 0``, the bench preset) and the
-simulation tuning otherwise. The paper tunes Pade and Taylor only in
-simulation; on the bench those two use the simulation tuning (designed for
-the bench's nominal delay). The Smith-PID and the LQR have bench tunings of
-their own (:mod:`baselines.tuning`), and on the bench both model the sensor
-filter from the nominal params themselves.
+when the nominal model has a sensor filter (``sensor_lag > 0``, the bench
+preset) and the simulation tuning otherwise. The paper tunes Pade and Taylor
+only in simulation; on the bench those two use the simulation tuning
+(designed for the bench's nominal delay). The Smith-PID and the LQR have
+bench tunings of their own (:mod:`baselines.tuning`), and on the bench both
+model the sensor filter themselves, predicting over the transport delay.
+
+A policy that is a preset and nothing more has its factory made by
+:func:`preset_factory`; ``baselines.POLICIES`` names each factory by its
+``"baselines.factories:name"`` string.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 from baselines.policy import Controller
 from baselines.presets import preset_for
@@ -28,57 +33,48 @@ __all__ = [
     "lqr_delay_estimate",
     "lqr_delay_oracle",
     "pid",
+    "preset_factory",
     "smith_pid",
 ]
 
 
 def is_bench(env: object) -> bool:
     """Whether the env's nominal model is the bench's (its angle sensor is low-pass filtered)."""
-    return nominal_model(env).params.sensor_filter_time_constant > 0
+    return nominal_model(env).sensor_lag > 0
 
 
-def _build(name: str, env: object) -> Controller:
-    return preset_for(name, is_bench(env)).build(env)
+def preset_factory(name: str, summary: str) -> Callable[[object], Controller]:
+    """The factory ``env -> Controller`` of the preset policy ``name``, documented by ``summary``.
+
+    It builds ``preset_for(name, is_bench(env)).build(env)``: the bench
+    tuning on the bench, the simulation tuning otherwise, designed from the
+    env's nominal model, and names the controller ``name``.
+    """
+
+    def factory(env: object) -> Controller:
+        controller = preset_for(name, is_bench(env)).build(env)
+        controller.name = name
+        return controller
+
+    factory.__name__ = factory.__qualname__ = name.replace("-", "_")
+    factory.__doc__ = summary
+    return factory
 
 
-def imc_allpole(env: object) -> Controller:
-    """The paper's IMC_d: 2DOF IMC with the all-pole delay approximation."""
-    return _build("imc-allpole", env)
-
-
-def imc_pade(env: object) -> Controller:
-    """2DOF IMC with the first-order Pade approximation."""
-    return _build("imc-pade", env)
-
-
-def imc_taylor(env: object) -> Controller:
-    """2DOF IMC with the first-order Taylor approximation."""
-    return _build("imc-taylor", env)
-
-
-def imc_nodelay(env: object) -> Controller:
-    """The paper's IMC_nd: 2DOF IMC whose nominal model (internal model and filters) has no delay."""
-    return _build("imc-nodelay", env)
-
-
-def imc_nodelay_filters(env: object) -> Controller:
-    """Not the paper's: IMC_nd's delay-free filters around the exact delayed internal model."""
-    return _build("imc-nodelay-filters", env)
-
-
-def pid(env: object) -> Controller:
-    """The paper's PID baseline."""
-    return _build("pid", env)
-
-
-def smith_pid(env: object) -> Controller:
-    """A Smith predictor around a PID tuned for the delay-free plant (ours, beyond the paper)."""
-    return _build("smith-pid", env)
-
-
-def lqr(env: object) -> Controller:
-    """The predictor-based discrete LQR with a disturbance observer (ours, beyond the paper)."""
-    return _build("lqr", env)
+imc_allpole = preset_factory("imc-allpole", "The paper's IMC_d: 2DOF IMC with the all-pole delay approximation.")
+imc_pade = preset_factory("imc-pade", "2DOF IMC with the first-order Pade approximation.")
+imc_taylor = preset_factory("imc-taylor", "2DOF IMC with the first-order Taylor approximation.")
+imc_nodelay = preset_factory(
+    "imc-nodelay", "The paper's IMC_nd: 2DOF IMC whose nominal model (internal model and filters) has no delay."
+)
+imc_nodelay_filters = preset_factory(
+    "imc-nodelay-filters", "Not the paper's: IMC_nd's delay-free filters around the exact delayed internal model."
+)
+pid = preset_factory("pid", "The paper's PID baseline.")
+smith_pid = preset_factory(
+    "smith-pid", "A Smith predictor around a PID tuned for the delay-free plant (ours, beyond the paper)."
+)
+lqr = preset_factory("lqr", "The predictor-based discrete LQR with a disturbance observer (ours, beyond the paper).")
 
 
 def _scheduled(env: object, schedule: str) -> Controller:
@@ -96,7 +92,7 @@ def lqr_delay_oracle(env: object) -> Controller:
     """
     low, high = nominal_model(env).delay_range
     if low == high and "delay" in nominal_model(env).layout:
-        return _build("lqr", env)
+        return lqr(env)
     return _scheduled(env, "oracle")
 
 

@@ -246,7 +246,7 @@ class Controller:
 
     #: The observation fields :meth:`current` receives.
     fields: Sequence[str] = ("reference", "angle")
-    #: For messages and tables; :func:`baselines.make_policy` sets the policy's registered name.
+    #: For messages and tables; the factories of :data:`baselines.POLICIES` set the policy's registered name.
     name: str = "controller"
     #: Step through :meth:`compiled_kernel` where the controller has one (False: always the array code).
     compiled: bool = True

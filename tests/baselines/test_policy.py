@@ -10,10 +10,11 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import sbw_gym
-from baselines import POLICIES, PRIVILEGED, make_policy
+from baselines import POLICIES, PRIVILEGED, factories, make_policy
 from baselines.imc import IMC2DOF
 from baselines.policy import design_inputs
-from baselines.presets import BENCH
+from baselines.presets import BENCH, SIM, preset_for
+from sbw_gym.entry_points import load
 from sbw_gym.evaluation import evaluate
 
 SHORT = {"episode_duration": 0.5}  # 500 steps: the paper ramp's first half second
@@ -107,6 +108,15 @@ def test_a_delay_override_is_the_total_delay():
     # A controller built from the design inputs takes them as they are.
     assert IMC2DOF.from_env(env).design == nominal
     assert IMC2DOF(params="bench", transport_delay=0.045).design.delay == nominal.delay
+
+
+def test_a_preset_factory_is_the_preset_built_for_the_env():
+    assert load(POLICIES["imc-pade"]) is factories.imc_pade and factories.imc_pade.__name__ == "imc_pade"
+    for env_id, bench in (("sbw_gym/SteerByWire-v1", False), ("sbw_gym/SteerByWireBench-v1", True)):
+        env = gym.make(env_id)
+        built, preset = factories.smith_pid(env), preset_for("smith-pid", bench).build(env)
+        assert built.name == "smith-pid" and (built.P, built.design) == (preset.P, preset.design)
+    assert factories.imc_pade(gym.make("sbw_gym/SteerByWireBench-v1")).lambda_r == SIM["imc-pade"].kwargs["lambda_r"]
 
 
 def test_shapes_and_bad_input():
