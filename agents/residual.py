@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from sbw_gym.residual import make_base
+
 __all__ = ["DEFAULT_BASE", "base_controller", "design_env"]
 
 DEFAULT_BASE = "imc-allpole"
@@ -17,28 +19,28 @@ DEFAULT_BASE = "imc-allpole"
 def base_controller(env: object, name: str = DEFAULT_BASE) -> object:
     """The baselines policy ``name`` built for ``env`` (a batched ``PolicyPredictor`` with ``reset``).
 
-    ``name`` is a key of ``baselines.POLICIES`` or a ``"module:factory"`` string.
+    ``name`` is a key of ``baselines.POLICIES``, which gives its ``"module:factory"``,
+    or such a string itself; :func:`sbw_gym.residual.make_base` builds it, as for
+    the residual wrappers.
 
     Raises
     ------
     ImportError
         When the baselines package or its ``POLICIES`` table is missing.
     ValueError
-        When ``name`` is not one of the baselines' policy names.
+        When ``name`` is neither one of the baselines' policy names nor a ``"module:factory"``.
     """
     try:
-        from baselines import POLICIES, make_policy
+        from baselines import POLICIES
     except ImportError as error:
         raise ImportError(
             f"a residual agent needs the baselines package's POLICIES table for its base controller {name!r}"
         ) from error
-    if name not in POLICIES and ":" in str(name):
-        from sbw_gym.residual import make_base
-
-        return make_base(name, env)
-    if name not in POLICIES:
-        raise ValueError(f"base must be one of the baselines policies {sorted(POLICIES)}, got {name!r}")
-    return make_policy(name, env)
+    if name not in POLICIES and ":" not in str(name):
+        raise ValueError(
+            f"base must be one of the baselines policies {sorted(POLICIES)} or a 'module:factory', got {name!r}"
+        )
+    return make_base(POLICIES.get(name, name), env, "base")
 
 
 def design_env(env_id: str, env_kwargs: dict[str, Any] | None = None) -> object:

@@ -29,25 +29,26 @@ def check_scale(value: object) -> float:
     return float(value)
 
 
-def make_base(base: object, env: object | None) -> object:
+def make_base(base: object, env: object | None, argument: str = "residual") -> object:
     """The base controller ``base`` names, built for ``env``.
 
     ``base`` is a ``PolicyPredictor`` (used as it is), a factory ``env -> PolicyPredictor``,
     or a ``"module:factory"`` string naming one (``"baselines.factories:lqr"``).
+    ``argument`` is the name the error messages give ``base``.
     """
     if isinstance(base, str):
-        base = load(base, "residual")
+        base = load(base, argument)
     if hasattr(base, "predict"):
         return base
     if not callable(base):
         raise ValueError(
-            f"residual must be a PolicyPredictor, a factory env -> policy or a 'module:factory', got {base!r}"
+            f"{argument} must be a PolicyPredictor, a factory env -> policy or a 'module:factory', got {base!r}"
         )
     if env is None:
-        raise ValueError("residual: a factory base controller needs the env it is designed for (pass env=...)")
+        raise ValueError(f"{argument}: a factory base controller needs the env it is designed for (pass env=...)")
     built = base(env)
     if not hasattr(built, "predict"):
-        raise ValueError(f"residual: the factory {base!r} returned {built!r}, which has no predict()")
+        raise ValueError(f"{argument}: the factory {base!r} returned {built!r}, which has no predict()")
     return built
 
 
