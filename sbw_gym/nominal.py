@@ -1,8 +1,9 @@
 """The nominal model an environment documents for controller design.
 
 A controller is designed from what an engineer would know of the plant: its
-datasheet parameters, the identified delay, the control period and the current
-limit, plus the observation layout to read its measurements from. This record
+datasheet parameters, the identified delay (the transport delay and the
+sensor's lag, apart), the control period and the current limit, plus the
+observation layout to read its measurements from. This record
 is that knowledge, and the only thing of an environment a controller may read.
 """
 
