@@ -394,6 +394,9 @@ class Controller:
         ``overrides`` may replace any design input (``params``, ``delay`` or
         ``transport_delay``, ``control_period``, ``max_current``, ``layout``;
         see :func:`design_inputs`) and give the subclass's tuning arguments.
+        The constructor is given the design inputs as they are: ``params``,
+        ``transport_delay`` (the sensor lag is that of ``params``),
+        ``control_period``, ``max_current`` and ``layout``.
         """
         design = {k: overrides.pop(k) for k in DESIGN_KEYS if k in overrides}
         d = design_inputs(env, **design)  # type: ignore[arg-type]
