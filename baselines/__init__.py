@@ -32,6 +32,7 @@ POLICIES: dict[str, str] = {
     "pid": "baselines.factories:pid",
     "smith-pid": "baselines.factories:smith_pid",
     "lqr": "baselines.factories:lqr",
+    "lqr-gentle": "baselines.factories:lqr_gentle",
     "lqr-delay-estimate": "baselines.factories:lqr_delay_estimate",
     "lqr-delay-oracle": "baselines.factories:lqr_delay_oracle",
 }

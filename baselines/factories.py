@@ -32,6 +32,7 @@ __all__ = [
     "lqr",
     "lqr_delay_estimate",
     "lqr_delay_oracle",
+    "lqr_gentle",
     "pid",
     "preset_factory",
     "smith_pid",
@@ -75,6 +76,9 @@ smith_pid = preset_factory(
     "smith-pid", "A Smith predictor around a PID tuned for the delay-free plant (ours, beyond the paper)."
 )
 lqr = preset_factory("lqr", "The predictor-based discrete LQR with a disturbance observer (ours, beyond the paper).")
+lqr_gentle = preset_factory(
+    "lqr-gentle", "The predictor LQR with a tenth of its angle weight: composed under per-command jitter (ours)."
+)
 
 
 def _scheduled(env: object, schedule: str) -> Controller:

@@ -77,6 +77,14 @@ _LQR = "baselines.lqr:PredictorLQR"
 #   target, the reference extrapolated over the delay, jumps by slope x 91 ms.
 _SMITH_TUNING = {"P": 25.92, "I": 8523.0, "D": 6.832, "N": 100.0}
 _LQR_TUNING = {"q_angle": 2.616e8, "q_rate": 10.0, "process_noise": 1.86e-4}
+# lqr-gentle: the simulation tuning with a tenth of its angle weight. The objective above is flat in
+# q_angle over a decade, but the weight sets how hard the LQR answers a reference's start: at 2.6e8
+# it saturates for several ms at a ramp's start (its target, the reference extrapolated over the
+# delay, jumps), and under per-command jitter the reordered commands of that bang cost its largest
+# errors (research/experiments/lqr-gentle.md measures both). The weight is the one of four (2.6e8,
+# 1e8, 5e7, 2.6e7, 1e7) with the least mean error on training episodes of SteerByWireRandomAll-v1
+# (seeds 0-63, every randomized condition); the bench keeps its own tuning.
+_LQR_GENTLE_TUNING = {**_LQR_TUNING, "q_angle": 2.6e7}
 
 # Bench: the bench plant (35 ms sensor low-pass, 1 mrad noise) at its 45 ms transport delay, on
 # random references. Both controllers model the sensor filter themselves (from the nominal params;
@@ -132,6 +140,7 @@ SIM: dict[str, Preset] = {
         ),
         Preset("sim/smith-pid", _SMITH, _SMITH_TUNING, "ours: baselines.tuning, objective 'sim' (see above)"),
         Preset("sim/lqr", _LQR, _LQR_TUNING, "ours: baselines.tuning, objective 'sim' (see above)"),
+        Preset("sim/lqr-gentle", _LQR, _LQR_GENTLE_TUNING, "ours: the 'sim' LQR with a tenth of its angle weight"),
     )
 }
 
@@ -165,6 +174,7 @@ BENCH: dict[str, Preset] = {
         ),
         Preset("bench/smith-pid", _SMITH, _SMITH_BENCH_TUNING, "ours: baselines.tuning, objective 'bench' (see above)"),
         Preset("bench/lqr", _LQR, _LQR_BENCH_TUNING, "ours: baselines.tuning, objective 'bench' (see above)"),
+        Preset("bench/lqr-gentle", _LQR, _LQR_BENCH_TUNING, "ours: the bench LQR (the gentle weight is for the sim)"),
     )
 }
 
