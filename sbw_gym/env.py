@@ -11,7 +11,8 @@ from gymnasium import spaces
 
 from sbw_gym.config import EnvConfig
 from sbw_gym.nominal import NominalModel
-from sbw_gym.simulator import STEP, Simulator
+from sbw_gym.simulator import Simulator
+from sbw_gym.state import STEP
 
 __all__ = ["SteerByWireEnv", "action_value"]
 

@@ -2,7 +2,7 @@
 
 Reached with ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``.
 It takes the single env's keyword arguments (:class:`sbw_gym.env.SteerByWireEnv`)
-and steps the same compiled kernel (:mod:`sbw_gym.simulator`), so sub-env i
+and steps the same compiled kernel (:mod:`sbw_gym.kernels`), so sub-env i
 seeded with ``seed + i`` follows exactly the trajectory of a single env seeded
 with ``seed + i``.
 
@@ -33,7 +33,8 @@ from sbw_gym.config import EnvConfig
 from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
-from sbw_gym.simulator import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, REFERENCE, REWARD, Simulator
+from sbw_gym.simulator import Simulator
+from sbw_gym.state import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, REFERENCE, REWARD
 
 __all__ = ["SteerByWireVectorEnv"]
 

@@ -1,0 +1,307 @@
+"""The compiled step kernels: one call runs a whole control step for every row.
+
+Both environments step these kernels through :class:`sbw_gym.simulator.Simulator`:
+the vector env with N rows, the single env as the batch of one. The compiled
+:func:`advance` kernel runs the whole control step for every row (delay line,
+plant, sensor, reward, metrics and the next observation), so one step costs
+one call into compiled code. :func:`advance_held`, :func:`advance_once` and
+:func:`advance_feedback` run a hold (several steps under the same actions, or
+under a linear law's) in one call, and :func:`observe` writes one row's
+observation after its reset. Each takes the state buffers of
+:mod:`sbw_gym.state` and finds the named arrays in them with
+:func:`sbw_gym.state.views`.
+
+The kernels run without numba's reference counting (``_nrt=False``): they
+allocate nothing, and the counting would otherwise cost an atomic increment
+and decrement for every array handed to an inlined helper, in every row,
+which is more than the rest of a row's work.
+
+Numba's on-disk cache checks only the file of the kernel itself, not those of
+the helpers it inlines; so the kernels are built by :func:`_compile_kernels`
+under a hash of the source of every module they inline from
+(:func:`_source_fingerprint`), and editing any of them recompiles.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import math
+
+import numpy as np
+from numba import njit
+
+from sbw_gym import delay as _delay_module
+from sbw_gym import feedback as _feedback_module
+from sbw_gym import plant as _plant_module
+from sbw_gym import state as _state_module
+from sbw_gym.delay import next_arrival, pop_arrived, push_command
+from sbw_gym.feedback import advance_row, command_row
+from sbw_gym.plant import aligning_remainder, plant_segment
+from sbw_gym.state import (
+    APPLIED,
+    BASE_DELAY,
+    COMMAND_DELAY,
+    DELTA,
+    EFFORT_WEIGHT,
+    ELAPSED,
+    ERROR_WEIGHT,
+    FILTER_GAIN,
+    HISTORY,
+    HISTORY_LENGTH,
+    MAX_ABS,
+    MAX_CURRENT,
+    MEASURED,
+    PERIOD,
+    PREVIEW,
+    PREVIOUS,
+    QUEUE,
+    RATE,
+    REFERENCE,
+    REWARD,
+    SATURATED,
+    STEP,
+    SUBSTEP_SECONDS,
+    SUBSTEPS,
+    SUM_ABS,
+    SUM_CURRENT_SQ,
+    SUM_SQ,
+    TANH,
+    TANH_ANGLE,
+    WITH_DELAY,
+    views,
+)
+
+__all__ = ["advance", "advance_feedback", "advance_held", "advance_once", "observe"]
+
+#: The modules whose compiled helpers the kernels inline, hashed into their cache key.
+_INLINED = (_delay_module, _feedback_module, _plant_module, _state_module)
+_NEVER = np.iinfo(np.int64).max
+
+
+def _source_fingerprint() -> int:
+    """A hash of the modules whose compiled helpers the kernels inline.
+
+    Numba's cache checks only the kernel's own file, so a kernel cached before
+    an edit of ``delay.py``, ``feedback.py``, ``plant.py`` or ``state.py``
+    would be loaded stale. The kernels close over this number, and numba keys
+    its cache on closure values.
+    """
+    digest = hashlib.sha256()
+    for module in _INLINED:
+        try:
+            digest.update(inspect.getsource(module).encode())
+        except OSError:  # installed without sources: nothing to edit, nothing to go stale
+            digest.update(module.__name__.encode())
+    return int.from_bytes(digest.digest()[:7], "little")
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period):
+    """Row ``i``'s observation at step ``k``, from its measured angle ``y`` now and ``previous``.
+
+    Its command history starts at ``pos`` in the ring. The scalars come in as
+    arguments rather than from the state array: the compiler cannot tell the
+    arrays apart, so it would reload every state entry after each store.
+    """
+    obs[i, 0] = r
+    obs[i, 1] = y
+    obs[i, 2] = r - y
+    obs[i, 3] = (y - previous) / period
+    # Through row slices, so that the indices are provably non-negative: the
+    # copy then vectorizes instead of gathering with wraparound checks.
+    commands = hist[i, pos : pos + history]
+    out = obs[i, 4 : 4 + history]
+    for j in range(history):
+        out[j] = commands[j]
+    for j in range(preview):
+        obs[i, 4 + history + j] = ref[k + 1 + j, i]
+    if with_delay:
+        obs[i, 4 + history + preview] = base_delay
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _advance(fa, ia, hist, obs):
+    """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out.
+
+    Inlined into both step kernels, so that neither calls the other: a kernel
+    that calls another compiled kernel is not found in numba's cache again.
+    """
+    p, plant, actions, out, x, queue, ref, noise, plants, ix, delays = views(fa, ia)
+    history = ia[HISTORY_LENGTH]
+    preview = ia[PREVIEW]
+    with_delay = ia[WITH_DELAY] != 0
+    substeps = ia[SUBSTEPS]
+    jitter = delays.shape[0] > 1
+    noisy = noise.shape[0] > 1
+    randomized = plants.shape[0] > 0
+    max_current = p[MAX_CURRENT]
+    gain = p[FILTER_GAIN]
+    period = p[PERIOD]
+    seconds = p[SUBSTEP_SECONDS]
+    error_weight = p[ERROR_WEIGHT]
+    effort_weight = p[EFFORT_WEIGHT]
+    # Each row's state is read into locals once and written back once.
+    for i in range(actions.shape[0]):
+        k = ix[i, STEP]
+        head = ix[i, QUEUE]
+        length = ix[i, QUEUE + 1]
+        pos = ix[i, HISTORY] - 1
+        delta = out[DELTA, i]
+        rate = x[i, RATE]
+        applied = out[APPLIED, i]
+        previous = x[i, MEASURED]
+        a = min(1.0, max(-1.0, actions[i]))
+        current = a * max_current
+        if pos < 0:
+            pos += history
+        hist[i, pos] = a
+        hist[i, pos + history] = a
+        start = k * substeps
+        lag = delays[k, i] if jitter else delays[0, i]
+        length = push_command(queue, i, head, length, current, start + lag)
+        arrival = next_arrival(queue, i, head, length, _NEVER)
+        c = plants[i] if randomized else plant
+        anchor = delta
+        t = x[i, TANH]
+        if anchor != x[i, TANH_ANGLE]:
+            t = math.tanh(anchor)
+            x[i, TANH_ANGLE] = anchor
+            x[i, TANH] = t
+        remainder, slope = aligning_remainder(anchor, t, c)
+        # The period in spans of constant applied current, split where a command arrives.
+        s = 0
+        while s < substeps:
+            if start + s >= arrival:
+                head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
+                arrival = next_arrival(queue, i, head, length, _NEVER)
+            # (arrival times are whole physics steps held as floats in the queue)
+            end = substeps if arrival - start >= substeps else int(arrival - start)
+            delta, rate = plant_segment(delta, rate, applied, end - s, anchor, remainder, slope, c)
+            s = end
+        k += 1
+        # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
+        if start + substeps >= arrival:
+            head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
+        raw = delta + (noise[k, i] if noisy else 0.0)
+        measured = previous + gain * (raw - previous) if gain > 0.0 else raw
+        r = ref[k, i]
+        error = abs(r - delta)
+        x[i, SUM_ABS] += error
+        x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
+        x[i, SUM_SQ] += error * error
+        x[i, SUM_CURRENT_SQ] += current * current
+        if abs(a) >= 1.0:
+            x[i, SATURATED] += 1.0
+        base_delay = x[i, BASE_DELAY]
+        x[i, PREVIOUS] = previous
+        x[i, MEASURED] = measured
+        x[i, RATE] = rate
+        out[DELTA, i] = delta
+        out[APPLIED, i] = applied
+        out[COMMAND_DELAY, i] = lag * seconds
+        out[REFERENCE, i] = r
+        out[REWARD, i] = -error_weight * error - effort_weight * a * a
+        out[ELAPSED, i] = k
+        ix[i, STEP] = k
+        ix[i, QUEUE] = head
+        ix[i, QUEUE + 1] = length
+        ix[i, HISTORY] = pos
+        _write_observation(
+            i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
+        )
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _collect(out, ix, rewards, max_angle, episode_steps):
+    """After a step of a hold: add each row's reward to ``rewards``; whether a row's episode ended."""
+    ended = False
+    for i in range(rewards.shape[0]):
+        rewards[i] += out[REWARD, i]
+        if abs(out[DELTA, i]) > max_angle or ix[i, STEP] >= episode_steps:
+            ended = True
+    return ended
+
+
+def _compile_kernels(fingerprint: int) -> tuple:
+    """The step and reset kernels, cached under ``fingerprint`` (their only closure variable).
+
+    Each kernel reads ``fingerprint`` once, so that it is a closure variable
+    and hence part of numba's cache key; the test on it compiles away.
+    """
+
+    @njit(cache=True, _nrt=False)
+    def observe(fa, ia, hist, obs, i):
+        """Write row ``i``'s observation for its current step."""
+        if fingerprint < 0:
+            return
+        p, _, _, _, x, _, ref, _, _, ix, _ = views(fa, ia)
+        k = ix[i, STEP]
+        _write_observation(
+            i, k, ref[k, i], x[i, MEASURED], x[i, PREVIOUS], x[i, BASE_DELAY], hist, ia[HISTORY_LENGTH],
+            ix[i, HISTORY], ref, obs, ia[PREVIEW], ia[WITH_DELAY] != 0, p[PERIOD],
+        )  # fmt: skip
+
+    @njit(cache=True, _nrt=False)
+    def advance(fa, ia, hist, obs):
+        """One control step for every row (:func:`_advance`)."""
+        if fingerprint < 0:
+            return
+        _advance(fa, ia, hist, obs)
+
+    @njit(cache=True, _nrt=False)
+    def advance_held(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards):
+        """Up to ``repeats`` control steps under the same actions, each row's rewards summed into ``rewards``.
+
+        Stops after the first step in which a row ends (its true angle beyond
+        ``max_angle`` or its step count at ``episode_steps``); returns the steps taken.
+        """
+        if fingerprint < 0:
+            return 0
+        _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
+        for step in range(repeats):
+            _advance(fa, ia, hist, obs)
+            if _collect(out, ix, rewards, max_angle, episode_steps):
+                return step + 1
+        return repeats
+
+    @njit(cache=True, _nrt=False)
+    def advance_once(fa, ia, hist, obs, max_angle, episode_steps, rewards):
+        """One control step (:func:`_advance`), its rewards added to ``rewards``; whether a row ended in it."""
+        if fingerprint < 0:
+            return False
+        _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
+        _advance(fa, ia, hist, obs)
+        return _collect(out, ix, rewards, max_angle, episode_steps)
+
+    @njit(cache=True, _nrt=False)
+    def advance_feedback(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, law, loop, sent):
+        """:func:`advance_held` with each step's actions from a linear law plus ``offsets``.
+
+        ``law`` is (A, B, C, D, limit, reference column, angle column), ``loop``
+        (z, commands, scratch) its rows' state; the actions taken go to
+        ``sent[step]``.
+        """
+        if fingerprint < 0:
+            return 0
+        A, B, C, D, limit, ri, yi = law
+        z, commands, scratch = loop
+        _, _, actions, out, _, _, _, _, _, ix, _ = views(fa, ia)
+        for step in range(repeats):
+            for i in range(actions.shape[0]):
+                r = np.float64(obs[i, ri])
+                y = np.float64(obs[i, yi])
+                u = command_row(C, D, limit, z, i, r, y)
+                advance_row(A, B, z, commands, i, r, y, u, scratch)
+                a = min(1.0, max(-1.0, u / limit + offsets[i]))
+                actions[i] = a
+                sent[step, i] = a
+            _advance(fa, ia, hist, obs)
+            if _collect(out, ix, rewards, max_angle, episode_steps):
+                return step + 1
+        return repeats
+
+    return advance, observe, advance_held, advance_once, advance_feedback
+
+
+advance, observe, advance_held, advance_once, advance_feedback = _compile_kernels(_source_fingerprint())
