@@ -20,7 +20,7 @@ Performance
 What the speed rests on, roughly in the order it matters:
 
 - One compiled kernel per control step for the whole batch
-  (:func:`sbw_gym.simulator.advance`): delay line, plant, sensor, metrics,
+  (:func:`sbw_gym.kernels.advance`): delay line, plant, sensor, metrics,
   reward and the next observation, no Python per row. The single env is the
   batch of one.
 - The plant integrated exactly over spans of constant current, tabulated per
@@ -57,9 +57,11 @@ What the speed rests on, roughly in the order it matters:
   returned without a copy; rewards and infos are rows of one copy of the
   outcome block, and the actions are validated in one pass. The single env
   reads what it reports with one ``tolist()``.
-- Numba's cache checks only the kernel's own file, so the kernels are keyed
-  on a hash of ``delay.py`` and ``plant.py`` (a closure value, which numba
-  hashes into the cache key): editing the physics recompiles them.
+- Numba's cache checks only the kernel's own file (``kernels.py``), so the
+  kernels are keyed on a hash of the modules they inline from, ``delay.py``,
+  ``feedback.py``, ``plant.py`` and ``state.py`` (a closure value, which numba
+  hashes into the cache key): editing the physics or the state's layout
+  recompiles them.
 """
 
 from __future__ import annotations
