@@ -46,9 +46,10 @@ from pathlib import Path
 from leaderboard.cache import CACHE_NAME, ResultCache
 from leaderboard.policies import parse_policy_argument, registered_policies
 from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
-from leaderboard.runner import RESULTS_NAME, run_suite, tracking_trajectories
+from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
 from leaderboard.table import leaderboard_markdown, readme_block, standings, summary_csv, update_readme
+from leaderboard.trajectories import tracking_trajectories
 
 __all__ = ["DEFAULT_OUT", "QUICK_OUT", "main", "write_outputs"]
 

@@ -28,8 +28,8 @@ import numpy as np
 
 from leaderboard.aggregate import mean_interval
 from leaderboard.policies import AGENT_PREFIX
-from leaderboard.runner import record_trajectories
 from leaderboard.suite import Scenario, Suite
+from leaderboard.trajectories import record_trajectories
 from sbw_gym.evaluation import Trajectory
 
 if TYPE_CHECKING:

@@ -12,8 +12,9 @@ from leaderboard.plots import (
     tracking_figures,
     write_figures,
 )
-from leaderboard.runner import run_suite, tracking_trajectories
+from leaderboard.runner import run_suite
 from leaderboard.suite import Scenario, Suite
+from leaderboard.trajectories import tracking_trajectories
 from tests.leaderboard.conftest import P, tiny_suite
 
 PNG = b"\x89PNG\r\n\x1a\n"

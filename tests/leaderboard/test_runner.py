@@ -8,8 +8,9 @@ import pytest
 
 from leaderboard import cache
 from leaderboard.cache import CACHE_NAME
+from leaderboard.jobs import plan_jobs
 from leaderboard.results import deterministic_content, read_results
-from leaderboard.runner import RESULTS_NAME, plan_jobs, run_suite
+from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import Scenario, Suite
 from tests.leaderboard.conftest import P
 
@@ -255,19 +256,19 @@ def test_a_policy_without_batches_runs_one_episode_per_job(tmp_path, suite):
 
 
 def test_tracking_trajectories_are_recorded_once_then_read_from_the_cache(tmp_path, suite, monkeypatch):
-    from leaderboard import runner
+    from leaderboard import trajectories
     from leaderboard.cache import ResultCache
 
     document = run(suite, {"prop": f"{P}:proportional"}, tmp_path).document
     store = ResultCache(tmp_path / CACHE_NAME)
-    first = runner.tracking_trajectories(document, ["prop"], store)
+    first = trajectories.tracking_trajectories(document, ["prop"], store)
     assert set(first) == {("prop", "paper/paper-ramp/90ms")}
 
     def no_recording(*args, **kwargs):
         raise AssertionError("recorded again")
 
-    monkeypatch.setattr(runner, "record_trajectories", no_recording)
-    second = runner.tracking_trajectories(document, ["prop"], store)
+    monkeypatch.setattr(trajectories, "record_trajectories", no_recording)
+    second = trajectories.tracking_trajectories(document, ["prop"], store)
     (seed, a), (again, b) = first[("prop", "paper/paper-ramp/90ms")], second[("prop", "paper/paper-ramp/90ms")]
     assert seed == again == 0
     assert all(np.array_equal(getattr(a, name), getattr(b, name)) for name in ("time", "reference", "angle", "command"))
