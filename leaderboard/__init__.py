@@ -9,6 +9,10 @@ One module per concept:
 - :mod:`leaderboard.suite`: the scenarios, their groups, seeds and version;
 - :mod:`leaderboard.policies`: finding, building and checking policies by name;
 - :mod:`leaderboard.runner`: batched, parallel runs that score only what changed;
+- :mod:`leaderboard.jobs`: a job (one policy on the seeds of one scenario) and how it runs;
+- :mod:`leaderboard.probes`: each policy's check and timing before the jobs;
+- :mod:`leaderboard.workers`: the pool of processes the jobs run in;
+- :mod:`leaderboard.trajectories`: the recorded trajectories of the tracking figures;
 - :mod:`leaderboard.cache`: the results kept between runs, and the fingerprints they are kept under;
 - :mod:`leaderboard.progress`: a line per finished policy and the estimate of the time left;
 - :mod:`leaderboard.results`: the results file's schema, validation and atomic writes;

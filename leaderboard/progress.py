@@ -1,7 +1,7 @@
 """What a run tells while it runs: one line per policy as it finishes, and an estimate of the time left.
 
 The estimate weighs every job to score by its expected cost, measured before
-the run: each policy is probed once (:func:`leaderboard.runner.probe_entry`,
+the run: each policy is probed once (:func:`leaderboard.probes.probe_entry`,
 a short and a long run on a typical batch of the suite), which
 gives its seconds per job and per control step; a job's expected cost is the
 first plus the second times the job's control steps. Cached policies cost nothing and are left out of the
