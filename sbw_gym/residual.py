@@ -8,7 +8,8 @@ moves its command by at most ``scale`` (a fraction of the current limit)::
 
 The single-env wrapper (:class:`sbw_gym.wrappers.ResidualAction`), the batched
 policy adapter (:class:`sbw_gym.wrapped_policy.WrappedPolicy`) and the agents'
-training env compose the two with :func:`residual_command`.
+training env compose the two with :func:`residual_command`; the batched two
+step the base through :class:`ResidualBase`, one per batch of episodes.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 
 from sbw_gym.entry_points import load
 
-__all__ = ["check_scale", "make_base", "residual_command"]
+__all__ = ["ResidualBase", "check_scale", "make_base", "residual_command"]
 
 
 def check_scale(value: object) -> float:
@@ -56,3 +57,40 @@ def residual_command(base_action: np.ndarray, decision: np.ndarray, scale: float
     """``clip(base_action + scale * clip(decision, -1, 1), -1, 1)``, in float64 (both of shape (N,))."""
     correction = scale * np.clip(np.asarray(decision, dtype=np.float64), -1.0, 1.0)
     return np.clip(np.asarray(base_action, dtype=np.float64) + correction, -1.0, 1.0)
+
+
+class ResidualBase:
+    """A base controller stepped for a batch of ``num_envs`` episodes: its state and the rows that begin anew.
+
+    Each control step is :meth:`command` (the base's ``predict``, then
+    :func:`residual_command`); a hold of several steps is the env running the
+    base's own law (:meth:`feedback_loop`). Either way the rows that began an
+    episode since the base last acted are told so (its ``episode_start``).
+    """
+
+    def __init__(self, base: object, scale: float, num_envs: int) -> None:
+        self.base = base
+        self.scale = scale
+        self.state = None
+        self.fresh = np.ones(num_envs, dtype=bool)
+
+    def start(self, mask: np.ndarray) -> None:
+        """The rows of ``mask`` begin new episodes: the base's next step starts them afresh."""
+        self.fresh |= mask
+
+    def command(self, observation: np.ndarray, decision: np.ndarray) -> np.ndarray:
+        """Every row's command, the base's on ``observation`` (N, obs_dim) moved by ``decision`` (N,)."""
+        base, self.state = self.base.predict(
+            observation, state=self.state, episode_start=self.fresh.copy(), deterministic=True
+        )
+        command = residual_command(np.asarray(base).reshape(-1), decision, self.scale)
+        self.fresh[:] = False
+        return command
+
+    def feedback_loop(self) -> object | None:
+        """The base's law for the env to run over a hold, or None where it hands none (step :meth:`command`)."""
+        make_loop = getattr(self.base, "feedback_loop", None)
+        loop = make_loop(len(self.fresh), self.fresh.copy()) if make_loop is not None else None
+        if loop is not None:
+            self.fresh[:] = False
+        return loop

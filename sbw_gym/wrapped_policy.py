@@ -28,7 +28,7 @@ from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.evaluation import Hold
 from sbw_gym.features import LEADING, HistoryFeatures
 from sbw_gym.nominal import nominal_model
-from sbw_gym.residual import check_scale, make_base, residual_command
+from sbw_gym.residual import ResidualBase, check_scale, make_base
 
 __all__ = ["DecisionState", "WrappedPolicy"]
 
@@ -122,8 +122,7 @@ class WrappedPolicy:
         self.normalize = normalize
         self.name = name
         self._state: DecisionState | None = None
-        self._fresh = np.zeros(0, dtype=bool)
-        self._base_state = None
+        self._residual: ResidualBase | None = None
 
     def __repr__(self) -> str:
         kind = "plain" if self.base is None else f"residual on {self.base!r}"
@@ -154,14 +153,7 @@ class WrappedPolicy:
         due = decision.due()
         if due.any():
             self._decide(raw, due, starts, deterministic)
-        if self.base is None:
-            command = decision.held.copy()
-        else:
-            base, self._base_state = self.base.predict(
-                raw, state=self._base_state, episode_start=self._fresh.copy(), deterministic=True
-            )
-            command = residual_command(np.asarray(base).reshape(-1), decision.held, self.residual_scale)
-            self._fresh[:] = False
+        command = decision.held.copy() if self._residual is None else self._residual.command(raw, decision.held)
         decision.clock += 1
         actions = command.reshape(-1, 1)
         return (actions[0] if single else actions), None
@@ -175,19 +167,17 @@ class WrappedPolicy:
         raw = np.asarray(observation)
         if raw.ndim != 2:
             return None
-        make_loop = getattr(self.base, "feedback_loop", None)
-        if self.base is not None and make_loop is None:
+        if self.base is not None and not hasattr(self.base, "feedback_loop"):
             return None
         starts = self._begin(raw, episode_start)
         decision = self._state
         if not decision.due().all():
             return None
         loop = None
-        if self.base is not None:
-            loop = make_loop(len(raw), self._fresh.copy())
+        if self._residual is not None:
+            loop = self._residual.feedback_loop()
             if loop is None:  # the env cannot run the base's law: step it through predict
                 return None
-            self._fresh[:] = False
         everyone = np.ones(len(raw), dtype=bool)
         self._decide(raw, everyone, starts, deterministic=True)
         steps = self.features.decision_period
@@ -215,12 +205,13 @@ class WrappedPolicy:
                     f"(4 leading fields and {self.features.history} commands), got {raw.shape[1]}"
                 )
             self._state = DecisionState(self.features, n)
-            self._fresh = np.ones(n, dtype=bool)
-            self._base_state = None
+            if self.base is not None:
+                self._residual = ResidualBase(self.base, self.residual_scale, n)
             starts = np.ones(n, dtype=bool)
             self._started(n)
         self._state.start(raw, starts)
-        self._fresh |= starts
+        if self._residual is not None:
+            self._residual.start(starts)
         return starts
 
     def _started(self, num_envs: int) -> None:

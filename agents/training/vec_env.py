@@ -15,7 +15,8 @@ adapter provides that, plus what the agents need on top:
   env a law it can run (``feedback_loop``: the IMC's linear law, the PID's,
   Smith's or LQR's compiled step); otherwise one control step at a time;
 * a residual mode: the decision corrects a base controller's command at every
-  control period (:func:`sbw_gym.residual.residual_command`);
+  control period (:func:`sbw_gym.residual.residual_command`, stepped by
+  :class:`sbw_gym.residual.ResidualBase`);
 * the history features (:class:`sbw_gym.features.HistoryFeatures`) as observations;
 * an optional penalty on changes of the decision, ``action_rate_weight *
   (a_j - a_{j-1})^2`` subtracted from each decision's reward (reward shaping for
@@ -47,7 +48,7 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from sbw_gym.features import HistoryFeatures
-from sbw_gym.residual import check_scale, residual_command
+from sbw_gym.residual import ResidualBase, check_scale
 from sbw_gym.wrapped_policy import DecisionState
 
 __all__ = ["SB3VecEnv"]
@@ -91,8 +92,7 @@ class SB3VecEnv(VecEnv):
         self.state = DecisionState(self.features, n)
         self.base = base
         self.residual_scale = check_scale(residual_scale) if base is not None else 0.0
-        self._base_state = None
-        self._fresh = np.ones(n, dtype=bool)
+        self._residual = ResidualBase(base, self.residual_scale, n) if base is not None else None
         observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
         action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
         super().__init__(n, observation_space, action_space)
@@ -172,19 +172,13 @@ class SB3VecEnv(VecEnv):
     def _start(self, raw: np.ndarray, mask: np.ndarray) -> None:
         """Begin new episodes in the rows of ``mask`` (decision state and, at its next call, the base)."""
         self.state.start(raw, mask)
-        self._fresh |= mask
+        if self._residual is not None:
+            self._residual.start(mask)
 
     def _command(self, raw: np.ndarray) -> np.ndarray:
         """Every row's command at this control step, shape (N, 1); advances the decision clocks."""
         held = self.state.held
-        if self.base is None:
-            command = held.copy()
-        else:
-            base, self._base_state = self.base.predict(
-                raw, state=self._base_state, episode_start=self._fresh.copy(), deterministic=True
-            )
-            command = residual_command(np.asarray(base).reshape(-1), held, self.residual_scale)
-            self._fresh[:] = False
+        command = held.copy() if self._residual is None else self._residual.command(raw, held)
         self.state.clock += 1
         return command.reshape(self.num_envs, 1)
 
@@ -195,14 +189,12 @@ class SB3VecEnv(VecEnv):
         residual agent's base runs inside the call when it hands the env a law.
         """
         state = self.state
-        if self.base is None:
+        if self._residual is None:
             out = self.venv.step_held(state.held.reshape(self.num_envs, 1), repeats)
         else:
-            make_loop = getattr(self.base, "feedback_loop", None)
-            loop = make_loop(self.num_envs, self._fresh.copy()) if make_loop is not None else None
+            loop = self._residual.feedback_loop()
             if loop is None:  # the env cannot run the base's law: step it through predict
                 return None
-            self._fresh[:] = False
             out = self.venv.step_held(self.residual_scale * state.held, repeats, feedback=loop, sent=self._sent)
         state.clock += out[-1]
         return out
