@@ -78,12 +78,13 @@ _LQR = "baselines.lqr:PredictorLQR"
 _SMITH_TUNING = {"P": 25.92, "I": 8523.0, "D": 6.832, "N": 100.0}
 _LQR_TUNING = {"q_angle": 2.616e8, "q_rate": 10.0, "process_noise": 1.86e-4}
 # lqr-gentle: the simulation tuning with a tenth of its angle weight. The objective above is flat in
-# q_angle over a decade, but the weight sets how hard the LQR answers a reference's start: at 2.6e8
-# it saturates for several ms at a ramp's start (its target, the reference extrapolated over the
-# delay, jumps), and under per-command jitter the reordered commands of that bang cost its largest
-# errors (research/experiments/lqr-gentle.md measures both). The weight is the one of four (2.6e8,
-# 1e8, 5e7, 2.6e7, 1e7) with the least mean error on training episodes of SteerByWireRandomAll-v1
-# (seeds 0-63, every randomized condition); the bench keeps its own tuning.
+# q_angle over a decade, but the weight sets how the LQR takes per-command jitter: on held-out jitter
+# episodes (90 +- 30 ms) the tuned LQR's mean max error is 103 mrad against 84 without the jitter, at a
+# ramp's start (a bang at the current limit, whose commands the jitter reorders) and after it; with a
+# tenth of the weight it is 84 either way, and its mean error 7.3 mrad against 7.8
+# (research/experiments/lqr-gentle.md, by research/experiments/lqr_gentle.py). The weight is the one of
+# five (2.6e8, 1e8, 5e7, 2.6e7, 1e7) with the least mean error on training episodes of
+# SteerByWireRandomAll-v1 (seeds 0-63, every randomized condition); the bench keeps its own tuning.
 _LQR_GENTLE_TUNING = {**_LQR_TUNING, "q_angle": 2.6e7}
 
 # Bench: the bench plant (35 ms sensor low-pass, 1 mrad noise) at its 45 ms transport delay, on
