@@ -128,3 +128,21 @@ def test_step_held_with_feedback_refuses_what_it_cannot_run():
     venv.step(np.zeros(2))  # the episode of 2 steps ends: the sub-envs wait for their autoreset
     with pytest.raises(RuntimeError, match=r"sub-env\(s\) \[0, 1\] wait for their autoreset"):
         venv.step_held(np.zeros(2), 3, feedback=loop, sent=np.zeros((3, 2)))
+
+
+def test_a_compiled_loop_is_refused_naming_what_is_wrong():
+    from sbw_gym.feedback import CompiledLoop
+
+    with pytest.raises(ValueError, match="function must be a compiled function"):
+        CompiledLoop(3, ())
+    with pytest.raises(ValueError, match="arguments must be a tuple"):
+        CompiledLoop(np.sum, [1.0])
+
+
+def test_step_held_refuses_feedback_that_is_no_loop():
+    from sbw_gym.vector_env import SteerByWireVectorEnv
+
+    env = SteerByWireVectorEnv(num_envs=2, episode_duration=0.05)
+    env.reset(seed=[0, 1])
+    with pytest.raises(ValueError, match="feedback must be a FeedbackLoop or a CompiledLoop, got str"):
+        env.step_held(np.zeros(2), 5, feedback="loop", sent=np.empty((5, 2)))
