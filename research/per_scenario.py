@@ -29,7 +29,7 @@ __all__ = ["IDS", "main"]
 
 IDS = ("sbw_gym/SteerByWireRandom-v1", "sbw_gym/SteerByWireRandomPlant-v1", "sbw_gym/SteerByWireJitter-v1")
 HELD_OUT_SEED = 300_000
-BASELINES = ("imc-allpole", "lqr", "lqr-delay-estimate", "lqr-delay-oracle")
+BASELINES = ("imc-allpole", "lqr", "lqr-gentle", "lqr-delay-estimate", "lqr-delay-oracle")
 
 
 def _score(build, env_kwargs: dict, seeds: list[int]) -> tuple[float, float]:
