@@ -31,7 +31,7 @@ import numpy as np
 
 from agents.policy import AgentPolicy
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD
-from sbw_gym.features import HistoryFeatures
+from sbw_gym.features import DEFAULT_HISTORY, HistoryFeatures
 
 __all__ = [
     "MODELS_DIR",
@@ -112,7 +112,7 @@ def design_features(design: dict[str, Any]) -> HistoryFeatures:
             f"design {design.get('name')!r} is retired; the agents decide on the history features ({_DESIGN!r})"
         )
     return HistoryFeatures(
-        history=int(design.get("history", 150)),
+        history=int(design.get("history", DEFAULT_HISTORY)),
         decision_period=int(design["action_repeat"]),
         control_period=float(design.get("control_period", DEFAULT_CONTROL_PERIOD)),
     )

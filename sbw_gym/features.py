@@ -23,7 +23,12 @@ import numpy as np
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD, positive
 from sbw_gym.observation import ObservationLayout
 
-__all__ = ["LEADING", "HistoryFeatures"]
+__all__ = ["DEFAULT_DECISION_PERIOD", "DEFAULT_HISTORY", "LEADING", "HistoryFeatures"]
+
+#: Control periods between two decisions of a learning policy (10 ms at 1 ms): the shipped agents' setting.
+DEFAULT_DECISION_PERIOD = 10
+#: Commands the features summarize (150 ms at 1 ms: the longest delay of the randomized-delay training ids).
+DEFAULT_HISTORY = 150
 
 _LAYOUT = ObservationLayout(history_length=1)
 LEADING = tuple(_LAYOUT.index(name) for name in ("reference", "angle", "error", "angle_rate"))
@@ -68,8 +73,8 @@ class HistoryFeatures:
     array([[1.  , 0.  , 1.  , 0.  , 0.  , 0.  , 1.  , 0.25]], dtype=float32)
     """
 
-    history: int = 150
-    decision_period: int = 10
+    history: int = DEFAULT_HISTORY
+    decision_period: int = DEFAULT_DECISION_PERIOD
     control_period: float = DEFAULT_CONTROL_PERIOD
 
     def __post_init__(self) -> None:

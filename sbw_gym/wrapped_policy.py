@@ -26,7 +26,7 @@ import numpy as np
 
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.evaluation import Hold
-from sbw_gym.features import LEADING, HistoryFeatures
+from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, LEADING, HistoryFeatures
 from sbw_gym.nominal import nominal_model
 from sbw_gym.residual import ResidualBase, check_scale, make_base
 
@@ -102,8 +102,8 @@ class WrappedPolicy:
         self,
         model: object,
         env: object | None = None,
-        decision_period: int = 10,
-        history: int = 150,
+        decision_period: int = DEFAULT_DECISION_PERIOD,
+        history: int = DEFAULT_HISTORY,
         residual: object | None = None,
         residual_scale: float = 0.2,
         normalize: Callable[[np.ndarray], np.ndarray] | None = None,

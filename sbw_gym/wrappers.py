@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sbw_gym.features import LEADING, HistoryFeatures
+from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, LEADING, HistoryFeatures
 from sbw_gym.nominal import nominal_model
 from sbw_gym.residual import check_scale, make_base, residual_command
 
@@ -88,7 +88,7 @@ class HistoryObservation(gym.Wrapper):
         :class:`DecisionPeriod` beneath, or 1 without one).
     """
 
-    def __init__(self, env: gym.Env, history: int = 150, decision_period: int | None = None) -> None:
+    def __init__(self, env: gym.Env, history: int = DEFAULT_HISTORY, decision_period: int | None = None) -> None:
         super().__init__(env)
         if decision_period is None:
             decision_period = _decision_period(env)
@@ -155,8 +155,8 @@ class ResidualAction(gym.Wrapper):
 
 def wrap(
     env: gym.Env,
-    decision_period: int = 10,
-    history: int = 150,
+    decision_period: int = DEFAULT_DECISION_PERIOD,
+    history: int = DEFAULT_HISTORY,
     residual: object | None = None,
     residual_scale: float = 0.2,
 ) -> gym.Env:

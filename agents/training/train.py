@@ -45,7 +45,7 @@ from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
 from agents.training.validation import VALIDATION_SEEDS, ValidationCallback, summarize
 from agents.training.vec_env import SB3VecEnv
 from sbw_gym.evaluation import evaluate
-from sbw_gym.features import HistoryFeatures
+from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
 from sbw_gym.files import atomic_path, write_text_atomic
 
 __all__ = [
@@ -156,8 +156,8 @@ def train(config: TrainConfig) -> TrainResult:
     hp = load_hyperparams(config.algo, config.env_id, config.hyperparams)
     wrapper = hp.wrapper
     features = HistoryFeatures(
-        history=int(wrapper.get("history", 150)),
-        decision_period=config.decision_period or int(wrapper.get("decision_period", 10)),
+        history=int(wrapper.get("history", DEFAULT_HISTORY)),
+        decision_period=config.decision_period or int(wrapper.get("decision_period", DEFAULT_DECISION_PERIOD)),
     )
     base = _base_name(config.base or wrapper.get("residual"))
     scale = config.residual_scale if config.residual_scale is not None else wrapper.get("residual_scale", 0.2)

@@ -21,6 +21,7 @@ from typing import Any
 
 from agents.training.hyperparams import ALGOS
 from sbw_gym.cli import HelpFormatter
+from sbw_gym.features import DEFAULT_HISTORY
 
 __all__ = ["DEFAULT_STORAGE", "main", "objective", "sample_params"]
 
@@ -63,7 +64,7 @@ def objective(trial: Any, algo: str, env_id: str, timesteps: int, eval_episodes:
     hp = load_hyperparams(algo, env_id)
     params = sample_params(trial, algo)
     decision_period = params.pop("decision_period")
-    history = int(hp.wrapper.get("history", 150))
+    history = int(hp.wrapper.get("history", DEFAULT_HISTORY))
     features = HistoryFeatures(history - history % decision_period, decision_period)
     env = build_env(env_id, hp.n_envs, features, hp.env_kwargs)
     if hp.normalize:

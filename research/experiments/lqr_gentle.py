@@ -42,6 +42,7 @@ def _lqr(env: SteerByWireVectorEnv, q_angle: float) -> PredictorLQR:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Print (and optionally write) the two tables."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, help="also write the tables here")
     args = parser.parse_args(argv)
@@ -74,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
             start = results[0].trajectory.time < 0.5
             limit = env.config.max_current
             lines.append(
-                f"| `{label}` | +-{1e3 * jitter:.0f} ms | {1e3 * error.mean():.2f} | {1e3 * error.max(axis=1).mean():.1f} | "
+                f"| `{label}` | +-{1e3 * jitter:.0f} ms | {1e3 * error.mean():.2f} | "
+                f"{1e3 * error.max(axis=1).mean():.1f} | "
                 f"{1e3 * error[:, ~start].max(axis=1).mean():.1f} | {error[:, start].sum() / error.sum():.2f} | "
                 f"{(command[:, :20] >= limit).mean():.2f} |"
             )
