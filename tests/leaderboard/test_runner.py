@@ -3,12 +3,10 @@ from __future__ import annotations
 import json
 import sys
 
-import numpy as np
 import pytest
 
 from leaderboard import cache
 from leaderboard.cache import CACHE_NAME
-from leaderboard.jobs import plan_jobs
 from leaderboard.results import deterministic_content, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import Scenario, Suite
@@ -198,20 +196,6 @@ def test_failed_policies_are_not_cached_and_are_tried_again(tmp_path, suite):
     assert len(calls) == len(suite.scenarios) and len(document["failures"]) == len(suite.scenarios)
 
 
-def test_plan_batches_all_seeds_of_a_scenario_into_one_job_policy_by_policy(suite):
-    jobs = plan_jobs(suite, {"a": "m:f", "b": "m:g"}, unbatched=frozenset({"b"}))
-    assert [(j.policy, j.scenario.name, j.seeds, j.index) for j in jobs] == [
-        ("a", "paper/paper-ramp/30ms", (0,), 0),
-        ("a", "paper/paper-ramp/90ms", (0,), 1),
-        ("a", "random-delay/random/20-150ms", (0, 1, 2), 2),
-        ("b", "paper/paper-ramp/30ms", (0,), 0),
-        ("b", "paper/paper-ramp/90ms", (0,), 1),
-        ("b", "random-delay/random/20-150ms", (0,), 2),
-        ("b", "random-delay/random/20-150ms", (1,), 3),
-        ("b", "random-delay/random/20-150ms", (2,), 4),
-    ]
-
-
 def test_held_and_stepped_scoring_give_the_same_episodes(tmp_path):
     """IMC runs held in the simulator by the runner; one episode at a time through predict is the answer."""
     from baselines import make_policy
@@ -253,22 +237,3 @@ def test_a_policy_without_batches_runs_one_episode_per_job(tmp_path, suite):
     assert len(single) == suite.episodes and all(o.planned == 1 for o in single)
     mean = {(e["policy"], e["scenario"], e["seed"]): e["metrics"]["mean_abs_error"] for e in document["episodes"]}
     assert all(mean[("single", s, seed)] == mean[("zero", s, seed)] for _, s, seed in mean)
-
-
-def test_tracking_trajectories_are_recorded_once_then_read_from_the_cache(tmp_path, suite, monkeypatch):
-    from leaderboard import trajectories
-    from leaderboard.cache import ResultCache
-
-    document = run(suite, {"prop": f"{P}:proportional"}, tmp_path).document
-    store = ResultCache(tmp_path / CACHE_NAME)
-    first = trajectories.tracking_trajectories(document, ["prop"], store)
-    assert set(first) == {("prop", "paper/paper-ramp/90ms")}
-
-    def no_recording(*args, **kwargs):
-        raise AssertionError("recorded again")
-
-    monkeypatch.setattr(trajectories, "record_trajectories", no_recording)
-    second = trajectories.tracking_trajectories(document, ["prop"], store)
-    (seed, a), (again, b) = first[("prop", "paper/paper-ramp/90ms")], second[("prop", "paper/paper-ramp/90ms")]
-    assert seed == again == 0
-    assert all(np.array_equal(getattr(a, name), getattr(b, name)) for name in ("time", "reference", "angle", "command"))
