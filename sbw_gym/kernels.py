@@ -29,7 +29,7 @@ import inspect
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from sbw_gym import delay as _delay_module
 from sbw_gym import feedback as _feedback_module
@@ -59,6 +59,7 @@ from sbw_gym.state import (
     RATE,
     REFERENCE,
     REWARD,
+    ROWS,
     SATURATED,
     STEP,
     SUBSTEP_SECONDS,
@@ -72,7 +73,7 @@ from sbw_gym.state import (
     views,
 )
 
-__all__ = ["advance", "advance_feedback", "advance_held", "advance_once", "observe"]
+__all__ = ["advance", "advance_feedback", "advance_held", "advance_once", "advance_parallel", "observe"]
 
 #: The modules whose compiled helpers the kernels inline, hashed into their cache key.
 _INLINED = (_delay_module, _feedback_module, _plant_module, _state_module)
@@ -124,9 +125,15 @@ def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref
 def _advance(fa, ia, hist, obs):
     """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out.
 
-    Inlined into both step kernels, so that neither calls the other: a kernel
+    Inlined into the step kernels, so that none calls another: a kernel
     that calls another compiled kernel is not found in numba's cache again.
     """
+    _advance_rows(fa, ia, hist, obs, 0, ia[ROWS])
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _advance_rows(fa, ia, hist, obs, first, stop):
+    """:func:`_advance` for the rows ``first`` to ``stop - 1``: rows share nothing, so any split steps the same."""
     p, plant, actions, out, x, queue, ref, noise, plants, ix, delays = views(fa, ia)
     history = ia[HISTORY_LENGTH]
     preview = ia[PREVIEW]
@@ -142,7 +149,7 @@ def _advance(fa, ia, hist, obs):
     error_weight = p[ERROR_WEIGHT]
     effort_weight = p[EFFORT_WEIGHT]
     # Each row's state is read into locals once and written back once.
-    for i in range(actions.shape[0]):
+    for i in range(first, stop):
         k = ix[i, STEP]
         head = ix[i, QUEUE]
         length = ix[i, QUEUE + 1]
@@ -249,6 +256,16 @@ def _compile_kernels(fingerprint: int) -> tuple:
             return
         _advance(fa, ia, hist, obs)
 
+    @njit(cache=True, parallel=True, _nrt=False)
+    def advance_parallel(fa, ia, hist, obs, blocks):
+        """:func:`advance` with the rows cut into ``blocks`` contiguous runs, stepped on numba's threads."""
+        if fingerprint < 0:
+            return
+        n = ia[ROWS]
+        size = (n + blocks - 1) // blocks
+        for b in prange(blocks):
+            _advance_rows(fa, ia, hist, obs, b * size, min(n, (b + 1) * size))
+
     @njit(cache=True, _nrt=False)
     def advance_held(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards):
         """Up to ``repeats`` control steps under the same actions, each row's rewards summed into ``rewards``.
@@ -301,7 +318,9 @@ def _compile_kernels(fingerprint: int) -> tuple:
                 return step + 1
         return repeats
 
-    return advance, observe, advance_held, advance_once, advance_feedback
+    return advance, advance_parallel, observe, advance_held, advance_once, advance_feedback
 
 
-advance, observe, advance_held, advance_once, advance_feedback = _compile_kernels(_source_fingerprint())
+advance, advance_parallel, observe, advance_held, advance_once, advance_feedback = _compile_kernels(
+    _source_fingerprint()
+)

@@ -10,18 +10,24 @@ All randomness of an episode (base delay, reference, jitter, sensor noise
 and, with ``randomize_params``, the plant's parameters) is drawn at reset
 from the row's generator, so a step is deterministic and a row's episode is
 the same whichever batch it runs in.
+
+A batch of at least :data:`PARALLEL_ROWS` rows steps on every core numba
+has (:func:`sbw_gym.kernels.advance_parallel`: the rows cut into one run per
+thread; rows share nothing, so the result is the same bit for bit); smaller
+batches, the single env's and those of training and scoring, on one.
 """
 
 from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from sbw_gym.config import EnvConfig
 from sbw_gym.delay import DelayModel
 from sbw_gym.feedback import CompiledLoop, FeedbackLoop
-from sbw_gym.kernels import advance, advance_feedback, advance_held, advance_once, observe
+from sbw_gym.kernels import advance, advance_feedback, advance_held, advance_once, advance_parallel, observe
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.plant import PlantCoefficients, coefficient_count, table_length
 from sbw_gym.references import RandomReference, make_reference, sample_reference
@@ -67,7 +73,10 @@ from sbw_gym.state import (
     buffer,
 )
 
-__all__ = ["Simulator"]
+__all__ = ["PARALLEL_ROWS", "Simulator"]
+
+#: Batches of at least this many rows step on all of numba's threads (one per core by default).
+PARALLEL_ROWS = 1024
 
 
 class Simulator:
@@ -76,6 +85,7 @@ class Simulator:
     def __init__(self, config: EnvConfig, num_envs: int) -> None:
         self.config = config
         self.num_envs = num_envs
+        self._threads = numba.get_num_threads() if num_envs >= PARALLEL_ROWS else 1
         c = config
         n = num_envs
         steps = c.episode_steps
@@ -204,7 +214,10 @@ class Simulator:
         """
         if actions is not self.actions:
             self.actions[:] = actions
-        advance(self._floats, self._ints, self.hist, self.obs)
+        if self._threads > 1:
+            advance_parallel(self._floats, self._ints, self.hist, self.obs, self._threads)
+        else:
+            advance(self._floats, self._ints, self.hist, self.obs)
 
     def step_held(self, repeats: int, max_angle: float, episode_steps: int, rewards: np.ndarray) -> int:
         """Up to ``repeats`` steps under :attr:`actions`, stopping after one in which a row ends.

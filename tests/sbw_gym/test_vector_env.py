@@ -127,3 +127,25 @@ def test_step_held_rejects_a_bad_repeat_count():
     for bad in (0, -1, 2.5, True):
         with pytest.raises(ValueError, match="repeats must be an integer >= 1"):
             venv.step_held(np.zeros((2, 1)), bad)
+
+
+def test_a_batch_stepped_on_every_core_is_the_batch_stepped_on_one(monkeypatch):
+    import numba
+
+    from sbw_gym import simulator
+
+    if numba.get_num_threads() < 2:
+        pytest.skip("one numba thread: nothing runs in parallel")
+    kwargs = {"num_envs": 8, "delay": (0.02, 0.15), "delay_jitter": 0.01, "reference": "random"}
+    serial = SteerByWireVectorEnv(**kwargs)
+    monkeypatch.setattr(simulator, "PARALLEL_ROWS", 4)
+    parallel = SteerByWireVectorEnv(**kwargs)
+    assert parallel._sim._threads > 1 and serial._sim._threads == 1
+    actions = np.random.default_rng(0).uniform(-1, 1, (300, 8, 1))
+    a, _ = serial.reset(seed=list(range(8)))
+    b, _ = parallel.reset(seed=list(range(8)))
+    for action in actions:
+        np.testing.assert_array_equal(a, b)
+        a, *_ = serial.step(action)
+        b, *_ = parallel.step(action)
+    np.testing.assert_array_equal(a, b)
