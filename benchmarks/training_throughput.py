@@ -30,7 +30,7 @@ import sbw_gym  # noqa: F401  (registers the ids)
 from agents.residual import DEFAULT_BASE
 from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
 from agents.training.train import build_env
-from sbw_gym.features import HistoryFeatures
+from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
 from sbw_gym.wrappers import wrap
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
@@ -84,9 +84,13 @@ def env_share(
     the env's, then reported apart).
     """
     hp = load_hyperparams(algo, ENV_ID)
-    features = HistoryFeatures(hp.wrapper.get("history", 150), hp.wrapper.get("decision_period", 10))
+    features = HistoryFeatures(
+        hp.wrapper.get("history", DEFAULT_HISTORY), hp.wrapper.get("decision_period", DEFAULT_DECISION_PERIOD)
+    )
     adapter = build_env(ENV_ID, hp.n_envs, features, hp.env_kwargs, 0.2 if base else 0.0, base, seed=0)
-    timer = adapter.base = TimedController(adapter.base) if per_step else None
+    timer = None
+    if per_step:  # the adapter steps its base through a ResidualBase: time (and hide the law of) that one
+        timer = adapter.base = adapter._residual.base = TimedController(adapter.base)
     timed = TimedVecEnv(adapter)
     # Warm up: the first calls load the compiled kernels from numba's cache, a one-time cost of the process.
     timed.reset()
