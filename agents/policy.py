@@ -16,7 +16,6 @@ at about a third of the cost per call (``tests/agents/test_policy.py``).
 from __future__ import annotations
 
 import numpy as np
-import torch
 
 from sbw_gym.features import HistoryFeatures
 from sbw_gym.wrapped_policy import WrappedPolicy
@@ -44,6 +43,7 @@ def deterministic_actions(network: object, features: np.ndarray) -> np.ndarray:
     Then, as SB3 does, a squashing network's actions are mapped to the action
     space and any other's are clipped to it.
     """
+    import torch
     from stable_baselines3.common.distributions import DiagGaussianDistribution
     from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 

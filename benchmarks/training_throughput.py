@@ -90,7 +90,7 @@ def env_share(
     adapter = build_env(ENV_ID, hp.n_envs, features, hp.env_kwargs, 0.2 if base else 0.0, base, seed=0)
     timer = None
     if per_step:  # the adapter steps its base through a ResidualBase: time (and hide the law of) that one
-        timer = adapter.base = adapter._residual.base = TimedController(adapter.base)
+        timer = adapter._residual.base = TimedController(adapter.base)
     timed = TimedVecEnv(adapter)
     # Warm up: the first calls load the compiled kernels from numba's cache, a one-time cost of the process.
     timed.reset()

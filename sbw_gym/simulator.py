@@ -11,10 +11,12 @@ and, with ``randomize_params``, the plant's parameters) is drawn at reset
 from the row's generator, so a step is deterministic and a row's episode is
 the same whichever batch it runs in.
 
-A batch of at least :data:`PARALLEL_ROWS` rows steps on every core numba
-has (:func:`sbw_gym.kernels.advance_parallel`: the rows cut into one run per
+A batch of at least :data:`PARALLEL_ROWS` rows takes its single steps
+(:meth:`Simulator.step`) on every core numba has
+(:func:`sbw_gym.kernels.advance_parallel`: the rows cut into one run per
 thread; rows share nothing, so the result is the same bit for bit); smaller
-batches, the single env's and those of training and scoring, on one.
+batches, the single env's and those of training and scoring, and every hold
+(:meth:`Simulator.step_held` and its kin) on one.
 """
 
 from __future__ import annotations

@@ -183,10 +183,10 @@ class SteerByWireVectorEnv(VectorEnv):
                 "step() once before a hold with feedback"
             )
         n = self.num_envs
-        if isinstance(loop, FeedbackLoop) and loop.z.shape[0] != n:
-            raise ValueError(f"feedback must hold {n} rows (one per sub-env), got {loop.z.shape[0]}")
         if not isinstance(loop, (FeedbackLoop, CompiledLoop)):
             raise ValueError(f"feedback must be a FeedbackLoop or a CompiledLoop, got {type(loop).__name__}")
+        if isinstance(loop, FeedbackLoop) and loop.z.shape[0] != n:
+            raise ValueError(f"feedback must hold {n} rows (one per sub-env), got {loop.z.shape[0]}")
         if sent is None or sent.dtype != np.float64 or not sent.flags.c_contiguous or sent.shape != (repeats, n):
             raise ValueError(f"sent must be a C-contiguous float64 array of shape ({repeats}, {n})")
         sim = self._sim

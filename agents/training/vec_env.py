@@ -90,7 +90,6 @@ class SB3VecEnv(VecEnv):
         self.features = features if features is not None else HistoryFeatures()
         n = venv.num_envs
         self.state = DecisionState(self.features, n)
-        self.base = base
         self.residual_scale = check_scale(residual_scale) if base is not None else 0.0
         self._residual = ResidualBase(base, self.residual_scale, n) if base is not None else None
         observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
@@ -102,6 +101,11 @@ class SB3VecEnv(VecEnv):
         self._returns = np.zeros(n)
         self._lengths = np.zeros(n, dtype=np.int64)
         self._start_time = time.time()
+
+    @property
+    def base(self) -> object | None:
+        """The base controller a residual agent corrects (None for a plain agent)."""
+        return None if self._residual is None else self._residual.base
 
     def reset(self) -> np.ndarray:
         seeds = self._seeds
