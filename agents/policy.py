@@ -10,7 +10,8 @@ Deterministic decisions skip what SB3's ``policy.predict`` does on every call
 for any caller (switching the modules to evaluation mode, building a
 distribution object to take its mode): :func:`deterministic_actions` computes
 the same numbers, bit for bit, with the network already in evaluation mode,
-at about a third of the cost per call (``tests/agents/test_policy.py``).
+at about a third of the cost per call, and :func:`recurrent_actions` the same for a
+recurrent network (``tests/agents/test_policy.py``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 from sbw_gym.features import HistoryFeatures
 from sbw_gym.wrapped_policy import WrappedPolicy
 
-__all__ = ["AgentPolicy", "deterministic_actions", "normalized"]
+__all__ = ["AgentPolicy", "deterministic_actions", "normalized", "recurrent_actions"]
 
 
 def normalized(features: np.ndarray, normalize: tuple[np.ndarray, np.ndarray, float, float] | None) -> np.ndarray:
@@ -61,6 +62,39 @@ def deterministic_actions(network: object, features: np.ndarray) -> np.ndarray:
     if network.squash_output:
         return network.unscale_action(actions)
     return np.clip(actions, network.action_space.low, network.action_space.high)
+
+
+def recurrent_actions(
+    network: object, features: np.ndarray, lstm: tuple[np.ndarray, np.ndarray], starts: np.ndarray
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """What a recurrent network's ``predict(features, lstm, starts, deterministic=True)`` returns.
+
+    For sb3-contrib's ``RecurrentActorCriticPolicy`` in evaluation mode: the
+    actions and the LSTM's next states, by the same steps as its ``predict``
+    (the actor's features, the LSTM step with the states of the rows of
+    ``starts`` zeroed, the actor's latent, the distribution's mode), without
+    switching the modules' mode and building a distribution object on every call.
+    """
+    import torch
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+
+    with torch.no_grad():
+        obs = torch.as_tensor(features, device=network.device)
+        states = tuple(torch.tensor(s, dtype=torch.float32, device=network.device) for s in lstm)
+        episode_starts = torch.tensor(starts, dtype=torch.float32, device=network.device)
+        extracted = BaseModel.extract_features(network, obs, network.pi_features_extractor)
+        latent, states = network._process_sequence(extracted, states, episode_starts, network.lstm_actor)
+        latent = network.mlp_extractor.forward_actor(latent)
+        if isinstance(network.action_dist, DiagGaussianDistribution):
+            actions = network.action_net(latent)
+        else:
+            actions = ActorCriticPolicy._get_action_dist_from_latent(network, latent).get_actions(deterministic=True)
+        states = (states[0].cpu().numpy(), states[1].cpu().numpy())
+    actions = actions.cpu().numpy().reshape((-1, *network.action_space.shape))
+    if network.squash_output:
+        return network.unscale_action(actions), states
+    return np.clip(actions, network.action_space.low, network.action_space.high), states
 
 
 class AgentPolicy(WrappedPolicy):
@@ -135,9 +169,12 @@ class AgentPolicy(WrappedPolicy):
             return super()._network(features, due, starts, deterministic)
         self._first |= starts
         lstm = tuple(s[:, due] for s in self._lstm)
-        decisions, lstm = self.network.predict(
-            features, state=lstm, episode_start=self._first[due], deterministic=deterministic
-        )
+        if deterministic and self._sb3:
+            decisions, lstm = recurrent_actions(self.network, features, lstm, self._first[due])
+        else:
+            decisions, lstm = self.network.predict(
+                features, state=lstm, episode_start=self._first[due], deterministic=deterministic
+            )
         for full, part in zip(self._lstm, lstm, strict=True):
             full[:, due] = part
         self._first[due] = False

@@ -108,9 +108,20 @@ class DelayScheduledLQR(PredictorLQR):
             score=1e-18 * ((self.lags[:candidates] - nominal) / max(candidates, 1)) ** 2,
         )
 
-    def compiled_kernel(self) -> None:
-        """No compiled fast path: the array code is this controller's only law."""
-        return None
+    def compiled_kernel(self):
+        """:meth:`current` and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
+        if len(self._c) >= 8:  # the observer's sums in plain order are numpy's only below 8 terms
+            return None
+        layout, state, params = self.design.layout, self._state, self.design.params
+        oracle = self.schedule == "oracle"
+        return _scheduled_actions, (
+            layout.index("reference"), layout.index("angle"), layout.index("delay") if oracle else -1, oracle,
+            self.max_current, self.control_period, self.extrapolate, self.friction_compensation, params.stiffness,
+            params.damping, params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain,
+            self._measured, self._leak, self.hysteresis, self.lags, self._powers, self._spreads, self._a, self._b,
+            state["prior"], state["estimate"], state["commands"], state["reference"], state["started"], state["lag"],
+            state["priors"], state["estimates"], state["score"],
+        )  # fmt: skip
 
     def _lag_of(self, fields, state) -> np.ndarray:
         """Each row's lag N (control periods) for this step; the estimate also measures its bank."""
@@ -196,3 +207,65 @@ def _predicted_state(x, d, commands, lag, powers, spreads, out):
             for j in range(n):
                 total += spreads[j, r] * (commands[i, j] + d[i])
             out[i, r] = total
+
+
+@njit(cache=True)
+def _scheduled_actions(
+    obs, ri, yi, di, oracle, limit, period, extrapolate, friction, stiffness, damping, input_gain, friction_current,
+    gain, c, observer_gain, measured, leak, hysteresis, lags, powers, spreads, a, b, prior, estimate, commands,
+    reference, started, lag_state, priors, estimates, score, action,
+):  # fmt: skip
+    """:meth:`DelayScheduledLQR.current`, the clip and :meth:`DelayScheduledLQR.applied`, in the same order.
+
+    Each of the array code's steps runs over every row before the next (the
+    rows are independent), through the same compiled helpers where it has them.
+    """
+    n, nz = obs.shape[0], c.shape[0]
+    lag = np.empty(n, dtype=np.int64)
+    if oracle:
+        for i in range(n):
+            lag[i] = int(min(max(np.rint(obs[i, di] / period), lags[0]), lags[-1]))
+    else:
+        chosen = np.empty(n, dtype=np.int64)
+        _observe_bank(
+            np.ascontiguousarray(obs[:, yi]), priors, estimates, score, lag_state[:, 0], prior, observer_gain,
+            measured, leak, hysteresis, lags[0], chosen,
+        )  # fmt: skip
+        for i in range(n):
+            lag[i] = lags[chosen[i]]
+    for i in range(n):  # the predictor LQR's measurement update
+        innovation = prior[i, 0] * c[0]
+        for m in range(1, nz):
+            innovation += prior[i, m] * c[m]
+        innovation = obs[i, yi] - innovation
+        for m in range(nz):
+            estimate[i, m] = prior[i, m] + innovation * observer_gain[m]
+        lag_state[i, 0] = lag[i]
+    p = np.empty((n, 2))
+    x, d = np.ascontiguousarray(estimate[:, :2]), estimate[:, nz - 1].copy()
+    _predicted_state(x, d, commands, lag, powers, spreads, p)
+    longest = commands.shape[1] - 1
+    for i in range(n):
+        r = obs[i, ri]
+        previous = reference[i, 0] if started[i, 0] > 0 else r
+        rate = (r - previous) / period if extrapolate else 0.0
+        reference[i, 0], started[i, 0] = r, 1.0
+        target = r + (lag[i] + 1) * period * rate
+        feedforward = (stiffness * target + damping * rate) / input_gain
+        if friction:
+            feedforward = feedforward + friction_current * np.sign(rate)
+        d = estimate[i, nz - 1]
+        u = feedforward - d - ((p[i, 0] - target) * gain[0] + (p[i, 1] - rate) * gain[1])
+        applied = min(max(u, -limit), limit)
+        for k in range(longest, 0, -1):
+            commands[i, k] = commands[i, k - 1]
+        commands[i, 0] = applied
+        delayed = commands[i, lag[i]]
+        for j in range(nz):
+            s = estimate[i, 0] * a[j, 0]
+            for m in range(1, nz):
+                s += estimate[i, m] * a[j, m]
+            prior[i, j] = s + delayed * b[j]
+        action[i] = applied / limit
+    if not oracle:
+        _advance_bank(estimates, priors, commands, lags, a, b)

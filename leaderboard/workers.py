@@ -69,13 +69,14 @@ class Workers:
 def _preloaded_modules(entries: Sequence[str]) -> list[str]:
     """What the forkserver imports once for all workers: the simulator and baselines, the agents and SB3 if needed.
 
-    Loading the first SB3 model imports Stable-Baselines3 and torch (seconds);
-    done in the server, no worker pays it, and only when an agent is to be
-    scored. A module that is not installed is skipped.
+    Loading the first SB3 model imports Stable-Baselines3 and torch, and
+    building its network's optimizer imports torch's compiler (``torch._dynamo``,
+    about 2 s); done in the server, no worker pays it, and only when an agent
+    is to be scored. A module that is not installed is skipped.
     """
     modules = ["leaderboard.jobs", "baselines"]
     if any(entry.startswith(AGENT_PREFIX) for entry in entries):
-        modules += ["agents", "agents.algorithms"]
+        modules += ["agents", "agents.algorithms", "sb3_contrib", "torch._dynamo"]
     return modules
 
 

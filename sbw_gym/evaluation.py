@@ -51,6 +51,7 @@ import numpy as np
 
 from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
+from sbw_gym.state import APPLIED, DELTA, OUTCOME, REFERENCE
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 __all__ = [
@@ -226,7 +227,7 @@ def evaluate(
     policy
         A ``PolicyPredictor``; it sees a batch of ``len(seeds)`` observations.
         With a ``hold`` method (:class:`HoldingPolicy`) it is held through
-        the simulator's compiled steps whenever it says so, unless ``record``.
+        the simulator's compiled steps whenever it says so.
     env
         The vector env to run in, with ``num_envs == len(seeds)``; built from
         ``env_kwargs`` when None.
@@ -235,18 +236,18 @@ def evaluate(
     options
         Reset options for every episode (``{"delay": s, "reference": ...}``).
     record
-        Keep each episode's trajectory (steps one control step at a time through ``predict``).
+        Keep each episode's trajectory (holds record every step they take,
+        at their own speed: the same trajectory as stepping one step at a time).
     env_kwargs
         Keyword arguments of the env (see :class:`sbw_gym.env.SteerByWireEnv`).
     deterministic
         Passed to ``predict``.
     """
     env, seeds = _build_env(env, seeds, env_kwargs)
-    if record:
-        return _evaluate_recorded(policy, env, seeds, options, deterministic)
     n = len(seeds)
-    obs, _ = env.reset(seed=seeds, options=options)
+    obs, infos = env.reset(seed=seeds, options=options)
     episodes = _Episodes(env, seeds)
+    recording = _Recording(env, infos) if record else None
     hold = getattr(policy, "hold", None)
     held = getattr(policy, "held", None)
     predict = policy.predict
@@ -259,65 +260,75 @@ def evaluate(
         plan = hold(obs, episode_start) if hold is not None and not restarted.any() else None
         if plan is None:
             actions, state = predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-            obs, _, terminated, truncated, infos = env.step(policy_actions(actions, n))
+            actions = policy_actions(actions, n)
+            obs, _, terminated, truncated, infos = env.step(actions)
             taken = 1
+            if recording is not None:
+                recording.step(k, infos, np.clip(actions[:, 0], -1.0, 1.0))
         else:
             actions, repeats, loop = hold_plan(plan, n, env.episode_steps - k)
+            trace = np.empty((repeats, OUTCOME, n)) if recording is not None else None
             if loop is None:
-                obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats)
+                obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats, trace=trace)
                 sent = np.broadcast_to(np.clip(actions, -1.0, 1.0), (taken, n))
             else:
                 buffer = np.empty((repeats, n))
-                obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats, loop, buffer)
+                obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats, loop, buffer, trace)
                 sent = buffer[:taken]
+            if recording is not None:
+                recording.hold(k, trace[:taken], sent)
             if held is not None:
                 held(sent)
         k += taken
         episode_start = restarted
         ended = terminated | truncated
         if ended.any():
-            episodes.conclude(terminated, truncated, infos)
+            concluded = episodes.conclude(terminated, truncated, infos)
+            if recording is not None:
+                recording.attach(episodes, concluded)
             restarted = ended
         else:
             restarted = none_restarted
     return episodes.finished()
 
 
-def _evaluate_recorded(
-    policy: PolicyPredictor, env: SteerByWireVectorEnv, seeds: list[int], options: dict | None, deterministic: bool
-) -> list[EpisodeResult]:
-    """:func:`evaluate` stepping through ``predict`` and keeping every episode's trajectory."""
-    n = len(seeds)
-    obs, infos = env.reset(seed=seeds, options=options)
-    episodes = _Episodes(env, seeds)
-    steps = env.episode_steps
-    reference = np.empty((steps + 1, n))
-    angle = np.empty((steps + 1, n))
-    current = np.empty((steps + 1, n))
-    command = np.empty((steps, n))
-    reference[0], angle[0], current[0] = infos["reference"], infos["angle"], infos["current"]
-    state = None
-    episode_start = np.ones(n, dtype=bool)
-    restarted = np.zeros(n, dtype=bool)
-    k = 0
-    while episodes.running.any():
-        actions, state = policy.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-        actions = policy_actions(actions, n)
-        obs, _, terminated, truncated, infos = env.step(actions)
-        if k < steps:
-            reference[k + 1], angle[k + 1], current[k + 1] = infos["reference"], infos["angle"], infos["current"]
-            command[k] = np.clip(actions[:, 0], -1, 1) * env.config.max_current
-        k += 1
-        episode_start, restarted = restarted, terminated | truncated
-        for i in np.flatnonzero(episodes.conclude(terminated, truncated, infos)):
+class _Recording:
+    """Every step's reference, angle, applied current and command of a batch's first episodes (for plots)."""
+
+    def __init__(self, env: SteerByWireVectorEnv, infos: dict) -> None:
+        steps, n = env.episode_steps, env.num_envs
+        self.period, self.max_current, self.steps = env.config.control_period, env.config.max_current, steps
+        self.reference, self.angle, self.current = (np.empty((steps + 1, n)) for _ in range(3))
+        self.command = np.empty((steps, n))
+        self.reference[0], self.angle[0], self.current[0] = infos["reference"], infos["angle"], infos["current"]
+
+    def step(self, k: int, infos: dict, sent: np.ndarray) -> None:
+        """Step ``k`` (0-based) taken with the actions ``sent`` (clipped to [-1, 1])."""
+        if k < self.steps:
+            self.reference[k + 1], self.angle[k + 1], self.current[k + 1] = (
+                infos["reference"], infos["angle"], infos["current"]
+            )  # fmt: skip
+            self.command[k] = sent * self.max_current
+
+    def hold(self, k: int, trace: np.ndarray, sent: np.ndarray) -> None:
+        """Steps ``k`` to ``k + len(trace) - 1`` of a hold: their outcomes and the actions sent."""
+        taken = min(len(trace), self.steps - k)
+        if taken > 0:
+            self.reference[k + 1 : k + 1 + taken] = trace[:taken, REFERENCE]
+            self.angle[k + 1 : k + 1 + taken] = trace[:taken, DELTA]
+            self.current[k + 1 : k + 1 + taken] = trace[:taken, APPLIED]
+            self.command[k : k + taken] = sent[:taken] * self.max_current
+
+    def attach(self, episodes: _Episodes, rows: np.ndarray) -> None:
+        """The trajectories of the episodes of ``rows``, just ended, added to their results."""
+        for i in np.flatnonzero(rows):
             result = episodes.results[i]
             last = result.metrics.steps + 1
             trajectory = Trajectory(
-                time=np.arange(last) * env.config.control_period,
-                reference=reference[:last, i].copy(),
-                angle=angle[:last, i].copy(),
-                current=current[:last, i].copy(),
-                command=command[: last - 1, i].copy(),
+                time=np.arange(last) * self.period,
+                reference=self.reference[:last, i].copy(),
+                angle=self.angle[:last, i].copy(),
+                current=self.current[:last, i].copy(),
+                command=self.command[: last - 1, i].copy(),
             )
             episodes.results[i] = replace(result, trajectory=trajectory)
-    return episodes.finished()

@@ -230,6 +230,15 @@ def _collect(out, ix, rewards, max_angle, episode_steps):
     return ended
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def _record(trace, step, out):
+    """After a step of a hold: each row's outcome to ``trace[step]``, unless ``trace`` is empty (no recording)."""
+    if trace.shape[0] > 0:
+        for r in range(out.shape[0]):
+            for i in range(out.shape[1]):
+                trace[step, r, i] = out[r, i]
+
+
 def _compile_kernels(fingerprint: int) -> tuple:
     """The step and reset kernels, cached under ``fingerprint`` (their only closure variable).
 
@@ -267,33 +276,42 @@ def _compile_kernels(fingerprint: int) -> tuple:
             _advance_rows(fa, ia, hist, obs, b * size, min(n, (b + 1) * size))
 
     @njit(cache=True, _nrt=False)
-    def advance_held(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards):
+    def advance_held(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, trace):
         """Up to ``repeats`` control steps under the same actions, each row's rewards summed into ``rewards``.
 
         Stops after the first step in which a row ends (its true angle beyond
-        ``max_angle`` or its step count at ``episode_steps``); returns the steps taken.
+        ``max_angle`` or its step count at ``episode_steps``); returns the steps
+        taken. Each step's outcome goes to ``trace[step]`` (shape (repeats,
+        OUTCOME, N)), unless ``trace`` has no steps.
         """
         if fingerprint < 0:
             return 0
         _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
         for step in range(repeats):
             _advance(fa, ia, hist, obs)
+            _record(trace, step, out)
             if _collect(out, ix, rewards, max_angle, episode_steps):
                 return step + 1
         return repeats
 
     @njit(cache=True, _nrt=False)
-    def advance_once(fa, ia, hist, obs, max_angle, episode_steps, rewards):
-        """One control step (:func:`_advance`), its rewards added to ``rewards``; whether a row ended in it."""
+    def advance_once(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
+        """One control step (:func:`_advance`), its rewards added to ``rewards``; whether a row ended in it.
+
+        The outcome goes to ``trace[step]``, unless ``trace`` has no steps.
+        """
         if fingerprint < 0:
             return False
         _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
         _advance(fa, ia, hist, obs)
+        _record(trace, step, out)
         return _collect(out, ix, rewards, max_angle, episode_steps)
 
     @njit(cache=True, _nrt=False)
-    def advance_feedback(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, law, loop, sent):
-        """:func:`advance_held` with each step's actions from a linear law plus ``offsets``.
+    def advance_feedback(
+        fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, law, loop, sent, trace
+    ):  # fmt: skip
+        """:func:`advance_held` (``trace`` included) with each step's actions from a linear law plus ``offsets``.
 
         ``law`` is (A, B, C, D, limit, reference column, angle column), ``loop``
         (z, commands, scratch) its rows' state; the actions taken go to
@@ -314,6 +332,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
                 actions[i] = a
                 sent[step, i] = a
             _advance(fa, ia, hist, obs)
+            _record(trace, step, out)
             if _collect(out, ix, rewards, max_angle, episode_steps):
                 return step + 1
         return repeats

@@ -141,6 +141,7 @@ class Simulator:
         self.plant = self._floats[float_views["plant"]]
         self.actions = self._floats[float_views["actions"]]
         self.outcome = self._floats[float_views["outcome"]].reshape(OUTCOME, n)
+        self._no_trace = np.empty((0, OUTCOME, n))
         self.x = self._floats[float_views["x"]].reshape(n, FLOAT_COLUMNS)
         # The delay lines: ring buffers of (current, arrival physics step) pairs.
         self.queue = self._floats[float_views["queue"]].reshape(n, capacity, 2)
@@ -221,14 +222,24 @@ class Simulator:
         else:
             advance(self._floats, self._ints, self.hist, self.obs)
 
-    def step_held(self, repeats: int, max_angle: float, episode_steps: int, rewards: np.ndarray) -> int:
+    def step_held(
+        self, repeats: int, max_angle: float, episode_steps: int, rewards: np.ndarray, trace: np.ndarray | None = None
+    ) -> int:
         """Up to ``repeats`` steps under :attr:`actions`, stopping after one in which a row ends.
 
         Each row's rewards are added to ``rewards`` (float64, shape (N,)); returns the steps taken.
+        With ``trace`` (float64, (repeats, OUTCOME, N)), each step's :attr:`outcome` goes to ``trace[step]``.
         """
         return int(
-            advance_held(self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards)
-        )
+            advance_held(
+                self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards,
+                self._trace(trace),
+            )
+        )  # fmt: skip
+
+    def _trace(self, trace: np.ndarray | None) -> np.ndarray:
+        """``trace``, or an array with no steps: the kernels record nothing."""
+        return self._no_trace if trace is None else trace
 
     def step_feedback(
         self,
@@ -239,6 +250,7 @@ class Simulator:
         offsets: np.ndarray,
         loop: FeedbackLoop,
         sent: np.ndarray,
+        trace: np.ndarray | None = None,
     ) -> int:
         """:meth:`step_held` with each step's actions from ``loop``'s law plus ``offsets`` (float64, (N,)).
 
@@ -250,7 +262,7 @@ class Simulator:
             advance_feedback(
                 self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards, offsets,
                 (law.A, law.B, law.C, law.D, law.limit, law.reference_index, law.angle_index),
-                (loop.z, loop.commands, np.empty(law.order)), sent,
+                (loop.z, loop.commands, np.empty(law.order)), sent, self._trace(trace),
             )
         )  # fmt: skip
 
@@ -263,6 +275,7 @@ class Simulator:
         offsets: np.ndarray,
         loop: CompiledLoop,
         sent: np.ndarray,
+        trace: np.ndarray | None = None,
     ) -> int:
         """:meth:`step_feedback` with each step's actions from a compiled controller plus ``offsets``.
 
@@ -274,6 +287,7 @@ class Simulator:
         batch = np.empty(self.obs.shape)
         action = np.empty(self.actions.shape[0])
         add = bool(offsets.any())
+        trace = self._trace(trace)
         for step in range(repeats):
             batch[...] = self.obs
             function(batch, *arguments, action)
@@ -282,7 +296,9 @@ class Simulator:
             else:
                 self.actions[:] = action
             sent[step] = self.actions
-            if advance_once(self._floats, self._ints, self.hist, self.obs, max_angle, episode_steps, rewards):
+            if advance_once(
+                self._floats, self._ints, self.hist, self.obs, max_angle, episode_steps, rewards, trace, step
+            ):
                 return step + 1
         return repeats
 

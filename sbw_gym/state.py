@@ -25,6 +25,9 @@ from numba import njit
 # single env all of its own with one call.
 DELTA, APPLIED, COMMAND_DELAY, REFERENCE, REWARD, ELAPSED = range(6)
 OUTCOME = 6
+#: The outcome rows by name: the true angle (rad), the applied current (A), the command delay (s), the
+#: reference (rad), the step's reward and the steps elapsed (the names of the vector env's infos).
+OUTCOME_FIELDS = ("angle", "current", "delay", "reference", "reward", "elapsed")
 # Columns of the float state: the true rate, the measured angle now and one
 # control period earlier, the episode's base delay, the running metrics, and
 # the last angle whose tanh was taken with that tanh (a wheel that sticks

@@ -34,7 +34,7 @@ from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import Simulator
-from sbw_gym.state import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, REFERENCE, REWARD
+from sbw_gym.state import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, OUTCOME, REFERENCE, REWARD
 
 __all__ = ["SteerByWireVectorEnv"]
 
@@ -133,6 +133,7 @@ class SteerByWireVectorEnv(VectorEnv):
         repeats: int,
         feedback: FeedbackLoop | CompiledLoop | None = None,
         sent: np.ndarray | None = None,
+        trace: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
         """Hold ``actions`` for up to ``repeats`` steps in one compiled call (action repeat, frame skip).
 
@@ -150,19 +151,39 @@ class SteerByWireVectorEnv(VectorEnv):
         The loop's state moves on in place, and the actions taken go to
         ``sent[:steps]`` (float64, shape (repeats, num_envs)). No sub-env may
         be waiting for its autoreset (step once after an episode ends).
+
+        With ``trace`` (float64, C-contiguous, shape (repeats, 6, num_envs)),
+        each step's outcome goes to ``trace[:steps]``: the rows
+        :data:`~sbw_gym.state.OUTCOME_FIELDS` (the angle, the applied current,
+        the command delay and the reference as in that step's infos, then its
+        reward and the steps elapsed), a recording at the hold's speed.
         """
         if not isinstance(repeats, (int, np.integer)) or isinstance(repeats, bool) or repeats < 1:
             raise ValueError(f"repeats must be an integer >= 1, got {repeats!r}")
         if self._rngs is None:
             raise RuntimeError("call reset() before step_held()")
+        if trace is not None:
+            shape = (int(repeats), OUTCOME, self.num_envs)
+            if not isinstance(trace, np.ndarray) or trace.dtype != np.float64 or trace.shape != shape:
+                got = f"{trace.dtype} of shape {trace.shape}" if isinstance(trace, np.ndarray) else type(trace).__name__
+                raise ValueError(f"trace must be a float64 array of shape {shape}, got {got}")
+            if not trace.flags.c_contiguous:
+                raise ValueError("trace must be C-contiguous")
         if feedback is not None:
-            return self._step_feedback(actions, int(repeats), feedback, sent)
+            return self._step_feedback(actions, int(repeats), feedback, sent, trace)
+        return self._step_plain(actions, int(repeats), trace)
+
+    def _step_plain(
+        self, actions: object, repeats: int, trace: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
         sim = self._sim
         steps = 0
         rewards = np.zeros(self.num_envs)
         if self._autoreset.any():
             # The first step as usual: it restarts the sub-envs that ended last step.
             obs, first, terminated, truncated, infos = self.step(actions)
+            if trace is not None:
+                trace[0] = sim.outcome
             if repeats == 1 or (terminated | truncated).any():
                 return obs, first, terminated, truncated, infos, 1
             rewards += first
@@ -170,12 +191,18 @@ class SteerByWireVectorEnv(VectorEnv):
         else:
             self._write_actions(actions)
         sim.renew_observations()
-        steps += sim.step_held(int(repeats) - steps, self.config.max_angle, self.episode_steps, rewards)
+        rest = None if trace is None else trace[steps:]
+        steps += sim.step_held(repeats - steps, self.config.max_angle, self.episode_steps, rewards, rest)
         _, terminated, truncated, infos = self._conclude()
         return sim.obs, rewards, terminated, truncated, infos, steps
 
     def _step_feedback(
-        self, actions: object, repeats: int, loop: FeedbackLoop | CompiledLoop, sent: np.ndarray | None
+        self,
+        actions: object,
+        repeats: int,
+        loop: FeedbackLoop | CompiledLoop,
+        sent: np.ndarray | None,
+        trace: np.ndarray | None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict, int]:
         if self._autoreset.any():
             raise RuntimeError(
@@ -198,7 +225,7 @@ class SteerByWireVectorEnv(VectorEnv):
         sim.renew_observations()
         sim.obs[...] = current
         step = sim.step_feedback if isinstance(loop, FeedbackLoop) else sim.step_compiled
-        steps = step(repeats, self.config.max_angle, self.episode_steps, rewards, offsets, loop, sent)
+        steps = step(repeats, self.config.max_angle, self.episode_steps, rewards, offsets, loop, sent, trace)
         _, terminated, truncated, infos = self._conclude()
         return sim.obs, rewards, terminated, truncated, infos, steps
 

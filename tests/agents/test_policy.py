@@ -78,3 +78,22 @@ def test_deterministic_actions_are_sb3_predict_bit_for_bit(name):
     features[:8] *= 100.0  # far outside the training data: the clipping / squashing matters
     expected, _ = network.predict(features, deterministic=True)
     np.testing.assert_array_equal(deterministic_actions(network, features), expected)
+
+
+def test_recurrent_actions_are_sb3_predict_bit_for_bit():
+    from agents.policy import recurrent_actions
+    from agents.registry import load
+
+    network = load("ppo-lstm-residual-all").network
+    rng = np.random.default_rng(0)
+    features = rng.normal(size=(16, network.observation_space.shape[0])).astype(np.float32)
+    features[:4] *= 100.0  # far outside the training data: the clipping matters
+    layers, _, hidden = network.lstm_hidden_state_shape
+    states = tuple(rng.normal(size=(layers, 16, hidden)).astype(np.float32) for _ in range(2))
+    for starts in (np.zeros(16, dtype=bool), np.arange(16) % 3 == 0):  # the LSTM's two paths: no restart, some
+        expected, expected_states = network.predict(features, state=states, episode_start=starts, deterministic=True)
+        actions, next_states = recurrent_actions(network, features, states, starts)
+        np.testing.assert_array_equal(actions, expected)
+        for a, b in zip(next_states, expected_states, strict=True):
+            np.testing.assert_array_equal(a, b)
+        assert np.abs(actions).max() > 0 and not np.array_equal(next_states[0], states[0])

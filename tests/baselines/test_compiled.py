@@ -32,9 +32,11 @@ def _run(name: str, compiled: bool, kwargs: dict):
     return np.array(steps), {k: np.array(v) for k, v in policy._state.items()}
 
 
-@pytest.mark.parametrize("name", ["pid", "smith-pid", "lqr"])
+@pytest.mark.parametrize("name", ["pid", "smith-pid", "lqr", "lqr-delay-estimate", "lqr-delay-oracle"])
 @pytest.mark.parametrize("kwargs", CASES)
 def test_compiled_and_array_code_give_the_same_actions_and_state(name, kwargs):
+    if name == "lqr-delay-oracle":
+        kwargs = {**kwargs, "observe_delay": True}  # the oracle reads the true delay
     fast, fast_state = _run(name, True, kwargs)
     slow, slow_state = _run(name, False, kwargs)
     assert np.array_equal(fast, slow)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
+
 import numpy as np
 import pytest
 
@@ -51,10 +53,15 @@ def _metrics(results):
     return [(r.seed, r.metrics, r.terminated, r.delay) for r in results]
 
 
-# The IMCs hand the env a linear law (FeedbackLoop); PID, Smith-PID and LQR their compiled step (CompiledLoop).
-@pytest.mark.parametrize("name", ["imc-allpole", "imc-nodelay", "pid", "smith-pid", "lqr"])
+SCHEDULED = ["lqr-delay-estimate", "lqr-delay-oracle"]
+
+
+# The IMCs hand the env a linear law (FeedbackLoop); PID, Smith-PID and the LQRs their compiled step (CompiledLoop).
+@pytest.mark.parametrize("name", ["imc-allpole", "imc-nodelay", "pid", "smith-pid", "lqr", *SCHEDULED])
 @pytest.mark.parametrize("kwargs", [{}, {"params": "bench", "delay": 0.045}, {"delay": (0.02, 0.15)}])
 def test_a_controller_the_env_runs_held_for_the_episode_scores_bit_for_bit_as_stepped(name, kwargs):
+    if name == "lqr-delay-oracle":
+        kwargs = {**kwargs, "observe_delay": True}  # the oracle reads the true delay
     held = Counted(make_policy(name, _env(len(SEEDS), **kwargs)))
     through_hold = evaluate(held, env=_env(len(SEEDS), **kwargs), seeds=SEEDS)
     stepped = evaluate(PredictOnly(make_policy(name, _env(1, **kwargs))), env=_env(len(SEEDS), **kwargs), seeds=SEEDS)
@@ -77,11 +84,32 @@ def test_a_hold_that_declines_falls_back_to_predict_every_step():
     assert policy.sent == []
 
 
-def test_record_steps_through_predict_even_with_a_hold():
-    policy = Counted(make_policy("imc-allpole", _env(2)))
-    results = evaluate(policy, env=_env(2), seeds=(0, 1), record=True)
-    assert policy.holds == 0 and policy.predicts == results[0].metrics.steps
-    assert results[0].trajectory.angle.shape == (results[0].metrics.steps + 1,)
+def _trajectories(results):
+    return [[getattr(r.trajectory, f.name) for f in fields(r.trajectory)] for r in results]
+
+
+# a linear law (FeedbackLoop), a compiled step (CompiledLoop), a held action without a loop
+@pytest.mark.parametrize("name", ["imc-allpole", "lqr", "push"])
+def test_a_recording_through_holds_is_the_recording_stepped_one_step_at_a_time(name):
+    kwargs = {"reference": "paper-ramp", "max_angle": 0.5} if name == "push" else {}
+
+    def build():
+        return Push([1.0, 0.7, 0.0], 7) if name == "push" else make_policy(name, _env(3))
+
+    held = Counted(build())
+    results = evaluate(held, env=_env(3, **kwargs), seeds=(0, 1, 2), record=True)
+    stepped = evaluate(PredictOnly(build()), env=_env(3, **kwargs), seeds=(0, 1, 2), record=True)
+    assert held.holds > 0 and held.predicts < results[0].metrics.steps  # it did go through holds
+    assert _metrics(results) == _metrics(stepped)
+    for a, b in zip(_trajectories(results), _trajectories(stepped), strict=True):
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+    for r in results:
+        assert r.trajectory.angle.shape == (r.metrics.steps + 1,) and r.trajectory.command.shape == (r.metrics.steps,)
+    assert np.abs(results[0].trajectory.angle).max() > 0
+    # the recording is the metrics' own record: their mean absolute error over its samples, t = 0 included
+    t = results[-1].trajectory
+    assert np.isclose(np.abs(t.reference - t.angle).mean(), results[-1].metrics.mean_abs_error, rtol=1e-12)
 
 
 class Push:
