@@ -48,8 +48,10 @@ from scipy.linalg import solve_discrete_are
 from baselines.policy import Controller, make_design, non_negative, positive
 from baselines.state_space import row_products
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_MAX_CURRENT
+from sbw_gym.kernels import held_step, held_step_fingerprint
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
+from sbw_gym.state import views
 
 __all__ = ["EXACT_SENSOR_NOISE", "PredictorLQR", "plant_state_space"]
 
@@ -127,7 +129,7 @@ def _delay_line_block(commands, i, d, spread, j, start, n):
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _delay_line_sum(commands, i, d, spread, j, n, frames, values):
     """sum_k (commands[i, k] + d) * spread[j, k] over the first ``n`` commands, in numpy's pairwise order.
 
@@ -162,16 +164,18 @@ def _delay_line_sum(commands, i, d, spread, j, n, frames, values):
     return values[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _lqr_actions(
     obs, ri, yi, limit, period, horizon, extrapolate, friction, stiffness, damping, input_gain, friction_current,
-    gain, c, observer_gain, phi_n, spread, a, b, prior, estimate, commands, reference, started, action,
+    gain, c, observer_gain, phi_n, spread, a, b, prior, estimate, commands, reference, started, frames, values, action,
 ):  # fmt: skip
-    """:meth:`PredictorLQR.current`, the clip and :meth:`PredictorLQR.applied` for every row, in the same order."""
+    """:meth:`PredictorLQR.current`, the clip and :meth:`PredictorLQR.applied` for every row, in the same order.
+
+    ``frames`` (64, 3) int64 and ``values`` (64,) are the delay-line sum's scratch (enough halving for any
+    delay line that fits in memory). Inlined into :func:`_compile_hold`'s kernel; it allocates nothing.
+    """
     nz = c.shape[0]
     lag = commands.shape[1] - 1
-    frames = np.empty((64, 3), dtype=np.int64)  # enough halving for any delay line that fits in memory
-    values = np.empty(64)
     for i in range(obs.shape[0]):
         r = np.float64(obs[i, ri])
         y = np.float64(obs[i, yi])
@@ -207,6 +211,70 @@ def _lqr_actions(
                 s += estimate[i, m] * a[j, m]
             prior[i, j] = s + commands[i, lag] * b[j]
         action[i] = applied / limit
+
+
+def _compile_hold(fingerprint: int):
+    """The LQR's whole hold in one compiled call (:attr:`sbw_gym.feedback.CompiledLoop.hold`).
+
+    It inlines the simulator's step (:func:`sbw_gym.kernels.held_step`), so it
+    closes over ``fingerprint`` (:func:`sbw_gym.kernels.held_step_fingerprint`),
+    which numba keys its cache on: an edit of the simulator recompiles it.
+    """
+
+    @njit(cache=True, _nrt=False)
+    def hold(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace, batch, action,
+             arguments):  # fmt: skip
+        """Each step what ``Simulator.step_compiled`` does: observations in, LQR, offsets, the simulator's step."""
+        if fingerprint < 0:
+            return 0
+        actions = views(fa, ia)[2]
+        (
+            ri,
+            yi,
+            limit,
+            period,
+            horizon,
+            extrapolate,
+            friction,
+            stiffness,
+            damping,
+            input_gain,
+            friction_current,
+            gain,
+            c,
+            observer_gain,
+            phi_n,
+            spread,
+            a,
+            b,
+            prior,
+            estimate,
+            commands,
+            reference,
+            started,
+            frames,
+            values,
+        ) = arguments  # fmt: skip  (an inlined call takes no *arguments)
+        for step in range(repeats):
+            for i in range(batch.shape[0]):
+                for j in range(batch.shape[1]):
+                    batch[i, j] = obs[i, j]
+            _lqr_actions(
+                batch, ri, yi, limit, period, horizon, extrapolate, friction, stiffness, damping, input_gain,
+                friction_current, gain, c, observer_gain, phi_n, spread, a, b, prior, estimate, commands, reference,
+                started, frames, values, action,
+            )  # fmt: skip
+            for i in range(action.shape[0]):
+                actions[i] = min(max(action[i] + offsets[i], -1.0), 1.0) if add else action[i]
+                sent[step, i] = actions[i]
+            if held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
+                return step + 1
+        return repeats
+
+    return hold
+
+
+_lqr_hold = _compile_hold(held_step_fingerprint())
 
 
 class PredictorLQR(Controller):
@@ -322,7 +390,7 @@ class PredictorLQR(Controller):
         return feedforward - d - (error * self.gain).sum(axis=-1)
 
     def compiled_kernel(self):
-        """:meth:`current` and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
+        """:meth:`current` and :meth:`applied` compiled (the fast-path hook), and the whole hold in one call."""
         if len(self._c) >= 8:  # the observer's sums in plain order are numpy's only below 8 terms
             return None
         layout, state, params = self.design.layout, self._state, self.design.params
@@ -331,8 +399,8 @@ class PredictorLQR(Controller):
             self._horizon, self.extrapolate, self.friction_compensation, params.stiffness, params.damping,
             params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain, self._phi_n,
             self._spread, self._a, self._b, state["prior"], state["estimate"], state["commands"],
-            state["reference"], state["started"],
-        )  # fmt: skip
+            state["reference"], state["started"], np.empty((64, 3), dtype=np.int64), np.empty(64),
+        ), _lqr_hold  # fmt: skip
 
     def applied(self, current, state):
         commands = state["commands"]

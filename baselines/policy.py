@@ -323,7 +323,7 @@ class Controller:
         self._prepare(n, episode_start)
         kernel = self._compiled()
         if kernel:
-            function, arguments = kernel
+            function, arguments = kernel[:2]
             action = np.empty(n)
             function(batch, *arguments, action)
             return (action.reshape(1) if single else action.reshape(n, 1)), None
@@ -358,6 +358,9 @@ class Controller:
 
     def compiled_kernel(self) -> tuple | None:
         """The fast-path hook: ``(function, arguments)`` such that ``function(batch, *arguments, action)`` steps.
+
+        A third entry, optional, is the whole hold as one compiled call
+        (:attr:`sbw_gym.feedback.CompiledLoop.hold`).
 
         ``function`` is compiled code that writes the batch's actions into
         ``action`` (N,) and moves the state on, computing exactly what

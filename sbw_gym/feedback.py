@@ -133,16 +133,30 @@ class CompiledLoop:
         (N,) float64 and moves the controller's state on in place.
     arguments
         The rest of its arguments (settings and the state arrays), a tuple.
+    hold
+        Optional: the same loop as one compiled call for a whole hold, so that
+        no Python runs between the control steps: ``hold(fa, ia, hist, obs,
+        repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace,
+        batch, action, arguments)`` with the simulator's buffers, doing at
+        every step what :meth:`~sbw_gym.simulator.Simulator.step_compiled`
+        does (observations copied into ``batch``, ``function``, offsets added
+        if ``add``, the actions to ``sent``, then
+        :func:`~sbw_gym.kernels.held_step`); returns the steps taken. It
+        inlines the simulator's step, so its cache must be keyed on
+        :func:`~sbw_gym.kernels.held_step_fingerprint` (see :mod:`baselines.lqr`).
     """
 
     function: object
     arguments: tuple
+    hold: object | None = None
 
     def __post_init__(self) -> None:
         if not callable(self.function):
             raise ValueError(f"function must be a compiled function, got {self.function!r}")
         if not isinstance(self.arguments, tuple):
             raise ValueError(f"arguments must be a tuple, got {type(self.arguments).__name__}")
+        if self.hold is not None and not callable(self.hold):
+            raise ValueError(f"hold must be a compiled function or None, got {self.hold!r}")
 
 
 @njit(cache=True, inline="always", _nrt=False)

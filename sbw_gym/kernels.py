@@ -73,7 +73,16 @@ from sbw_gym.state import (
     views,
 )
 
-__all__ = ["advance", "advance_feedback", "advance_held", "advance_once", "advance_parallel", "observe"]
+__all__ = [
+    "advance",
+    "advance_feedback",
+    "advance_held",
+    "advance_once",
+    "advance_parallel",
+    "held_step",
+    "held_step_fingerprint",
+    "observe",
+]
 
 #: The modules whose compiled helpers the kernels inline, hashed into their cache key.
 _INLINED = (_delay_module, _feedback_module, _plant_module, _state_module)
@@ -94,6 +103,21 @@ def _source_fingerprint() -> int:
             digest.update(inspect.getsource(module).encode())
         except OSError:  # installed without sources: nothing to edit, nothing to go stale
             digest.update(module.__name__.encode())
+    return int.from_bytes(digest.digest()[:7], "little")
+
+
+def held_step_fingerprint() -> int:
+    """:func:`_source_fingerprint` with this module's own source added.
+
+    The cache key of a kernel elsewhere that inlines :func:`held_step` (a
+    controller's hold, e.g. :mod:`baselines.lqr`): numba's check of that
+    kernel's own file would not see this one go stale.
+    """
+    digest = hashlib.sha256(_source_fingerprint().to_bytes(8, "little"))
+    try:
+        digest.update(inspect.getsource(inspect.getmodule(held_step_fingerprint)).encode())
+    except OSError:
+        digest.update(__name__.encode())
     return int.from_bytes(digest.digest()[:7], "little")
 
 
@@ -239,6 +263,22 @@ def _record(trace, step, out):
                 trace[step, r, i] = out[r, i]
 
 
+@njit(cache=True, inline="always", _nrt=False)
+def held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
+    """One control step of a hold under the actions in the buffer; whether a row ended in it.
+
+    Its outcome goes to ``trace[step]`` (unless ``trace`` has no steps), its
+    rewards are added to ``rewards``.
+
+    The body of :func:`advance_once`, to inline into a controller's own hold
+    kernel (keyed on :func:`held_step_fingerprint`).
+    """
+    _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
+    _advance(fa, ia, hist, obs)
+    _record(trace, step, out)
+    return _collect(out, ix, rewards, max_angle, episode_steps)
+
+
 def _compile_kernels(fingerprint: int) -> tuple:
     """The step and reset kernels, cached under ``fingerprint`` (their only closure variable).
 
@@ -302,10 +342,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """
         if fingerprint < 0:
             return False
-        _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
-        _advance(fa, ia, hist, obs)
-        _record(trace, step, out)
-        return _collect(out, ix, rewards, max_angle, episode_steps)
+        return held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step)
 
     @njit(cache=True, _nrt=False)
     def advance_feedback(

@@ -288,6 +288,13 @@ class Simulator:
         action = np.empty(self.actions.shape[0])
         add = bool(offsets.any())
         trace = self._trace(trace)
+        if loop.hold is not None:
+            return int(
+                loop.hold(
+                    self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards,
+                    offsets, add, sent, trace, batch, action, arguments,
+                )
+            )  # fmt: skip
         for step in range(repeats):
             batch[...] = self.obs
             function(batch, *arguments, action)
