@@ -154,10 +154,43 @@ def _load_network(algo: str, path: Path, size: int, mtime_ns: int) -> Any:
     from agents.algorithms import algorithm_class
 
     try:
+        return _acting_network(path)
+    except Exception:  # anything unusual: SB3's own loader decides, and names what is wrong
+        pass
+    try:
         model = algorithm_class(algo).load(path, device="cpu")
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as error:
         raise ModelFileError(f"model file {path} is corrupt: {error}") from error
     return model.policy
+
+
+class _NoOptimizer:
+    """Stands in for the optimizer of a network that only acts (its weights never change)."""
+
+    def __init__(self, params: object, **kwargs: object) -> None:
+        self.param_groups: list = []
+
+
+def _acting_network(path: Path) -> Any:
+    """The saved policy alone, its weights loaded strictly: what ``algorithm.load(path).policy`` acts with.
+
+    SB3's loader also builds the algorithm and the network's optimizer; the
+    first optimizer a process builds imports torch's compiler (about 1.5 s).
+    A network that only acts needs neither. Raises on anything unexpected
+    (the caller then takes SB3's loader); ``tests/agents/test_registry.py``
+    holds it to SB3's loader's actions bit for bit.
+    """
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, params, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
+    kwargs = {**data["policy_kwargs"], "optimizer_class": _NoOptimizer}
+    policy_class = data["policy_class"]
+    if issubclass(policy_class, ActorCriticPolicy):  # on-policy algorithms pass use_sde apart from the kwargs
+        kwargs.setdefault("use_sde", data["use_sde"])
+    policy = policy_class(data["observation_space"], data["action_space"], lambda _: 0.0, **kwargs)
+    policy.load_state_dict(params["policy"], strict=True)
+    return policy.to("cpu")
 
 
 def load(name: str, env: object | None = None, models_dir: str | Path | None = None) -> AgentPolicy:

@@ -37,6 +37,7 @@ again), 2 on bad usage.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import sys
@@ -50,6 +51,7 @@ from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
 from leaderboard.table import leaderboard_markdown, readme_block, standings, summary_csv, update_readme
 from leaderboard.trajectories import tracking_trajectories
+from leaderboard.workers import start_server
 
 __all__ = ["DEFAULT_OUT", "QUICK_OUT", "main", "write_outputs"]
 
@@ -128,12 +130,18 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
 
 
 def write_outputs(
-    document: dict, out: Path, plots: bool = True, trajectories: dict | None = None, cache: ResultCache | None = None
+    document: dict,
+    out: Path,
+    plots: bool = True,
+    trajectories: dict | None = None,
+    cache: ResultCache | None = None,
+    recorded: dict | None = None,
 ) -> list[str]:
     """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings.
 
     The tracking figures' trajectories come from ``trajectories``, else from
-    ``cache``, else are recorded (and kept in ``cache``).
+    what the run's jobs ``recorded``, else from ``cache``, else are recorded
+    (and kept in ``cache``).
     """
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
@@ -146,7 +154,7 @@ def write_outputs(
     order = [s.policy for s in standings(document) if s.rank is not None]
     order += [s.policy for s in standings(document) if s.rank is None and s.groups]
     if trajectories is None:
-        trajectories = tracking_trajectories(document, order[:TRACKED], cache)
+        trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded)
     _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
     return warnings
 
@@ -160,6 +168,8 @@ def _run(argv: Sequence[str]) -> int:
         sys.path.insert(0, os.getcwd())
     suite: Suite = QUICK_SUITE if args.quick else DEFAULT_SUITE
     out = args.out or (QUICK_OUT if args.quick else DEFAULT_OUT)
+    if args.jobs > 1:  # the workers' server imports the packages while this process lists and checks the policies
+        start_server(agents=importlib.util.find_spec("agents") is not None)
     policies = _policies(args, parser)
     print(
         f"{suite.name} v{suite.version}: {len(suite.scenarios)} scenarios, {suite.episodes} episodes per policy; "
@@ -179,7 +189,7 @@ def _run(argv: Sequence[str]) -> int:
         return 130
     document = summary.document
     cache = None if args.no_cache else ResultCache(out / CACHE_NAME)
-    for warning in write_outputs(document, out, plots=not args.no_plots, cache=cache):
+    for warning in write_outputs(document, out, plots=not args.no_plots, cache=cache, recorded=summary.trajectories):
         print(f"warning: {warning}", file=sys.stderr)
     print(leaderboard_markdown(document))
     for failure in document["failures"]:

@@ -23,7 +23,7 @@ from typing import Any
 
 from leaderboard.policies import PolicyError, build_policy, scenario_env_kwargs
 from leaderboard.suite import Scenario, Suite
-from sbw_gym.evaluation import EpisodeResult, PolicyPredictor, evaluate
+from sbw_gym.evaluation import EpisodeResult, PolicyPredictor, Trajectory, evaluate
 from sbw_gym.nominal import nominal_model
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
@@ -42,13 +42,18 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Job:
-    """One policy on the given seeds of one scenario; ``index`` counts the policy's jobs."""
+    """One policy on the given seeds of one scenario; ``index`` counts the policy's jobs.
+
+    With ``record``, the job also keeps the trajectory of its first seed (a
+    tracking figure's episode: :meth:`Suite.tracking_scenarios` at its first seed).
+    """
 
     policy: str
     entry: str
     scenario: Scenario
     seeds: tuple[int, ...]
     index: int = 0
+    record: bool = False
 
 
 @dataclass(frozen=True)
@@ -63,21 +68,25 @@ class JobOutcome:
     planned: int
     cpu_time: float = 0.0
     index: int = 0
+    trajectory: tuple[int, Trajectory] | None = None  # (seed, trajectory) of a job with ``record``
 
 
 def plan_jobs(suite: Suite, policies: Mapping[str, str], unbatched: frozenset[str] = frozenset()) -> list[Job]:
     """The jobs of ``policies`` on ``suite``: per policy (in order), per scenario (suite order).
 
     A policy in ``unbatched`` (one that only takes one observation at a time)
-    gets one job per seed.
+    gets one job per seed. The job that runs a tracking scenario's first seed
+    records its trajectory (the tracking figures', at no extra run).
     """
+    tracked = {s.name for s in suite.tracking_scenarios()}
     jobs = []
     for name, entry in policies.items():
         index = 0
         for scenario in suite.scenarios:
             batches = [(s,) for s in scenario.seeds] if name in unbatched else [scenario.seeds]
             for seeds in batches:
-                jobs.append(Job(name, entry, scenario, seeds, index))
+                record = scenario.name in tracked and seeds[0] == scenario.seeds[0]
+                jobs.append(Job(name, entry, scenario, seeds, index, record))
                 index += 1
     return jobs
 
@@ -87,13 +96,14 @@ def run_job(job: Job) -> JobOutcome:
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
         env = SteerByWireVectorEnv(num_envs=len(job.seeds), **scenario_env_kwargs(job.entry, job.scenario))
-        results = evaluate(policy_for(job.entry, env), env=env, seeds=job.seeds)
+        results = evaluate(policy_for(job.entry, env), env=env, seeds=job.seeds, record=job.record)
         episodes = tuple(_episode_record(job.policy, job.scenario, r) for r in results)
+        trajectory = (results[0].seed, results[0].trajectory) if job.record else None
         error = None
     except Exception as exception:
-        episodes, error = (), describe(exception)
+        episodes, trajectory, error = (), None, describe(exception)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), cpu, job.index)
+    return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), cpu, job.index, trajectory)
 
 
 #: (entry, nominal model) -> the policy as its factory built it, never itself run: jobs get deep copies.

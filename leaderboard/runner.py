@@ -37,7 +37,7 @@ import json
 import os
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +49,7 @@ from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Suite
 from leaderboard.workers import Workers
+from sbw_gym.evaluation import Trajectory
 
 __all__ = ["RESULTS_NAME", "PolicyPlan", "RunSummary", "plan_policies", "results_document", "run_suite"]
 
@@ -78,6 +79,8 @@ class RunSummary:
     scored: tuple[str, ...] = ()
     cached: tuple[str, ...] = ()
     job_cpu_time: float = 0.0
+    #: (policy, scenario) -> (seed, trajectory) recorded by the jobs: the tracking figures' episodes
+    trajectories: Mapping[tuple[str, str], tuple[int, Trajectory]] = field(default_factory=dict)
 
     @property
     def episodes_per_second(self) -> float:
@@ -133,6 +136,7 @@ class _Collector:
         self.pending = {name: sum(job.policy == name for job in jobs) for name in plans}
         self.seconds = dict.fromkeys(plans, 0.0)
         self.episodes: dict[tuple[str, str, int], dict[str, Any]] = {}
+        self.trajectories: dict[tuple[str, str], tuple[int, Trajectory]] = {}
         self.failures: dict[tuple[str, str | None], str] = {}
         self.episodes_run = 0
         self.cpu_time = 0.0
@@ -148,6 +152,8 @@ class _Collector:
             for e in outcome.episodes:
                 self.episodes[(e["policy"], e["scenario"], e["seed"])] = e
             self.episodes_run += len(outcome.episodes)
+            if outcome.trajectory is not None:
+                self.trajectories[(outcome.policy, outcome.scenario)] = outcome.trajectory
         else:
             self.failures[(outcome.policy, outcome.scenario)] = outcome.error
             progress.write(f"policy {outcome.policy!r} failed on {outcome.scenario}: {outcome.error}")
@@ -162,6 +168,10 @@ class _Collector:
         if not failed and self.cache is not None:
             plan = self.plans[name]
             self.cache.store(self.suite, plan.fingerprint, plan.entry, mine)
+            scenarios = {s.name: s for s in self.suite.scenarios}
+            for (policy, scenario), (seed, trajectory) in self.trajectories.items():
+                if policy == name:
+                    self.cache.store_trajectory(self.suite, plan.fingerprint, scenarios[scenario], seed, trajectory)
         progress.policy_done(name, len(mine), self.seconds[name], failed=failed)
 
 
@@ -262,6 +272,7 @@ def _score(
         tuple(runnable),
         tuple(p.name for p in cached),
         collector.cpu_time,
+        collector.trajectories,
     )
     _record_run(store, summary, max(1, workers.size))
     return summary

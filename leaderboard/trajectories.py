@@ -1,9 +1,11 @@
 """The recorded trajectories of the tracking figures: re-run, or read from the cache.
 
-The results file holds no trajectories; :func:`tracking_trajectories`
-re-runs the top policies on each tracking scenario with
-:func:`record_trajectories` (for :mod:`leaderboard.plots`) and keeps what it
-recorded in the cache, under the policy's fingerprint.
+The results file holds no trajectories. The jobs that run a tracking
+scenario's first seed record its trajectory (:func:`leaderboard.jobs.plan_jobs`),
+and the run keeps them in the cache under the policy's fingerprint;
+:func:`tracking_trajectories` takes them from there, or for a policy that
+was not scored (its results cached from an older run without them) re-runs it
+with :func:`record_trajectories` (for :mod:`leaderboard.plots`).
 """
 
 from __future__ import annotations
@@ -28,19 +30,27 @@ def record_trajectories(entry: str, scenario: Scenario, seeds: Sequence[int] = (
 
 
 def tracking_trajectories(
-    document: Mapping[str, Any], top: Sequence[str], cache: ResultCache | None = None
+    document: Mapping[str, Any],
+    top: Sequence[str],
+    cache: ResultCache | None = None,
+    known: Mapping[tuple[str, str], tuple[int, Trajectory]] | None = None,
 ) -> dict[tuple[str, str], tuple[int, Trajectory]]:
-    """The trajectories of the tracking figures, (policy, scenario) -> (seed, trajectory), cached or recorded.
+    """The trajectories of the tracking figures, (policy, scenario) -> (seed, trajectory): known, cached or recorded.
 
     The ``top`` policies on each of :meth:`Suite.tracking_scenarios`, at its
-    first seed (what :mod:`leaderboard.plots` draws); a policy that fails is
-    left out (the figures then say why).
+    first seed (what :mod:`leaderboard.plots` draws), taken from ``known``
+    (what the run's jobs recorded), else from ``cache``, else recorded now; a
+    policy that fails is left out (the figures then say why).
     """
     suite = Suite.from_dict(document["suite"])
     found: dict[tuple[str, str], tuple[int, Trajectory]] = {}
     for scenario in suite.tracking_scenarios():
         seed = scenario.seeds[0]
         for name in top:
+            recorded = (known or {}).get((name, scenario.name))
+            if recorded is not None and recorded[0] == seed:
+                found[(name, scenario.name)] = recorded
+                continue
             entry = document["policies"][name]
             fingerprint = policy_fingerprint(entry) if cache is not None else None
             trajectory = cache.load_trajectory(suite, fingerprint, scenario, seed) if cache is not None else None

@@ -20,7 +20,7 @@ from collections.abc import Iterator, Sequence
 from leaderboard.jobs import Job, JobOutcome, limit_threads, run_job
 from leaderboard.policies import AGENT_PREFIX
 
-__all__ = ["Workers"]
+__all__ = ["Workers", "start_server"]
 
 
 class Workers:
@@ -69,15 +69,31 @@ class Workers:
 def _preloaded_modules(entries: Sequence[str]) -> list[str]:
     """What the forkserver imports once for all workers: the simulator and baselines, the agents and SB3 if needed.
 
-    Loading the first SB3 model imports Stable-Baselines3 and torch, and
-    building its network's optimizer imports torch's compiler (``torch._dynamo``,
-    about 2 s); done in the server, no worker pays it, and only when an agent
-    is to be scored. A module that is not installed is skipped.
+    Loading the first SB3 model imports Stable-Baselines3 and torch (seconds);
+    done in the server, no worker pays it, and only when an agent is to be
+    scored. A module that is not installed is skipped.
     """
     modules = ["leaderboard.jobs", "baselines"]
     if any(entry.startswith(AGENT_PREFIX) for entry in entries):
-        modules += ["agents", "agents.algorithms", "sb3_contrib", "torch._dynamo"]
+        modules += ["agents", "agents.algorithms", "sb3_contrib"]
     return modules
+
+
+def start_server(agents: bool) -> None:
+    """Start the forkserver now, so that it imports the packages while this process does its own start-up.
+
+    Its imports (the simulator, the baselines and, with ``agents``, SB3 and
+    torch) take seconds; started early, they overlap this process's imports
+    and probes instead of delaying the first job. A later :class:`Workers`
+    forks its workers from this server. Nothing where the forkserver is not
+    available (the pool then spawns).
+    """
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return
+    from multiprocessing import forkserver
+
+    _pool_context([AGENT_PREFIX] if agents else [])
+    forkserver.ensure_running()
 
 
 def _pool_context(entries: Sequence[str]) -> multiprocessing.context.BaseContext:

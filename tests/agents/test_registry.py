@@ -101,3 +101,27 @@ def test_acting_settings_are_what_the_policy_uses_and_nothing_else(model_dir):
     unbounded = {**meta, "agent": {key: v for key, v in meta["agent"].items() if key != "residual_scale"}}
     assert acting_settings(unbounded) == settings
     assert acting_settings({**meta, "algo": "td3"})["algo"] == "td3"
+
+
+@pytest.mark.parametrize("name", agents.available())
+def test_a_network_loaded_to_act_is_sb3_s_loaded_model_bit_for_bit(name):
+    """The policy alone (no algorithm, no optimizer) acts as SB3's ``load(path).policy`` does."""
+    from agents.algorithms import algorithm_class
+    from agents.policy import deterministic_actions
+    from agents.registry import _acting_network, read_metadata
+
+    path = agents.registry._model_dir(name, None) / "model.zip"
+    light = _acting_network(path)
+    full = algorithm_class(read_metadata(name)["algo"]).load(path, device="cpu").policy
+    assert type(light) is type(full)
+    for (key, a), (other, b) in zip(light.state_dict().items(), full.state_dict().items(), strict=True):
+        assert key == other and a.equal(b), key
+    light.set_training_mode(False)
+    features = np.random.default_rng(1).normal(size=(8, full.observation_space.shape[0])).astype(np.float32)
+    if hasattr(full, "lstm_hidden_state_shape"):
+        expected, _ = full.predict(features, deterministic=True)
+        np.testing.assert_array_equal(light.predict(features, deterministic=True)[0], expected)
+    else:
+        np.testing.assert_array_equal(
+            deterministic_actions(light, features), full.predict(features, deterministic=True)[0]
+        )
