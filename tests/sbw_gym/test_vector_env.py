@@ -7,6 +7,7 @@ import pytest
 import sbw_gym
 from sbw_gym.env import SteerByWireEnv
 from sbw_gym.nominal import nominal_model
+from sbw_gym.state import OUTCOME_FIELDS
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 
@@ -103,11 +104,16 @@ def test_step_held_equals_repeated_steps_across_episode_ends(repeats):
     total = 0
     while total < 130:
         actions = rng.uniform(-1, 1, (3, 1))
-        obs, rewards, terminated, truncated, infos, steps = held.step_held(actions, repeats)
+        trace = np.full((repeats, 6, 3), np.nan)
+        obs, rewards, terminated, truncated, infos, steps = held.step_held(actions, repeats, trace=trace)
         expected = np.zeros(3)
-        for _ in range(steps):
+        for k in range(steps):
             obs_s, r, term_s, trunc_s, infos_s = stepped.step(actions)
             expected += r
+            # the trace is each step's outcome, the first step of a hold after an episode end (the autoreset) too
+            for row, name in enumerate(OUTCOME_FIELDS[:4]):
+                np.testing.assert_array_equal(trace[k, row], infos_s[name])
+            np.testing.assert_array_equal(trace[k, 4], r)
         total += steps
         assert 1 <= steps <= repeats
         assert steps == repeats or (term_s | trunc_s).any()
@@ -127,6 +133,10 @@ def test_step_held_rejects_a_bad_repeat_count():
     for bad in (0, -1, 2.5, True):
         with pytest.raises(ValueError, match="repeats must be an integer >= 1"):
             venv.step_held(np.zeros((2, 1)), bad)
+    with pytest.raises(ValueError, match=r"trace must be a float64 array of shape \(3, 6, 2\), got float32 of shape"):
+        venv.step_held(np.zeros((2, 1)), 3, trace=np.zeros((3, 6, 2), np.float32))
+    with pytest.raises(ValueError, match=r"trace must be a float64 array of shape \(3, 6, 2\), got list"):
+        venv.step_held(np.zeros((2, 1)), 3, trace=[0.0])
 
 
 def test_a_batch_stepped_on_every_core_is_the_batch_stepped_on_one(monkeypatch):
