@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD, positive
 from sbw_gym.observation import ObservationLayout
@@ -114,6 +115,28 @@ class HistoryFeatures:
             (the current ones at the first decision of an episode).
         """
         obs = np.asarray(observation)
+        previous = (np.asarray(previous_reference), np.asarray(previous_angle))
+        n = len(obs)
+        compiled = (
+            obs.ndim == 2
+            and obs.dtype in (np.float32, np.float64)
+            and self.decision_period <= _BLOCK_LIMIT
+            and all(p.shape == (n,) and p.dtype.kind == "f" for p in previous)
+        )
+        if not compiled:
+            return self.array_features(obs, *previous)
+        out = np.empty((n, self.size), dtype=np.float32)
+        reference, angle = (p.astype(np.float64, copy=False) for p in previous)
+        period = self.decision_period * self.control_period
+        _features(np.ascontiguousarray(obs), reference, angle, LEADING[0], _COMMANDS, self.history,
+                  self.decision_period, period, _LEADING_SCALES, _RATE_SCALE, out)  # fmt: skip
+        return out
+
+    def array_features(
+        self, observation: np.ndarray, previous_reference: np.ndarray, previous_angle: np.ndarray
+    ) -> np.ndarray:
+        """:meth:`__call__` in array code: the readable definition, which the compiled path equals bit for bit."""
+        obs = np.asarray(observation)
         lead = obs[:, LEADING[0] : LEADING[0] + 4].astype(np.float64)
         out = np.empty((len(obs), self.size), dtype=np.float32)
         out[:, :4] = lead / _LEADING_SCALES
@@ -123,3 +146,59 @@ class HistoryFeatures:
         commands = obs[:, _COMMANDS : _COMMANDS + self.history].astype(np.float64)
         out[:, 6:] = commands.reshape(len(obs), -1, self.decision_period).mean(axis=2)
         return out
+
+
+#: The longest block the compiled features average as numpy does (its pairwise sum splits longer ones).
+_BLOCK_LIMIT = 128
+
+
+@njit(cache=True, inline="always")
+def _block_sum(row, start, n):
+    """Numpy's sum of ``row[start : start + n]`` (``n`` <= 128): 8 interleaved partial sums, added as a tree."""
+    if n < 8:
+        total = 0.0
+        for k in range(start, start + n):
+            total += np.float64(row[k])
+        return total
+    r0, r1, r2, r3 = (
+        np.float64(row[start]),
+        np.float64(row[start + 1]),
+        np.float64(row[start + 2]),
+        np.float64(row[start + 3]),
+    )
+    r4, r5, r6, r7 = (
+        np.float64(row[start + 4]),
+        np.float64(row[start + 5]),
+        np.float64(row[start + 6]),
+        np.float64(row[start + 7]),
+    )
+    k = 8
+    last = n - n % 8
+    while k < last:
+        r0 += row[start + k]
+        r1 += row[start + k + 1]
+        r2 += row[start + k + 2]
+        r3 += row[start + k + 3]
+        r4 += row[start + k + 4]
+        r5 += row[start + k + 5]
+        r6 += row[start + k + 6]
+        r7 += row[start + k + 7]
+        k += 8
+    total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while k < n:
+        total += row[start + k]
+        k += 1
+    return 0.0 + total  # numpy adds the sum to its identity: a sum of -0.0 is +0.0
+
+
+@njit(cache=True)
+def _features(obs, reference, angle, lead, commands, history, block, period, scales, rate_scale, out):
+    """:meth:`HistoryFeatures.array_features` row by row, in the same order of operations."""
+    for i in range(obs.shape[0]):
+        row = obs[i]
+        for k in range(4):
+            out[i, k] = np.float64(row[lead + k]) / scales[k]
+        out[i, 4] = (np.float64(row[lead]) - reference[i]) / period / rate_scale
+        out[i, 5] = (np.float64(row[lead + 1]) - angle[i]) / period / rate_scale
+        for b in range(history // block):
+            out[i, 6 + b] = _block_sum(row, commands + b * block, block) / block
