@@ -6,6 +6,7 @@ import pytest
 from agents.policy import AgentPolicy
 from sbw_gym.evaluation import evaluate
 from sbw_gym.features import HistoryFeatures
+from sbw_gym.vector_env import SteerByWireVectorEnv
 
 KWARGS = {"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2}
 
@@ -97,3 +98,23 @@ def test_recurrent_actions_are_sb3_predict_bit_for_bit():
         for a, b in zip(next_states, expected_states, strict=True):
             np.testing.assert_array_equal(a, b)
         assert np.abs(actions).max() > 0 and not np.array_equal(next_states[0], states[0])
+
+
+def test_an_agent_scored_in_a_batch_scores_as_alone_within_a_stated_tolerance():
+    """A network's batched matrix products differ from a batch of one in the last bits, and the bench plant's
+    oscillation under the shipped agent grows that into a visibly shifted trajectory; the paper's errors stay
+    within a relative 1e-4 (measured: 3e-6)."""
+    from leaderboard.jobs import policy_for
+    from leaderboard.policies import scenario_env_kwargs
+    from leaderboard.suite import DEFAULT_SUITE
+
+    entry = "agent:ppo-residual-all"
+    scenario = next(s for s in DEFAULT_SUITE.scenarios if s.name == "bench/bench-sine/45ms")
+    env = SteerByWireVectorEnv(num_envs=len(scenario.seeds), **scenario_env_kwargs(entry, scenario))
+    batched = evaluate(policy_for(entry, env), env=env, seeds=scenario.seeds)
+    for result in batched:
+        single = SteerByWireVectorEnv(num_envs=1, **scenario_env_kwargs(entry, scenario))
+        (alone,) = evaluate(policy_for(entry, single), env=single, seeds=(result.seed,))
+        assert alone.metrics.steps == result.metrics.steps
+        for name in ("mean_abs_error", "max_abs_error", "rms_error"):
+            assert getattr(result.metrics, name) == pytest.approx(getattr(alone.metrics, name), rel=1e-4), name
