@@ -151,12 +151,12 @@ def load_network(algo: str, path: Path) -> Any:
 
 @functools.lru_cache(maxsize=32)
 def _load_network(algo: str, path: Path, size: int, mtime_ns: int) -> Any:
-    from agents.algorithms import algorithm_class
-
     try:
         return _acting_network(path)
     except Exception:  # anything unusual: SB3's own loader decides, and names what is wrong
         pass
+    from agents.algorithms import algorithm_class
+
     try:
         model = algorithm_class(algo).load(path, device="cpu")
     except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as error:

@@ -177,14 +177,7 @@ def _lqr_actions(
     nz = c.shape[0]
     lag = commands.shape[1] - 1
     for i in range(obs.shape[0]):
-        r = np.float64(obs[i, ri])
-        y = np.float64(obs[i, yi])
-        innovation = prior[i, 0] * c[0]
-        for m in range(1, nz):
-            innovation += prior[i, m] * c[m]
-        innovation = y - innovation
-        for m in range(nz):
-            estimate[i, m] = prior[i, m] + innovation * observer_gain[m]
+        measure_row(prior, estimate, c, observer_gain, i, np.float64(obs[i, yi]))
         d = estimate[i, nz - 1]
         p0 = estimate[i, 0] * phi_n[0, 0] + estimate[i, 1] * phi_n[0, 1]
         p1 = estimate[i, 0] * phi_n[1, 0] + estimate[i, 1] * phi_n[1, 1]
@@ -193,24 +186,54 @@ def _lqr_actions(
             p1 = p1 + _delay_line_sum(commands, i, d, spread, 1, lag, frames, values)
         else:
             p0, p1 = p0 + 0.0, p1 + 0.0
-        previous = reference[i, 0] if started[i, 0] > 0 else r
-        rate = (r - previous) / period if extrapolate else 0.0
-        reference[i, 0], started[i, 0] = r, 1.0
-        target = r + horizon * rate
-        feedforward = (stiffness * target + damping * rate) / input_gain
-        if friction:
-            feedforward = feedforward + friction_current * np.sign(rate)
-        u = feedforward - d - ((p0 - target) * gain[0] + (p1 - rate) * gain[1])
-        applied = min(max(u, -limit), limit)
-        for k in range(lag, 0, -1):
-            commands[i, k] = commands[i, k - 1]
-        commands[i, 0] = applied
-        for j in range(nz):
-            s = estimate[i, 0] * a[j, 0]
-            for m in range(1, nz):
-                s += estimate[i, m] * a[j, m]
-            prior[i, j] = s + commands[i, lag] * b[j]
-        action[i] = applied / limit
+        action[i] = act_row(
+            i, np.float64(obs[i, ri]), p0, p1, horizon, lag, limit, period, extrapolate, friction, stiffness, damping,
+            input_gain, friction_current, gain, a, b, prior, estimate, commands, reference, started,
+        )  # fmt: skip
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def measure_row(prior, estimate, c, observer_gain, i, y):
+    """Step 1 for row ``i`` (:meth:`PredictorLQR._measure`): the observer's update with the measured angle ``y``."""
+    innovation = prior[i, 0] * c[0]
+    for m in range(1, c.shape[0]):
+        innovation += prior[i, m] * c[m]
+    innovation = y - innovation
+    for m in range(c.shape[0]):
+        estimate[i, m] = prior[i, m] + innovation * observer_gain[m]
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def act_row(
+    i, r, p0, p1, horizon, lag, limit, period, extrapolate, friction, stiffness, damping, input_gain,
+    friction_current, gain, a, b, prior, estimate, commands, reference, started,
+):  # fmt: skip
+    """Step 3 and :meth:`PredictorLQR.applied` for row ``i``; returns its action (the clipped command / limit).
+
+    From the reference ``r`` now and the predicted state ``(p0, p1)``: the
+    reference's rate, the law aiming ``horizon`` (s) ahead, the clip; then the
+    command line shifted and the observer's time update with the command
+    ``lag`` periods old.
+    """
+    nz = estimate.shape[1]
+    previous = reference[i, 0] if started[i, 0] > 0 else r
+    rate = (r - previous) / period if extrapolate else 0.0
+    reference[i, 0], started[i, 0] = r, 1.0
+    target = r + horizon * rate
+    feedforward = (stiffness * target + damping * rate) / input_gain
+    if friction:
+        feedforward = feedforward + friction_current * np.sign(rate)
+    u = feedforward - estimate[i, nz - 1] - ((p0 - target) * gain[0] + (p1 - rate) * gain[1])
+    applied = min(max(u, -limit), limit)
+    for k in range(commands.shape[1] - 1, 0, -1):
+        commands[i, k] = commands[i, k - 1]
+    commands[i, 0] = applied
+    for j in range(nz):
+        s = estimate[i, 0] * a[j, 0]
+        for m in range(1, nz):
+            s += estimate[i, m] * a[j, m]
+        prior[i, j] = s + commands[i, lag] * b[j]
+    return applied / limit
 
 
 def _compile_hold(fingerprint: int):

@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from baselines.lqr import PredictorLQR
+from baselines.lqr import PredictorLQR, act_row, measure_row
 from baselines.policy import positive
 from sbw_gym.config import delay_steps
 
@@ -233,39 +233,17 @@ def _scheduled_actions(
         )  # fmt: skip
         for i in range(n):
             lag[i] = lags[chosen[i]]
-    for i in range(n):  # the predictor LQR's measurement update
-        innovation = prior[i, 0] * c[0]
-        for m in range(1, nz):
-            innovation += prior[i, m] * c[m]
-        innovation = obs[i, yi] - innovation
-        for m in range(nz):
-            estimate[i, m] = prior[i, m] + innovation * observer_gain[m]
+    for i in range(n):
+        measure_row(prior, estimate, c, observer_gain, i, obs[i, yi])
         lag_state[i, 0] = lag[i]
     p = np.empty((n, 2))
     x, d = np.ascontiguousarray(estimate[:, :2]), estimate[:, nz - 1].copy()
     _predicted_state(x, d, commands, lag, powers, spreads, p)
-    longest = commands.shape[1] - 1
     for i in range(n):
-        r = obs[i, ri]
-        previous = reference[i, 0] if started[i, 0] > 0 else r
-        rate = (r - previous) / period if extrapolate else 0.0
-        reference[i, 0], started[i, 0] = r, 1.0
-        target = r + (lag[i] + 1) * period * rate
-        feedforward = (stiffness * target + damping * rate) / input_gain
-        if friction:
-            feedforward = feedforward + friction_current * np.sign(rate)
-        d = estimate[i, nz - 1]
-        u = feedforward - d - ((p[i, 0] - target) * gain[0] + (p[i, 1] - rate) * gain[1])
-        applied = min(max(u, -limit), limit)
-        for k in range(longest, 0, -1):
-            commands[i, k] = commands[i, k - 1]
-        commands[i, 0] = applied
-        delayed = commands[i, lag[i]]
-        for j in range(nz):
-            s = estimate[i, 0] * a[j, 0]
-            for m in range(1, nz):
-                s += estimate[i, m] * a[j, m]
-            prior[i, j] = s + delayed * b[j]
-        action[i] = applied / limit
+        action[i] = act_row(
+            i, obs[i, ri], p[i, 0], p[i, 1], (lag[i] + 1) * period, lag[i], limit, period, extrapolate, friction,
+            stiffness, damping, input_gain, friction_current, gain, a, b, prior, estimate, commands, reference,
+            started,
+        )  # fmt: skip
     if not oracle:
         _advance_bank(estimates, priors, commands, lags, a, b)

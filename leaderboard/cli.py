@@ -130,18 +130,12 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
 
 
 def write_outputs(
-    document: dict,
-    out: Path,
-    plots: bool = True,
-    trajectories: dict | None = None,
-    cache: ResultCache | None = None,
-    recorded: dict | None = None,
+    document: dict, out: Path, plots: bool = True, cache: ResultCache | None = None, recorded: dict | None = None
 ) -> list[str]:
     """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings.
 
-    The tracking figures' trajectories come from ``trajectories``, else from
-    what the run's jobs ``recorded``, else from ``cache``, else are recorded
-    (and kept in ``cache``).
+    The tracking figures' trajectories come from what the run's jobs
+    ``recorded``, else from ``cache``, else are recorded (and kept in ``cache``).
     """
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
@@ -153,8 +147,7 @@ def write_outputs(
 
     order = [s.policy for s in standings(document) if s.rank is not None]
     order += [s.policy for s in standings(document) if s.rank is None and s.groups]
-    if trajectories is None:
-        trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded)
+    trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded)
     _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
     return warnings
 

@@ -24,9 +24,11 @@ under a hash of the source of every module they inline from
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import math
+import sys
 
 import numpy as np
 from numba import njit, prange
@@ -97,15 +99,10 @@ def _source_fingerprint() -> int:
     would be loaded stale. The kernels close over this number, and numba keys
     its cache on closure values.
     """
-    digest = hashlib.sha256()
-    for module in _INLINED:
-        try:
-            digest.update(inspect.getsource(module).encode())
-        except OSError:  # installed without sources: nothing to edit, nothing to go stale
-            digest.update(module.__name__.encode())
-    return int.from_bytes(digest.digest()[:7], "little")
+    return _hash_sources(_INLINED)
 
 
+@functools.cache
 def held_step_fingerprint() -> int:
     """:func:`_source_fingerprint` with this module's own source added.
 
@@ -113,11 +110,17 @@ def held_step_fingerprint() -> int:
     controller's hold, e.g. :mod:`baselines.lqr`): numba's check of that
     kernel's own file would not see this one go stale.
     """
-    digest = hashlib.sha256(_source_fingerprint().to_bytes(8, "little"))
-    try:
-        digest.update(inspect.getsource(inspect.getmodule(held_step_fingerprint)).encode())
-    except OSError:
-        digest.update(__name__.encode())
+    return _hash_sources((*_INLINED, sys.modules[__name__]))
+
+
+def _hash_sources(modules: tuple) -> int:
+    """A 56-bit hash of the modules' sources (of their names, for a module installed without sources)."""
+    digest = hashlib.sha256()
+    for module in modules:
+        try:
+            digest.update(inspect.getsource(module).encode())
+        except OSError:  # installed without sources: nothing to edit, nothing to go stale
+            digest.update(module.__name__.encode())
     return int.from_bytes(digest.digest()[:7], "little")
 
 
