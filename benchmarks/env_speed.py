@@ -5,10 +5,15 @@ the vector env at N = 4096 at least 200x Pendulum-v1's single-env steps/s.
 
     python benchmarks/env_speed.py [--steps N] [--rounds R]
 
-Every rate is the best of R timed rounds, and every timed round of every env
-follows a round of Pendulum-v1; each ratio is against Pendulum-v1's best round
-in the whole run. So load from other processes on a shared machine slows both
-sides of a ratio alike instead of whichever ran during it.
+Every rate is the best of R timed rounds (the median is printed beside it),
+and every timed round of every env follows a round of Pendulum-v1; each ratio
+is against Pendulum-v1's best round in the whole run. So load from other
+processes on a shared machine slows both sides of a ratio alike instead of
+whichever ran during it. A vector env's round is at least 100 batched steps
+(50 x ``--steps`` env-steps, at most ``--steps`` batched steps): the first
+steps after a Pendulum-v1 round cost more than the later ones (at N = 4096,
+medians of 8 rounds: 833, 538 and 402 us for the first three against 365 us
+from the tenth on), which rounds of 20 steps counted as a tenth of their time.
 
 The vector env holds a constant action 0.1 (6 A), under which each wheel soon
 sticks in its friction band; the line "random actions" draws each action
@@ -116,16 +121,16 @@ class _VectorEnvTimer:
         self.env.reset(seed=0)
         for j in range(20):
             self.env.step(self.actions[j % shape[0]])
-        self.best = 0.0
+        self.rates: list[float] = []
 
     def rate(self, steps: int) -> float:
-        """Env-steps per second over ``steps`` batched steps; the best so far is kept in :attr:`best`."""
+        """Env-steps per second over ``steps`` batched steps; every round's is kept in :attr:`rates`."""
         env, actions, pool = self.env, self.actions, self.actions.shape[0]
         start = time.perf_counter()
         for j in range(steps):
             env.step(actions[j % pool])
         rate = self.num_envs * steps / (time.perf_counter() - start)
-        self.best = max(self.best, rate)
+        self.rates.append(rate)
         return rate
 
 
@@ -143,17 +148,18 @@ def main() -> None:
         ours.rate(args.steps)
         for (n, _), timer in vectors.items():
             pendulum.rate(args.steps // 4)
-            timer.rate(max(20, args.steps // max(1, n // 4) // 4))
+            timer.rate(min(args.steps, max(100, 50 * args.steps // n)))
     reference = pendulum.best
     print(f"{REFERENCE_ID} (gym.make)            {reference:12,.0f} steps/s")
     ratio = ours.best / reference
     print(f"{ENV_ID} (gym.make) {ours.best:12,.0f} steps/s   {ratio:6.1f}x {REFERENCE_ID} (target >= 3x)")
     for (n, random_actions), timer in vectors.items():
-        rate = timer.best
+        rate, median = max(timer.rates), float(np.median(timer.rates))
         name = f"N={n:<5}" + (" random actions" if random_actions else "")
         line = f"vector env {name:<26}{rate:12,.0f} env-steps/s {rate / reference:6.1f}x {REFERENCE_ID}"
+        line += f" (median {median / reference:5.1f}x)"
         if n == 4096:
-            line += f"  ({1e9 / rate:.0f} ns per env-step" + ("; target >= 200x)" if not random_actions else ")")
+            line += f"  {1e9 / rate:.0f} ns per env-step" + ("; target >= 200x" if not random_actions else "")
         print(line)
 
 

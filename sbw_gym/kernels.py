@@ -6,8 +6,9 @@ the vector env with N rows, the single env as the batch of one. The compiled
 plant, sensor, reward, metrics and the next observation), so one step costs
 one call into compiled code. :func:`advance_held`, :func:`advance_once` and
 :func:`advance_feedback` run a hold (several steps under the same actions, or
-under a linear law's) in one call, and :func:`observe` writes one row's
-observation after its reset. Each takes the state buffers of
+under a linear law's) in one call, :func:`observe` writes one row's
+observation after its reset, and :func:`take_actions` and :func:`conclude`
+take a step's actions in and its outcomes out, one pass each. Each takes the state buffers of
 :mod:`sbw_gym.state` and finds the named arrays in them with
 :func:`sbw_gym.state.views`.
 
@@ -377,9 +378,44 @@ def _compile_kernels(fingerprint: int) -> tuple:
                 return step + 1
         return repeats
 
-    return advance, advance_parallel, observe, advance_held, advance_once, advance_feedback
+    @njit(cache=True, _nrt=False)
+    def take_actions(actions, target):
+        """``actions`` (shape (N,), any float) into ``target`` (float64) in one pass; whether every one is finite."""
+        if fingerprint < 0:
+            return False
+        finite = True
+        for i in range(target.shape[0]):
+            a = np.float64(actions[i])
+            target[i] = a
+            finite &= math.isfinite(a)
+        return finite
+
+    @njit(cache=True, _nrt=False)
+    def conclude(out, outcomes, terminated, truncated, done, max_angle, episode_steps):
+        """After a step: ``out`` copied to ``outcomes``, and which rows ended; whether any did.
+
+        A row is ``terminated`` when its true angle is beyond ``max_angle``,
+        ``truncated`` when its step count has reached ``episode_steps``, and
+        ``done`` when either.
+        """
+        if fingerprint < 0:
+            return False
+        for r in range(out.shape[0]):
+            for i in range(out.shape[1]):
+                outcomes[r, i] = out[r, i]
+        ended = False
+        for i in range(out.shape[1]):
+            beyond = abs(out[DELTA, i]) > max_angle
+            late = out[ELAPSED, i] >= episode_steps
+            terminated[i] = beyond
+            truncated[i] = late
+            done[i] = beyond or late
+            ended |= beyond or late
+        return ended
+
+    return advance, advance_parallel, observe, advance_held, advance_once, advance_feedback, take_actions, conclude
 
 
-advance, advance_parallel, observe, advance_held, advance_once, advance_feedback = _compile_kernels(
-    _source_fingerprint()
-)
+(
+    advance, advance_parallel, observe, advance_held, advance_once, advance_feedback, take_actions, conclude
+) = _compile_kernels(_source_fingerprint())  # fmt: skip

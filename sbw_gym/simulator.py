@@ -29,7 +29,16 @@ import numpy as np
 from sbw_gym.config import EnvConfig
 from sbw_gym.delay import DelayModel
 from sbw_gym.feedback import CompiledLoop, FeedbackLoop
-from sbw_gym.kernels import advance, advance_feedback, advance_held, advance_once, advance_parallel, observe
+from sbw_gym.kernels import (
+    advance,
+    advance_feedback,
+    advance_held,
+    advance_once,
+    advance_parallel,
+    conclude,
+    observe,
+    take_actions,
+)
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.plant import PlantCoefficients, coefficient_count, table_length
 from sbw_gym.references import RandomReference, make_reference, sample_reference
@@ -316,6 +325,24 @@ class Simulator:
     def outcomes(self) -> np.ndarray:
         """A fresh copy of :attr:`outcome`: every row's angle, current, command delay, reference, reward, step."""
         return self.outcome.copy()
+
+    def take_actions(self, actions: np.ndarray) -> bool:
+        """Copy ``actions`` (float32 or float64, shape (N,)) into :attr:`actions`; whether every one is finite."""
+        return take_actions(actions, self.actions)
+
+    def conclude(self, max_angle: float, episode_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """After a step, in one compiled pass: :meth:`outcomes`, and which rows ended in it.
+
+        Returns fresh arrays: the outcomes, then ``terminated`` (the true angle
+        beyond ``max_angle``), ``truncated`` (the step count at
+        ``episode_steps``) and ``done`` (either), or None for ``done`` when no
+        row ended.
+        """
+        n = self.num_envs
+        outcomes = np.empty_like(self.outcome)
+        terminated, truncated, done = np.empty(n, bool), np.empty(n, bool), np.empty(n, bool)
+        ended = conclude(self.outcome, outcomes, terminated, truncated, done, max_angle, episode_steps)
+        return outcomes, terminated, truncated, done if ended else None
 
     @property
     def steps(self) -> np.ndarray:

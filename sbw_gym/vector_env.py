@@ -34,7 +34,10 @@ from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import Simulator
-from sbw_gym.state import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, ELAPSED, OUTCOME, REFERENCE, REWARD
+from sbw_gym.state import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, OUTCOME, REFERENCE, REWARD
+
+# The action dtypes taken in by the compiled copy; others are converted by numpy first.
+_TAKEN = (np.dtype(np.float32), np.dtype(np.float64))
 
 __all__ = ["SteerByWireVectorEnv"]
 
@@ -67,6 +70,7 @@ class SteerByWireVectorEnv(VectorEnv):
         self._rngs: list[np.random.Generator] | None = None
         self._autoreset = np.zeros(num_envs, dtype=bool)
         self._all = np.ones(num_envs, dtype=bool)
+        self._none = np.zeros(num_envs, dtype=bool)  # never written: the autoreset mask of a step no sub-env ended
 
     @property
     def nominal_model(self) -> NominalModel:
@@ -231,34 +235,35 @@ class SteerByWireVectorEnv(VectorEnv):
 
     def _conclude(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict]:
         """After a step: the outcomes, which sub-envs ended and how, the infos; marks the ended for autoreset."""
-        outcomes = self._sim.outcomes()
-        terminated = np.abs(outcomes[DELTA]) > self.config.max_angle
-        truncated = outcomes[ELAPSED] >= self.episode_steps
-        done = terminated | truncated
+        outcomes, terminated, truncated, done = self._sim.conclude(self.config.max_angle, self.episode_steps)
         infos = self._infos(outcomes)
-        if done.any():
+        if done is None:
+            self._autoreset = self._none
+        else:
             infos["episode_metrics"] = self._metrics(done)
             infos["_episode_metrics"] = done
-        self._autoreset = done
+            self._autoreset = done
         return outcomes, terminated, truncated, infos
 
     def _write_actions(self, actions: object) -> None:
         """Validate ``actions`` into the simulator's action buffer (float64, shape (num_envs,))."""
         n = self.num_envs
         target = self._sim.actions
-        if type(actions) is np.ndarray and actions.dtype.kind == "f" and actions.shape in ((n, 1), (n,)):
-            np.copyto(target, actions.reshape(n))
+        if type(actions) is np.ndarray and actions.dtype in _TAKEN and actions.shape in ((n, 1), (n,)):
+            if self._sim.take_actions(actions.reshape(n)):
+                return
         else:
             array = np.asarray(actions, dtype=float)
             if array.shape not in ((n, 1), (n,)):
                 raise ValueError(f"actions must have shape ({n}, 1) or ({n},), got {array.shape}")
             np.copyto(target, array.reshape(n))
-        if not np.isfinite(target).all():
-            bad = ~np.isfinite(target)
-            raise ValueError(
-                f"actions must be finite numbers in [-1, 1]; sub-env(s) {np.flatnonzero(bad).tolist()} got "
-                f"{target[bad].tolist()}"
-            )
+            if np.isfinite(target).all():
+                return
+        bad = ~np.isfinite(target)
+        raise ValueError(
+            f"actions must be finite numbers in [-1, 1]; sub-env(s) {np.flatnonzero(bad).tolist()} got "
+            f"{target[bad].tolist()}"
+        )
 
     def _infos(self, outcomes: np.ndarray) -> dict:
         infos = {

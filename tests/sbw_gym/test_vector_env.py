@@ -75,21 +75,75 @@ def test_vector_env_bad_input():
         vec.step(np.zeros((2, 1)))
     with pytest.raises(ValueError, match=r"sub-env\(s\) \[1\] got \[nan\]"):
         vec.step(np.array([[0.0], [np.nan], [0.0]]))
+    with pytest.raises(ValueError, match=r"sub-env\(s\) \[0, 2\] got \[inf, -inf\]"):
+        vec.step(np.array([np.inf, 0.0, -np.inf], dtype=np.float32))  # the compiled copy's check
+    with pytest.raises(ValueError, match=r"sub-env\(s\) \[2\] got \[nan\]"):
+        vec.step([0.0, 0.0, float("nan")])  # numpy's conversion, then its check
     with pytest.raises(ValueError, match="seed must be an int or a list of 3 seeds"):
         vec.reset(seed=[1, 2])
+
+
+@pytest.mark.parametrize(
+    "actions",
+    [
+        np.array([[0.3], [-0.7]], dtype=np.float32),
+        np.array([0.3, -0.7]),
+        np.array([[0.3, -0.7]], dtype=np.float32).T,  # not contiguous
+        np.array([0.3, -0.7], dtype=np.float16),
+        [[0.3], [-0.7]],
+    ],
+    ids=["float32", "float64", "strided", "float16", "list"],
+)
+def test_actions_of_every_dtype_step_as_their_float64_values(actions):
+    exact = np.asarray(actions, dtype=np.float64).reshape(2, 1)
+    taken, reference = SteerByWireVectorEnv(num_envs=2), SteerByWireVectorEnv(num_envs=2)
+    taken.reset(seed=3)
+    reference.reset(seed=3)
+    for _ in range(20):
+        got, want = taken.step(actions), reference.step(exact)
+        np.testing.assert_array_equal(taken._sim.actions, exact[:, 0])
+        for a, b in zip(got[:4], want[:4], strict=True):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_terminated_and_truncated_rows_apart():
+    """One row ends beyond the angle limit, the other at the time limit; each is marked as such, alone."""
+    vec = SteerByWireVectorEnv(num_envs=2, max_angle=0.01, episode_duration=0.2, reference="paper-ramp")
+    vec.reset(seed=0)
+    ends = []
+    for step in range(1, 201):
+        actions = np.array([[1.0 if not ends else 0.0], [0.0]])  # row 0 pushed past the limit once
+        _, _, terminated, truncated, infos = vec.step(actions)
+        if terminated.any() or truncated.any():
+            ends.append((step, terminated.tolist(), truncated.tolist(), infos["_episode_metrics"].tolist()))
+            assert abs(infos["angle"][0]) > 0.01 if terminated[0] else True
+    assert len(ends) == 2, ends
+    (beyond, *first), (last, *second) = ends
+    assert beyond < 200 and first == [[True, False], [False, False], [True, False]]
+    assert last == 200 and second == [[False, False], [False, True], [False, True]]
+    assert infos["episode_metrics"]["steps"][1] == 200
 
 
 def test_returned_observations_are_not_overwritten_by_later_steps():
     vec = SteerByWireVectorEnv(num_envs=2, reference="paper-ramp")
     first, _ = vec.reset(seed=0)
     kept = first.copy()
-    obs, rewards, *_ = vec.step(np.full((2, 1), 0.5))
-    obs_kept, rewards_kept = obs.copy(), rewards.copy()
+    returned = vec.step(np.full((2, 1), 0.5))
+    obs, rewards, terminated, truncated, infos = returned
+    kept_step = [
+        obs.copy(),
+        rewards.copy(),
+        terminated.copy(),
+        truncated.copy(),
+        {k: v.copy() for k, v in infos.items()},
+    ]
     for _ in range(5):
         vec.step(np.full((2, 1), -0.5))
     np.testing.assert_array_equal(first, kept)
-    np.testing.assert_array_equal(obs, obs_kept)
-    np.testing.assert_array_equal(rewards, rewards_kept)
+    for now, then in zip(returned[:4], kept_step[:4], strict=True):
+        np.testing.assert_array_equal(now, then)
+    for key, then in kept_step[4].items():
+        np.testing.assert_array_equal(infos[key], then)
 
 
 @pytest.mark.parametrize("repeats", [1, 7, 10])
