@@ -33,6 +33,7 @@ __all__ = [
     "lqr_delay_estimate",
     "lqr_delay_oracle",
     "lqr_gentle",
+    "lqr_gentle_delay_estimate",
     "pid",
     "preset_factory",
     "smith_pid",
@@ -81,10 +82,10 @@ lqr_gentle = preset_factory(
 )
 
 
-def _scheduled(env: object, schedule: str) -> Controller:
+def _scheduled(env: object, schedule: str, preset: str = "lqr") -> Controller:
     from baselines.scheduled_lqr import DelayScheduledLQR
 
-    return DelayScheduledLQR.from_env(env, schedule=schedule, **preset_for("lqr", is_bench(env)).kwargs)
+    return DelayScheduledLQR.from_env(env, schedule=schedule, **preset_for(preset, is_bench(env)).kwargs)
 
 
 def lqr_delay_oracle(env: object) -> Controller:
@@ -107,3 +108,8 @@ lqr_delay_oracle.observe_delay = True
 def lqr_delay_estimate(env: object) -> Controller:
     """The LQR scheduled on an online estimate of the delay from its commands and the measured angle."""
     return _scheduled(env, "estimate")
+
+
+def lqr_gentle_delay_estimate(env: object) -> Controller:
+    """``lqr-gentle`` scheduled on the online delay estimate of ``lqr-delay-estimate`` (a residual base, ours)."""
+    return _scheduled(env, "estimate", "lqr-gentle")

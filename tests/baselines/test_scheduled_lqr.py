@@ -52,3 +52,16 @@ def test_bad_arguments_are_named():
         make_policy("lqr-delay-oracle", env)
     with pytest.raises(ValueError, match=r"delay_range high must leave two commands"):
         DelayScheduledLQR.from_env(env, delay_range=(0.02, 0.25), **TUNING)
+
+
+def test_the_gentle_estimate_is_the_gentle_lqr_on_the_estimated_delay():
+    """The residual base ``lqr_gentle_delay_estimate``: lqr-gentle's gain, the estimate's schedule."""
+    from baselines.factories import lqr_gentle_delay_estimate
+
+    env = SteerByWireVectorEnv(num_envs=2, delay=0.06, **SHORT)
+    policy = lqr_gentle_delay_estimate(env)
+    gentle = make_policy("lqr-gentle", env)
+    assert isinstance(policy, DelayScheduledLQR) and policy.schedule == "estimate"
+    assert (policy.q_angle, policy.q_rate) == (gentle.q_angle, gentle.q_rate) != (TUNING["q_angle"], TUNING["q_rate"])
+    evaluate(policy, env=env, seeds=[5, 6])
+    np.testing.assert_array_equal(policy._state["lag"][:, 0], 60)  # the true 60 ms, from the nominal 90
