@@ -7,9 +7,11 @@ project's vector env behind :class:`agents.training.vec_env.SB3VecEnv`; target u
 10%). For a residual agent that includes its IMC base controller: as training
 runs it, the IMC's linear law inside the env's compiled hold, and for
 comparison stepped by its own ``predict`` at every control period (its share
-then printed apart); and the residual on the LQR (the best shipped agent's
-base). Then SB3 PPO's decisions per second on the same agent two ways: the
-project's batched training env against SB3's ``DummyVecEnv`` of
+then printed apart); the residual on the LQR; and for PPO the residual on
+``lqr-gentle`` scheduled on the delay estimate (the base of the shipped
+``ppo-residual-all``, a compiled step per control period). Then SB3 PPO's
+decisions per second on the same agent two ways: the project's batched
+training env against SB3's ``DummyVecEnv`` of
 ``sbw_gym.wrappers.wrap(gym.make(id))`` single envs.
 
     python benchmarks/training_throughput.py [--ppo-steps 20000] [--sac-steps 3000] [--n-envs 8]
@@ -34,6 +36,8 @@ from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFe
 from sbw_gym.wrappers import wrap
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
+# The base of the shipped ppo-residual-all: lqr-gentle on the online delay estimate (131 observers per row).
+ESTIMATE_BASE = "baselines.factories:lqr_gentle_delay_estimate"
 
 
 class TimedVecEnv(VecEnvWrapper):
@@ -138,7 +142,10 @@ def main() -> None:
     torch.set_num_threads(1)
 
     for algo, steps in (("ppo", args.ppo_steps), ("sac", args.sac_steps)):
-        for base_name, per_step in ((None, False), (DEFAULT_BASE, False), (DEFAULT_BASE, True), ("lqr", False)):
+        bases = [(None, False), (DEFAULT_BASE, False), (DEFAULT_BASE, True), ("lqr", False)]
+        if algo == "ppo":
+            bases.append((ESTIMATE_BASE, False))
+        for base_name, per_step in bases:
             env_seconds, base_seconds, total, rate = env_share(algo, steps, base_name, per_step)
             kind = f"residual on {base_name}" if base_name else "plain"
             if per_step:

@@ -6,11 +6,11 @@ the vector env with N rows, the single env as the batch of one. The compiled
 plant, sensor, reward, metrics and the next observation), so one step costs
 one call into compiled code. :func:`advance_held`, :func:`advance_once` and
 :func:`advance_feedback` run a hold (several steps under the same actions, or
-under a linear law's) in one call, :func:`observe` writes one row's
-observation after its reset, and :func:`take_actions` and :func:`conclude`
-take a step's actions in and its outcomes out, one pass each. Each takes the state buffers of
+under a linear law's) in one call, and :func:`observe` writes one row's
+observation after its reset. Each takes the state buffers of
 :mod:`sbw_gym.state` and finds the named arrays in them with
-:func:`sbw_gym.state.views`.
+:func:`sbw_gym.state.views`. :func:`take_actions` and :func:`conclude` take
+a step's actions in and its outcomes out, one pass each.
 
 The kernels run without numba's reference counting (``_nrt=False``): they
 allocate nothing, and the counting would otherwise cost an atomic increment

@@ -330,7 +330,9 @@ class Simulator:
         """Copy ``actions`` (float32 or float64, shape (N,)) into :attr:`actions`; whether every one is finite."""
         return take_actions(actions, self.actions)
 
-    def conclude(self, max_angle: float, episode_steps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def conclude(
+        self, max_angle: float, episode_steps: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
         """After a step, in one compiled pass: :meth:`outcomes`, and which rows ended in it.
 
         Returns fresh arrays: the outcomes, then ``terminated`` (the true angle
