@@ -49,6 +49,14 @@ def _score(build, env_kwargs: dict, seeds: list[int]) -> tuple[float, float]:
     )
 
 
+def _label(model: str) -> str:
+    """A model's name in the table: its run's folder for ``runs/<run>/model``, else its last two parts or its name."""
+    path = Path(model)
+    if len(path.parts) < 2:
+        return model
+    return path.parent.name if path.name == "model" else f"{path.parent.name}/{path.name}"
+
+
 def _meets(mean: float, peak: float, imc: tuple[float, float], lqr: tuple[float, float]) -> bool:
     """Issue 17's targets: mean at most 0.8x the LQR's and 0.5x the IMC's, mean max at most 0.9x the IMC's."""
     return mean <= 0.8 * lqr[0] and mean <= 0.5 * imc[0] and peak <= 0.9 * imc[1]
@@ -124,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         for name, (mean, peak) in scores.items():
             agent = name not in BASELINES and name not in FACTORIES
             verdict = ("met" if _meets(mean, peak, imc, lqr) else "missed") if agent else None
-            label = f"`{Path(name).parent.name if '/' in name else name}`"
+            label = f"`{_label(name)}`"
             lines.append(_row(name_of_id, label, (mean, peak), imc, lqr, oracle, verdict))
         for name, members in groups.items():
             mean, peak = (float(np.mean([scores[m][j] for m in members])) for j in (0, 1))

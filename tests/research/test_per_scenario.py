@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from research.per_scenario import _meets, _row
+from research.per_scenario import _label, _meets, _row
 
 IMC, LQR, ORACLE = (0.020, 0.100), (0.015, 0.090), (0.012, 0.085)
 
@@ -35,3 +35,9 @@ def test_row_reports_ratios_and_the_gap_closed():
     assert no_gap.endswith("| missed | – |")
     baseline = _row("Id-v1", "`lqr`", LQR, IMC, LQR, ORACLE, None)
     assert baseline.endswith("| 1.000 | 0.750 | 0.900 |  |  |")
+
+
+def test_labels_tell_a_run_its_final_and_its_kept_networks_apart():
+    assert _label("ppo-residual-all") == "ppo-residual-all"
+    assert _label("runs/ppo-a-s0/model") == "ppo-a-s0"
+    assert _label("runs/ppo-a-s0/best-model") == "ppo-a-s0/best-model"
