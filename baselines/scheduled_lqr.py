@@ -31,9 +31,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from baselines import lqr as _lqr_module
 from baselines.lqr import PredictorLQR, act_row, measure_row
 from baselines.policy import positive
 from sbw_gym.config import delay_steps
+from sbw_gym.kernels import held_step, held_step_fingerprint
+from sbw_gym.state import views
 
 __all__ = ["SCHEDULES", "DelayScheduledLQR"]
 
@@ -103,25 +106,25 @@ class DelayScheduledLQR(PredictorLQR):
             lag=np.array([float(nominal)]),
             # One observer per candidate lag (the estimate's bank), and each one's innovation score;
             # a small prior for the nominal lag wins until the angle has answered some command.
-            priors=np.zeros((candidates, len(self._c))),
-            estimates=np.zeros((candidates, len(self._c))),
+            priors=np.zeros((len(self._c), candidates)),
+            estimates=np.zeros((len(self._c), candidates)),
             score=1e-18 * ((self.lags[:candidates] - nominal) / max(candidates, 1)) ** 2,
         )
 
     def compiled_kernel(self):
-        """:meth:`current` and :meth:`applied` in a compiled loop (the Controller's fast-path hook)."""
+        """:meth:`current` and :meth:`applied` compiled (the fast-path hook), and the whole hold in one call."""
         if len(self._c) >= 8:  # the observer's sums in plain order are numpy's only below 8 terms
             return None
         layout, state, params = self.design.layout, self._state, self.design.params
         oracle = self.schedule == "oracle"
-        return _scheduled_actions, (
+        settings = (
             layout.index("reference"), layout.index("angle"), layout.index("delay") if oracle else -1, oracle,
             self.max_current, self.control_period, self.extrapolate, self.friction_compensation, params.stiffness,
             params.damping, params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain,
             self._measured, self._leak, self.hysteresis, self.lags, self._powers, self._spreads, self._a, self._b,
-            state["prior"], state["estimate"], state["commands"], state["reference"], state["started"], state["lag"],
-            state["priors"], state["estimates"], state["score"],
         )  # fmt: skip
+        arrays = tuple(state[name] for name in _STATE)
+        return _scheduled_actions, (settings, arrays, _scratch(len(state["prior"]))), _scheduled_hold
 
     def _lag_of(self, fields, state) -> np.ndarray:
         """Each row's lag N (control periods) for this step; the estimate also measures its bank."""
@@ -159,45 +162,53 @@ class DelayScheduledLQR(PredictorLQR):
         return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _observe_bank(y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first, chosen):
     """Every candidate observer's measurement update and innovation score; each row's chosen candidate.
 
-    Row by row, so a batch is exactly its rows run alone. The chosen candidate's
-    prior becomes the controller's own (``prior``), its index goes to ``chosen``.
+    Row by row, so a batch is exactly its rows run alone. The bank is laid out
+    (row, state, candidate), so that the loops over the candidates run over
+    contiguous memory (and vectorize). The chosen candidate's prior becomes
+    the controller's own (``prior``), its index goes to ``chosen``.
     """
     for i in range(priors.shape[0]):
-        best = 0
-        for j in range(priors.shape[1]):
-            innovation = y[i] - priors[i, j, measured]
+        for j in range(priors.shape[2]):
+            innovation = y[i] - priors[i, measured, j]
             score[i, j] += leak * (innovation * innovation - score[i, j])
-            for m in range(priors.shape[2]):
-                estimates[i, j, m] = priors[i, j, m] + innovation * gain[m]
+        for m in range(priors.shape[1]):
+            for j in range(priors.shape[2]):
+                estimates[i, m, j] = priors[i, m, j] + (y[i] - priors[i, measured, j]) * gain[m]
+        best = 0
+        for j in range(1, priors.shape[2]):
             if score[i, j] < score[i, best]:
                 best = j
         current = int(lag[i]) - first
         # Switch only on clear evidence: the best candidate's score under hysteresis times the current lag's.
         pick = best if score[i, best] < hysteresis * score[i, current] else current
         chosen[i] = pick
-        for m in range(priors.shape[2]):
-            prior[i, m] = priors[i, pick, m]
+        for m in range(priors.shape[1]):
+            prior[i, m] = priors[i, m, pick]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _advance_bank(estimates, priors, commands, lags, a, b):
-    """Z <- A z + b u_{k-n}: every candidate observer's time update, with the command its lag n ago (A)."""
+    """Z <- A z + b u_{k-n}: every candidate observer's time update, with the command its lag n ago (A).
+
+    Each sum in the same order as ``b[r] u + sum over m of a[r, m] z[m]``
+    (the zero entries of ``a`` skipped), with the candidates innermost.
+    """
     for i in range(priors.shape[0]):
-        for j in range(priors.shape[1]):
-            delayed = commands[i, lags[j]]
-            for r in range(priors.shape[2]):
-                total = delayed * b[r]
-                for m in range(priors.shape[2]):
-                    if a[r, m] != 0.0:
-                        total += a[r, m] * estimates[i, j, m]
-                priors[i, j, r] = total
+        for r in range(priors.shape[1]):
+            for j in range(priors.shape[2]):
+                priors[i, r, j] = commands[i, lags[j]] * b[r]
+            for m in range(priors.shape[1]):
+                if a[r, m] != 0.0:
+                    weight = a[r, m]
+                    for j in range(priors.shape[2]):
+                        priors[i, r, j] += weight * estimates[i, m, j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always", _nrt=False)
 def _predicted_state(x, d, commands, lag, powers, spreads, out):
     """P = Phi^N x + sum_{j<N} Phi^j Gamma (u_{k-1-j} + d), row by row with each row's own lag N (the LQR's step 2)."""
     for i in range(x.shape[0]):
@@ -209,35 +220,54 @@ def _predicted_state(x, d, commands, lag, powers, spreads, out):
             out[i, r] = total
 
 
-@njit(cache=True)
-def _scheduled_actions(
-    obs, ri, yi, di, oracle, limit, period, extrapolate, friction, stiffness, damping, input_gain, friction_current,
-    gain, c, observer_gain, measured, leak, hysteresis, lags, powers, spreads, a, b, prior, estimate, commands,
-    reference, started, lag_state, priors, estimates, score, action,
-):  # fmt: skip
+#: The state arrays the compiled step reads and writes, in its order.
+_STATE = ("prior", "estimate", "commands", "reference", "started", "lag", "priors", "estimates", "score")
+
+
+def _scratch(n: int) -> tuple[np.ndarray, ...]:
+    """The compiled step's scratch for ``n`` rows: lags, candidates, angles, states, disturbances, predictions."""
+    return (
+        np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64), np.empty(n), np.empty((n, 2)), np.empty(n),
+        np.empty((n, 2)),
+    )  # fmt: skip
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _scheduled_actions(obs, settings, arrays, scratch, action):
     """:meth:`DelayScheduledLQR.current`, the clip and :meth:`DelayScheduledLQR.applied`, in the same order.
 
     Each of the array code's steps runs over every row before the next (the
     rows are independent), through the same compiled helpers where it has them.
+    ``settings`` are the law's constants, ``arrays`` the state (:data:`_STATE`),
+    ``scratch`` per-row buffers (:func:`_scratch`): it allocates nothing, so
+    that :func:`_scheduled_hold` inlines it. (Three tuples, not forty
+    arguments: Python compiles a call of more than 30 into a ``*args`` call,
+    which numba does not inline.)
     """
+    (
+        ri, yi, di, oracle, limit, period, extrapolate, friction, stiffness, damping, input_gain, friction_current,
+        gain, c, observer_gain, measured, leak, hysteresis, lags, powers, spreads, a, b,
+    ) = settings  # fmt: skip
+    prior, estimate, commands, reference, started, lag_state, priors, estimates, score = arrays
+    lag, chosen, y, x, d, p = scratch
     n, nz = obs.shape[0], c.shape[0]
-    lag = np.empty(n, dtype=np.int64)
     if oracle:
         for i in range(n):
             lag[i] = int(min(max(np.rint(obs[i, di] / period), lags[0]), lags[-1]))
     else:
-        chosen = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            y[i] = obs[i, yi]
         _observe_bank(
-            np.ascontiguousarray(obs[:, yi]), priors, estimates, score, lag_state[:, 0], prior, observer_gain,
-            measured, leak, hysteresis, lags[0], chosen,
+            y, priors, estimates, score, lag_state[:, 0], prior, observer_gain, measured, leak, hysteresis, lags[0],
+            chosen,
         )  # fmt: skip
         for i in range(n):
             lag[i] = lags[chosen[i]]
     for i in range(n):
         measure_row(prior, estimate, c, observer_gain, i, obs[i, yi])
         lag_state[i, 0] = lag[i]
-    p = np.empty((n, 2))
-    x, d = np.ascontiguousarray(estimate[:, :2]), estimate[:, nz - 1].copy()
+    for i in range(n):
+        x[i, 0], x[i, 1], d[i] = estimate[i, 0], estimate[i, 1], estimate[i, nz - 1]
     _predicted_state(x, d, commands, lag, powers, spreads, p)
     for i in range(n):
         action[i] = act_row(
@@ -247,3 +277,37 @@ def _scheduled_actions(
         )  # fmt: skip
     if not oracle:
         _advance_bank(estimates, priors, commands, lags, a, b)
+
+
+def _compile_hold(fingerprint: int):
+    """The scheduled LQR's whole hold in one compiled call (:attr:`sbw_gym.feedback.CompiledLoop.hold`).
+
+    It inlines the simulator's step and the LQR's row helpers, so it closes
+    over ``fingerprint`` (:func:`sbw_gym.kernels.held_step_fingerprint` with
+    :mod:`baselines.lqr` added), which numba keys its cache on.
+    """
+
+    @njit(cache=True, _nrt=False)
+    def hold(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace, batch, action,
+             arguments):  # fmt: skip
+        """Each step what ``Simulator.step_compiled`` does: observations in, the law, offsets, the simulator's step."""
+        if fingerprint < 0:
+            return 0
+        actions = views(fa, ia)[2]
+        settings, arrays, scratch = arguments
+        for step in range(repeats):
+            for i in range(batch.shape[0]):
+                for j in range(batch.shape[1]):
+                    batch[i, j] = obs[i, j]
+            _scheduled_actions(batch, settings, arrays, scratch, action)
+            for i in range(action.shape[0]):
+                actions[i] = min(max(action[i] + offsets[i], -1.0), 1.0) if add else action[i]
+                sent[step, i] = actions[i]
+            if held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
+                return step + 1
+        return repeats
+
+    return hold
+
+
+_scheduled_hold = _compile_hold(held_step_fingerprint(_lqr_module))

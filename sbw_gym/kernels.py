@@ -104,14 +104,15 @@ def _source_fingerprint() -> int:
 
 
 @functools.cache
-def held_step_fingerprint() -> int:
-    """:func:`_source_fingerprint` with this module's own source added.
+def held_step_fingerprint(*modules: object) -> int:
+    """:func:`_source_fingerprint` with this module's own source added, and that of ``modules``.
 
     The cache key of a kernel elsewhere that inlines :func:`held_step` (a
     controller's hold, e.g. :mod:`baselines.lqr`): numba's check of that
-    kernel's own file would not see this one go stale.
+    kernel's own file would not see this one go stale. ``modules`` are the
+    other modules whose compiled helpers that kernel inlines.
     """
-    return _hash_sources((*_INLINED, sys.modules[__name__]))
+    return _hash_sources((*_INLINED, sys.modules[__name__], *modules))
 
 
 def _hash_sources(modules: tuple) -> int:
