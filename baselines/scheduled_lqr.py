@@ -124,7 +124,7 @@ class DelayScheduledLQR(PredictorLQR):
             self._measured, self._leak, self.hysteresis, self.lags, self._powers, self._spreads, self._a, self._b,
         )  # fmt: skip
         arrays = tuple(state[name] for name in _STATE)
-        return _scheduled_actions, (settings, arrays, _scratch(len(state["prior"]))), _scheduled_hold
+        return _scheduled_actions, (settings, arrays), _scheduled_hold
 
     def _lag_of(self, fields, state) -> np.ndarray:
         """Each row's lag N (control periods) for this step; the estimate also measures its bank."""
@@ -156,127 +156,140 @@ class DelayScheduledLQR(PredictorLQR):
     def applied(self, current, state):
         super().applied(current, state)
         if self.schedule == "estimate":
-            _advance_bank(state["estimates"], state["priors"], state["commands"], self.lags, self._a, self._b)
+            _advance_bank(state["estimates"], state["priors"], state["commands"], int(self.lags[0]), self._a, self._b)
 
     def __repr__(self) -> str:
         return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _observe_bank(y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first, chosen):
-    """Every candidate observer's measurement update and innovation score; each row's chosen candidate.
+def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first):
+    """Row ``i``'s candidate observers: their measurement update with the angle ``y`` and innovation scores.
 
-    Row by row, so a batch is exactly its rows run alone. The bank is laid out
-    (row, state, candidate), so that the loops over the candidates run over
-    contiguous memory (and vectorize). The chosen candidate's prior becomes
-    the controller's own (``prior``), its index goes to ``chosen``.
+    The bank is laid out (row, state, candidate), so that the loops over the
+    candidates run over contiguous memory (and vectorize). Returns the chosen
+    candidate, whose prior becomes the controller's own (``prior``).
     """
-    for i in range(priors.shape[0]):
+    for j in range(priors.shape[2]):
+        innovation = y - priors[i, measured, j]
+        score[i, j] += leak * (innovation * innovation - score[i, j])
+    for m in range(priors.shape[1]):
         for j in range(priors.shape[2]):
-            innovation = y[i] - priors[i, measured, j]
-            score[i, j] += leak * (innovation * innovation - score[i, j])
-        for m in range(priors.shape[1]):
-            for j in range(priors.shape[2]):
-                estimates[i, m, j] = priors[i, m, j] + (y[i] - priors[i, measured, j]) * gain[m]
-        best = 0
-        for j in range(1, priors.shape[2]):
-            if score[i, j] < score[i, best]:
-                best = j
-        current = int(lag[i]) - first
-        # Switch only on clear evidence: the best candidate's score under hysteresis times the current lag's.
-        pick = best if score[i, best] < hysteresis * score[i, current] else current
-        chosen[i] = pick
-        for m in range(priors.shape[1]):
-            prior[i, m] = priors[i, m, pick]
+            estimates[i, m, j] = priors[i, m, j] + (y - priors[i, measured, j]) * gain[m]
+    best, least = 0, score[i, 0]  # the first candidate of least score
+    for j in range(1, priors.shape[2]):
+        if score[i, j] < least:
+            best, least = j, score[i, j]
+    current = int(lag) - first
+    # Switch only on clear evidence: the best candidate's score under hysteresis times the current lag's.
+    pick = best if score[i, best] < hysteresis * score[i, current] else current
+    for m in range(priors.shape[1]):
+        prior[i, m] = priors[i, m, pick]
+    return pick
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _advance_bank(estimates, priors, commands, lags, a, b):
-    """Z <- A z + b u_{k-n}: every candidate observer's time update, with the command its lag n ago (A).
+def _observe_bank(y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first, chosen):
+    """:func:`_observe_row` for every row (a batch is exactly its rows run alone); the choices go to ``chosen``."""
+    for i in range(priors.shape[0]):
+        chosen[i] = _observe_row(
+            i, y[i], priors, estimates, score, lag[i], prior, gain, measured, leak, hysteresis, first
+        )
 
-    Each sum in the same order as ``b[r] u + sum over m of a[r, m] z[m]``
+
+@njit(cache=True, inline="always", _nrt=False)
+def _advance_row(i, estimates, priors, commands, first, a, b):
+    """Z <- A z + b u_{k-n}: row ``i``'s candidate observers' time update, with the command their lag n ago (A).
+
+    The candidates' lags are ``first``, ``first + 1``, ...: each candidate's
+    command is the next one of the row's record, so the loops read contiguous
+    memory. Each sum in the same order as ``b[r] u + sum over m of a[r, m] z[m]``
     (the zero entries of ``a`` skipped), with the candidates innermost.
     """
-    for i in range(priors.shape[0]):
-        for r in range(priors.shape[1]):
-            for j in range(priors.shape[2]):
-                priors[i, r, j] = commands[i, lags[j]] * b[r]
-            for m in range(priors.shape[1]):
-                if a[r, m] != 0.0:
-                    weight = a[r, m]
-                    for j in range(priors.shape[2]):
-                        priors[i, r, j] += weight * estimates[i, m, j]
+    sent = commands[i, first : first + priors.shape[2]]  # (a view: its index j needs no wraparound check)
+    for r in range(priors.shape[1]):
+        for j in range(priors.shape[2]):
+            priors[i, r, j] = sent[j] * b[r]
+        for m in range(priors.shape[1]):
+            if a[r, m] != 0.0:
+                weight = a[r, m]
+                for j in range(priors.shape[2]):
+                    priors[i, r, j] += weight * estimates[i, m, j]
 
 
 @njit(cache=True, inline="always", _nrt=False)
+def _advance_bank(estimates, priors, commands, first, a, b):
+    """:func:`_advance_row` for every row."""
+    for i in range(priors.shape[0]):
+        _advance_row(i, estimates, priors, commands, first, a, b)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _predicted_row(i, x0, x1, d, commands, n, powers, spreads):
+    """P = Phi^N x + sum_{j<N} Phi^j Gamma (u_{k-1-j} + d) for row ``i`` with its lag N (the LQR's step 2).
+
+    The two components' sums run side by side (two independent chains, each
+    in the order of ``j``), so that neither waits on the other's additions.
+    """
+    first = powers[n, 0, 0] * x0 + powers[n, 0, 1] * x1
+    second = powers[n, 1, 0] * x0 + powers[n, 1, 1] * x1
+    for j in range(n):
+        u = commands[i, j] + d
+        first += spreads[j, 0] * u
+        second += spreads[j, 1] * u
+    return first, second
+
+
+@njit(cache=True, _nrt=False)
 def _predicted_state(x, d, commands, lag, powers, spreads, out):
-    """P = Phi^N x + sum_{j<N} Phi^j Gamma (u_{k-1-j} + d), row by row with each row's own lag N (the LQR's step 2)."""
+    """:func:`_predicted_row` for every row, each with its own lag."""
     for i in range(x.shape[0]):
-        n = lag[i]
-        for r in range(2):
-            total = powers[n, r, 0] * x[i, 0] + powers[n, r, 1] * x[i, 1]
-            for j in range(n):
-                total += spreads[j, r] * (commands[i, j] + d[i])
-            out[i, r] = total
+        out[i, 0], out[i, 1] = _predicted_row(i, x[i, 0], x[i, 1], d[i], commands, lag[i], powers, spreads)
 
 
 #: The state arrays the compiled step reads and writes, in its order.
 _STATE = ("prior", "estimate", "commands", "reference", "started", "lag", "priors", "estimates", "score")
 
 
-def _scratch(n: int) -> tuple[np.ndarray, ...]:
-    """The compiled step's scratch for ``n`` rows: lags, candidates, angles, states, disturbances, predictions."""
-    return (
-        np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64), np.empty(n), np.empty((n, 2)), np.empty(n),
-        np.empty((n, 2)),
-    )  # fmt: skip
-
-
 @njit(cache=True, inline="always", _nrt=False)
-def _scheduled_actions(obs, settings, arrays, scratch, action):
-    """:meth:`DelayScheduledLQR.current`, the clip and :meth:`DelayScheduledLQR.applied`, in the same order.
+def _scheduled_actions(obs, settings, arrays, action):
+    """:meth:`DelayScheduledLQR.current`, the clip and :meth:`DelayScheduledLQR.applied`, row by row.
 
-    Each of the array code's steps runs over every row before the next (the
-    rows are independent), through the same compiled helpers where it has them.
-    ``settings`` are the law's constants, ``arrays`` the state (:data:`_STATE`),
-    ``scratch`` per-row buffers (:func:`_scratch`): it allocates nothing, so
-    that :func:`_scheduled_hold` inlines it. (Three tuples, not forty
-    arguments: Python compiles a call of more than 30 into a ``*args`` call,
-    which numba does not inline.)
+    Each row is what the array code does to it (the rows are independent),
+    through the same compiled row helpers: its bank observed and its lag
+    chosen, the observer's update, the prediction, the law and the clip, the
+    bank's time update. A row's bank is still in the cache when it is advanced.
+    ``settings`` are the law's constants, ``arrays`` the state (:data:`_STATE`);
+    it allocates nothing, so that :func:`_scheduled_hold` inlines it. (Two
+    tuples, not forty arguments: Python compiles a call of more than 30 into a
+    ``*args`` call, which numba does not inline.)
     """
     (
         ri, yi, di, oracle, limit, period, extrapolate, friction, stiffness, damping, input_gain, friction_current,
         gain, c, observer_gain, measured, leak, hysteresis, lags, powers, spreads, a, b,
     ) = settings  # fmt: skip
     prior, estimate, commands, reference, started, lag_state, priors, estimates, score = arrays
-    lag, chosen, y, x, d, p = scratch
-    n, nz = obs.shape[0], c.shape[0]
-    if oracle:
-        for i in range(n):
-            lag[i] = int(min(max(np.rint(obs[i, di] / period), lags[0]), lags[-1]))
-    else:
-        for i in range(n):
-            y[i] = obs[i, yi]
-        _observe_bank(
-            y, priors, estimates, score, lag_state[:, 0], prior, observer_gain, measured, leak, hysteresis, lags[0],
-            chosen,
-        )  # fmt: skip
-        for i in range(n):
-            lag[i] = lags[chosen[i]]
-    for i in range(n):
-        measure_row(prior, estimate, c, observer_gain, i, obs[i, yi])
-        lag_state[i, 0] = lag[i]
-    for i in range(n):
-        x[i, 0], x[i, 1], d[i] = estimate[i, 0], estimate[i, 1], estimate[i, nz - 1]
-    _predicted_state(x, d, commands, lag, powers, spreads, p)
-    for i in range(n):
+    nz = c.shape[0]
+    for i in range(obs.shape[0]):
+        y = np.float64(obs[i, yi])
+        if oracle:
+            lag = int(min(max(np.rint(obs[i, di] / period), lags[0]), lags[-1]))
+        else:
+            pick = _observe_row(
+                i, y, priors, estimates, score, lag_state[i, 0], prior, observer_gain, measured, leak, hysteresis,
+                lags[0],
+            )  # fmt: skip
+            lag = lags[pick]
+        measure_row(prior, estimate, c, observer_gain, i, y)
+        lag_state[i, 0] = lag
+        p0, p1 = _predicted_row(i, estimate[i, 0], estimate[i, 1], estimate[i, nz - 1], commands, lag, powers, spreads)
         action[i] = act_row(
-            i, obs[i, ri], p[i, 0], p[i, 1], (lag[i] + 1) * period, lag[i], limit, period, extrapolate, friction,
+            i, np.float64(obs[i, ri]), p0, p1, (lag + 1) * period, lag, limit, period, extrapolate, friction,
             stiffness, damping, input_gain, friction_current, gain, a, b, prior, estimate, commands, reference,
             started,
         )  # fmt: skip
-    if not oracle:
-        _advance_bank(estimates, priors, commands, lags, a, b)
+        if not oracle:
+            _advance_row(i, estimates, priors, commands, lags[0], a, b)
 
 
 def _compile_hold(fingerprint: int):
@@ -294,12 +307,12 @@ def _compile_hold(fingerprint: int):
         if fingerprint < 0:
             return 0
         actions = views(fa, ia)[2]
-        settings, arrays, scratch = arguments
+        settings, arrays = arguments
         for step in range(repeats):
             for i in range(batch.shape[0]):
                 for j in range(batch.shape[1]):
                     batch[i, j] = obs[i, j]
-            _scheduled_actions(batch, settings, arrays, scratch, action)
+            _scheduled_actions(batch, settings, arrays, action)
             for i in range(action.shape[0]):
                 actions[i] = min(max(action[i] + offsets[i], -1.0), 1.0) if add else action[i]
                 sent[step, i] = actions[i]
