@@ -26,27 +26,18 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from agents.training.selection import SCENARIOS, target_ratio
+from agents.training.selection import scenario_score as _score
 from sbw_gym.entry_points import load
 from sbw_gym.files import write_text_atomic
 
 __all__ = ["IDS", "main"]
 
-IDS = ("sbw_gym/SteerByWireRandom-v1", "sbw_gym/SteerByWireRandomPlant-v1", "sbw_gym/SteerByWireJitter-v1")
+IDS = SCENARIOS
 HELD_OUT_SEED = 300_000
 BASELINES = ("imc-allpole", "lqr", "lqr-gentle", "lqr-delay-estimate", "lqr-delay-oracle")
 # Not on the leaderboard: the residual base of the agents trained on the delay estimate.
 FACTORIES = {"lqr-gentle-delay-estimate": "baselines.factories:lqr_gentle_delay_estimate"}
-
-
-def _score(build, env_kwargs: dict, seeds: list[int]) -> tuple[float, float]:
-    from sbw_gym.evaluation import evaluate
-    from sbw_gym.vector_env import SteerByWireVectorEnv
-
-    env = SteerByWireVectorEnv(num_envs=len(seeds), **env_kwargs)
-    results = evaluate(build(env), env=env, seeds=seeds)
-    return float(np.mean([r.metrics.mean_abs_error for r in results])), float(
-        np.mean([r.metrics.max_abs_error for r in results])
-    )
 
 
 def _label(model: str) -> str:
@@ -58,8 +49,8 @@ def _label(model: str) -> str:
 
 
 def _meets(mean: float, peak: float, imc: tuple[float, float], lqr: tuple[float, float]) -> bool:
-    """Issue 17's targets: mean at most 0.8x the LQR's and 0.5x the IMC's, mean max at most 0.9x the IMC's."""
-    return mean <= 0.8 * lqr[0] and mean <= 0.5 * imc[0] and peak <= 0.9 * imc[1]
+    """Issue 17's targets (:func:`agents.training.selection.target_ratio` at most 1)."""
+    return target_ratio((mean, peak), imc, lqr) <= 1.0
 
 
 def _row(env_name: str, label: str, score, imc, lqr, oracle, verdict: str | None) -> str:

@@ -55,6 +55,7 @@ __all__ = [
     "TrainResult",
     "build_env",
     "package_versions",
+    "record_shipped",
     "seed_training_env",
     "train",
 ]
@@ -270,13 +271,21 @@ def train(config: TrainConfig) -> TrainResult:
         },
     }
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
+    record_shipped(out, meta, env_kwargs, seeds)
+    return TrainResult(out, meta)
 
+
+def record_shipped(out: Path, meta: dict[str, Any], env_kwargs: dict, seeds: tuple[int, ...]) -> None:
+    """Score the model in ``out`` as shipped and write ``meta`` with it to ``out/metadata.json``.
+
+    Adds the check episode (seed :data:`CHECK_SEED` of the training env, which the tests replay) and the
+    validation summary on ``seeds``. ``out`` must hold ``model.zip`` and a ``metadata.json`` that loads.
+    """
     shipped = load(str(out), env=None)
     result = evaluate(shipped, seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
-    meta["check"] = {"seed": CHECK_SEED, "env_id": config.env_id, "metrics": result.metrics._asdict()}
+    meta["check"] = {"seed": CHECK_SEED, "env_id": meta["env_id"], "metrics": result.metrics._asdict()}
     meta["validation"]["shipped"] = summarize(evaluate(shipped, seeds=seeds, env_kwargs=env_kwargs))
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
-    return TrainResult(out, meta)
 
 
 def _base_name(base: str | None) -> str | None:
