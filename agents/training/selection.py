@@ -5,8 +5,9 @@
     python -m agents.training.selection RUN_DIR [RUN_DIR ...] [--every 250000] [--episodes 50] [--out FILE]
 
 A PPO run's error swings from one checkpoint to the next, and its final
-network is one draw of that swing: on the random-all runs the worst scenario's
-validation ratio moves by a tenth between checkpoints 250k decisions apart.
+network is one draw of that swing: on the random-all runs the worst
+scenario's validation ratio moved between checkpoints 250k decisions apart
+by 0.03 in the median and up to a quarter.
 This scores every ``every``-th checkpoint of a run (``RUN_DIR/checkpoints``,
 the last of which is the final network) on each scenario of
 :data:`SCENARIOS`, on the validation episodes

@@ -32,8 +32,14 @@ sbw_gym/SteerByWireRandomPlant-v1:
   <<: *random
 
 # Every randomized condition at once (delay, plant, per-command jitter): delays up to 150 + 30 ms, so the
-# features summarize the whole 200-command history.
+# features summarize the whole 200-command history. ppo-residual-all's settings: a residual on lqr-gentle
+# scheduled on the online delay estimate, 8M decisions with the learning rate annealed to 0 (as
+# research/experiments/ppo_all_annealed.yml, which trained it), its network then picked among the run's
+# checkpoints by python -m agents.training.selection.
 sbw_gym/SteerByWireRandomAll-v1:
   <<: *random
+  n_timesteps: !!float 8e6
+  learning_rate: lin_3e-4
   env_wrapper:
-    - sbw_gym.wrappers.wrap: {decision_period: 10, history: 200}
+    - sbw_gym.wrappers.wrap:
+        {decision_period: 10, history: 200, residual: baselines.factories:lqr_gentle_delay_estimate, residual_scale: 0.2}
