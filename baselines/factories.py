@@ -34,6 +34,7 @@ __all__ = [
     "lqr_delay_oracle",
     "lqr_gentle",
     "lqr_gentle_delay_estimate",
+    "lqr_gentle_delay_estimate_ahead",
     "pid",
     "preset_factory",
     "smith_pid",
@@ -82,10 +83,10 @@ lqr_gentle = preset_factory(
 )
 
 
-def _scheduled(env: object, schedule: str, preset: str = "lqr") -> Controller:
+def _scheduled(env: object, schedule: str, preset: str = "lqr", **options: object) -> Controller:
     from baselines.scheduled_lqr import DelayScheduledLQR
 
-    return DelayScheduledLQR.from_env(env, schedule=schedule, **preset_for(preset, is_bench(env)).kwargs)
+    return DelayScheduledLQR.from_env(env, schedule=schedule, **preset_for(preset, is_bench(env)).kwargs, **options)
 
 
 def lqr_delay_oracle(env: object) -> Controller:
@@ -113,3 +114,15 @@ def lqr_delay_estimate(env: object) -> Controller:
 def lqr_gentle_delay_estimate(env: object) -> Controller:
     """``lqr-gentle`` scheduled on the online delay estimate of ``lqr-delay-estimate`` (a residual base, ours)."""
     return _scheduled(env, "estimate", "lqr-gentle")
+
+
+def lqr_gentle_delay_estimate_ahead(env: object) -> Controller:
+    """``lqr_gentle_delay_estimate`` run 20 ms past the estimated delay (a residual base, ours).
+
+    Its observer and prediction horizon take the candidate lag 20 ms longer
+    than the estimate's choice. ``lqr-gentle``'s error falls as its lag grows
+    past the true delay (``research/experiments/jitter-lag.txt``); 20 ms was
+    the middle of 0, 10, 20 and 30 ms on episodes from seed 400000, the mean
+    error lower than at 30 with the max error less raised.
+    """
+    return _scheduled(env, "estimate", "lqr-gentle", lag_bias=0.02)

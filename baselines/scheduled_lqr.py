@@ -19,7 +19,9 @@ design delay N. Here N is per row and per step:
     under ``hysteresis`` times the current one's (a multiple-model estimate).
     The switch costs no transient: the chosen candidate's observer has tracked
     the plant all along. No privileged information: the commands are the
-    controller's own, the angle the measured one.
+    controller's own, the angle the measured one. With ``lag_bias`` the
+    controller runs the candidate that many seconds longer than the chosen
+    one (its observer and its prediction horizon), the longest at most.
 
 The gain K, the observer and the feedforward are the predictor LQR's (its
 tuning, the presets' ``lqr``); only the observer's input lag and the prediction
@@ -56,6 +58,11 @@ class DelayScheduledLQR(PredictorLQR):
         oracle's delay is clipped to (default 0.02-0.15 s, the randomized ids').
     estimator_time
         Time constant (s) of the estimate's running means (default 0.5 s).
+    hysteresis
+        The estimate switches to the best candidate when its score is under this
+        multiple of the current one's (default 0.5).
+    lag_bias
+        Seconds added to the estimated lag, rounded to control periods (default 0).
     **kwargs
         The predictor LQR's tuning and design inputs (see :class:`~baselines.lqr.PredictorLQR`);
         ``delay`` is the nominal delay the estimate starts from.
@@ -67,6 +74,7 @@ class DelayScheduledLQR(PredictorLQR):
         delay_range: tuple[float, float] = (0.02, 0.15),
         estimator_time: float = 0.5,
         hysteresis: float = 0.5,
+        lag_bias: float = 0.0,
         **kwargs: object,
     ) -> None:
         if schedule not in SCHEDULES:
@@ -92,6 +100,10 @@ class DelayScheduledLQR(PredictorLQR):
             )
         self._leak = T / positive("estimator_time", estimator_time)
         self.hysteresis = positive("hysteresis", hysteresis)
+        if isinstance(lag_bias, bool) or not isinstance(lag_bias, (int, float)) or not 0 <= lag_bias < 1:
+            raise ValueError(f"lag_bias must be a number of seconds in [0, 1), got {lag_bias!r}")
+        self.lag_bias = float(lag_bias)
+        self._bias = delay_steps(self.lag_bias, T)
         self._measured = int(np.flatnonzero(self._c)[0])  # the observer state the sensor reads (c is a unit row)
         longest = int(self.lags[-1])
         powers = [np.eye(2)]
@@ -103,7 +115,8 @@ class DelayScheduledLQR(PredictorLQR):
         candidates = len(self.lags) if schedule == "estimate" else 0
         self._initial.update(
             commands=np.zeros(longest + 1),
-            lag=np.array([float(nominal)]),
+            lag=np.array([float(nominal)]),  # the lag the controller runs
+            chosen=np.array([float(nominal)]),  # the estimate's choice (the lag less the bias, or the longest)
             # One observer per candidate lag (the estimate's bank), and each one's innovation score;
             # a small prior for the nominal lag wins until the angle has answered some command.
             priors=np.zeros((len(self._c), candidates)),
@@ -121,7 +134,8 @@ class DelayScheduledLQR(PredictorLQR):
             layout.index("reference"), layout.index("angle"), layout.index("delay") if oracle else -1, oracle,
             self.max_current, self.control_period, self.extrapolate, self.friction_compensation, params.stiffness,
             params.damping, params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain,
-            self._measured, self._leak, self.hysteresis, self.lags, self._powers, self._spreads, self._a, self._b,
+            self._measured, self._leak, self.hysteresis, self._bias, self.lags, self._powers, self._spreads, self._a,
+            self._b,
         )  # fmt: skip
         arrays = tuple(state[name] for name in _STATE)
         return _scheduled_actions, (settings, arrays), _scheduled_hold
@@ -131,13 +145,15 @@ class DelayScheduledLQR(PredictorLQR):
         if self.schedule == "oracle":
             lag = np.rint(fields["delay"] / self.control_period)
             return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
-        chosen = np.empty(len(fields["angle"]), dtype=np.int64)
+        used = np.empty(len(fields["angle"]), dtype=np.int64)
+        chosen = state["chosen"][:, 0].copy()
         _observe_bank(
             np.ascontiguousarray(fields["angle"], dtype=np.float64), state["priors"], state["estimates"],
-            state["score"], state["lag"][:, 0], state["prior"], self.observer_gain, self._measured, self._leak,
-            self.hysteresis, int(self.lags[0]), chosen,
+            state["score"], chosen, state["prior"], self.observer_gain, self._measured, self._leak,
+            self.hysteresis, self._bias, int(self.lags[0]), used,
         )  # fmt: skip
-        return self.lags[chosen]
+        state["chosen"][:, 0] = chosen
+        return self.lags[used]
 
     def current(self, fields, state):
         lag = self._lag_of(fields, state)
@@ -163,12 +179,14 @@ class DelayScheduledLQR(PredictorLQR):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first):
+def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, bias, first):
     """Row ``i``'s candidate observers: their measurement update with the angle ``y`` and innovation scores.
 
     The bank is laid out (row, state, candidate), so that the loops over the
-    candidates run over contiguous memory (and vectorize). Returns the chosen
-    candidate, whose prior becomes the controller's own (``prior``).
+    candidates run over contiguous memory (and vectorize). ``lag`` is the
+    lag the estimate chose last. Returns the chosen candidate and the one
+    ``bias`` candidates longer (at most the last), whose prior becomes the
+    controller's own (``prior``).
     """
     for j in range(priors.shape[2]):
         innovation = y - priors[i, measured, j]
@@ -183,18 +201,24 @@ def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, lea
     current = int(lag) - first
     # Switch only on clear evidence: the best candidate's score under hysteresis times the current lag's.
     pick = best if score[i, best] < hysteresis * score[i, current] else current
+    used = min(pick + bias, priors.shape[2] - 1)
     for m in range(priors.shape[1]):
-        prior[i, m] = priors[i, m, pick]
-    return pick
+        prior[i, m] = priors[i, m, used]
+    return pick, used
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _observe_bank(y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, first, chosen):
-    """:func:`_observe_row` for every row (a batch is exactly its rows run alone); the choices go to ``chosen``."""
+def _observe_bank(y, priors, estimates, score, chosen, prior, gain, measured, leak, hysteresis, bias, first, used):
+    """:func:`_observe_row` for every row (a batch is exactly its rows run alone).
+
+    ``chosen`` holds each row's last choice (a lag) and gets the new one; the
+    candidates the controller runs go to ``used``.
+    """
     for i in range(priors.shape[0]):
-        chosen[i] = _observe_row(
-            i, y[i], priors, estimates, score, lag[i], prior, gain, measured, leak, hysteresis, first
+        pick, used[i] = _observe_row(
+            i, y[i], priors, estimates, score, chosen[i], prior, gain, measured, leak, hysteresis, bias, first
         )
+        chosen[i] = pick + first
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -248,7 +272,7 @@ def _predicted_state(x, d, commands, lag, powers, spreads, out):
 
 
 #: The state arrays the compiled step reads and writes, in its order.
-_STATE = ("prior", "estimate", "commands", "reference", "started", "lag", "priors", "estimates", "score")
+_STATE = ("prior", "estimate", "commands", "reference", "started", "lag", "chosen", "priors", "estimates", "score")
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -266,20 +290,21 @@ def _scheduled_actions(obs, settings, arrays, action):
     """
     (
         ri, yi, di, oracle, limit, period, extrapolate, friction, stiffness, damping, input_gain, friction_current,
-        gain, c, observer_gain, measured, leak, hysteresis, lags, powers, spreads, a, b,
+        gain, c, observer_gain, measured, leak, hysteresis, bias, lags, powers, spreads, a, b,
     ) = settings  # fmt: skip
-    prior, estimate, commands, reference, started, lag_state, priors, estimates, score = arrays
+    prior, estimate, commands, reference, started, lag_state, chosen, priors, estimates, score = arrays
     nz = c.shape[0]
     for i in range(obs.shape[0]):
         y = np.float64(obs[i, yi])
         if oracle:
             lag = int(min(max(np.rint(obs[i, di] / period), lags[0]), lags[-1]))
         else:
-            pick = _observe_row(
-                i, y, priors, estimates, score, lag_state[i, 0], prior, observer_gain, measured, leak, hysteresis,
+            pick, used = _observe_row(
+                i, y, priors, estimates, score, chosen[i, 0], prior, observer_gain, measured, leak, hysteresis, bias,
                 lags[0],
             )  # fmt: skip
-            lag = lags[pick]
+            chosen[i, 0] = lags[pick]
+            lag = lags[used]
         measure_row(prior, estimate, c, observer_gain, i, y)
         lag_state[i, 0] = lag
         p0, p1 = _predicted_row(i, estimate[i, 0], estimate[i, 1], estimate[i, nz - 1], commands, lag, powers, spreads)

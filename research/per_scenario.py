@@ -36,8 +36,11 @@ __all__ = ["IDS", "main"]
 IDS = SCENARIOS
 HELD_OUT_SEED = 300_000
 BASELINES = ("imc-allpole", "lqr", "lqr-gentle", "lqr-delay-estimate", "lqr-delay-oracle")
-# Not on the leaderboard: the residual base of the agents trained on the delay estimate.
-FACTORIES = {"lqr-gentle-delay-estimate": "baselines.factories:lqr_gentle_delay_estimate"}
+# Not on the leaderboard: the residual bases of the agents trained on the delay estimate.
+FACTORIES = {
+    "lqr-gentle-delay-estimate": "baselines.factories:lqr_gentle_delay_estimate",
+    "lqr-gentle-delay-estimate-ahead": "baselines.factories:lqr_gentle_delay_estimate_ahead",
+}
 
 
 def _label(model: str) -> str:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from baselines import make_policy
+from sbw_gym.entry_points import load
 from sbw_gym.evaluation import evaluate
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
@@ -21,7 +22,7 @@ CASES = [
 
 def _run(name: str, compiled: bool, kwargs: dict):
     env = SteerByWireVectorEnv(num_envs=3, reference="random", episode_duration=0.4, **kwargs)
-    policy = make_policy(name, env)
+    policy = load(name)(env) if ":" in name else make_policy(name, env)
     policy.compiled = compiled
     steps = []
     observation, _ = env.reset(seed=[0, 1, 2])
@@ -32,7 +33,18 @@ def _run(name: str, compiled: bool, kwargs: dict):
     return np.array(steps), {k: np.array(v) for k, v in policy._state.items()}
 
 
-@pytest.mark.parametrize("name", ["pid", "smith-pid", "lqr", "lqr-delay-estimate", "lqr-delay-oracle"])
+# (the last: a residual base, run past the estimated delay)
+NAMES = [
+    "pid",
+    "smith-pid",
+    "lqr",
+    "lqr-delay-estimate",
+    "lqr-delay-oracle",
+    "baselines.factories:lqr_gentle_delay_estimate_ahead",
+]
+
+
+@pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("kwargs", CASES)
 def test_compiled_and_array_code_give_the_same_actions_and_state(name, kwargs):
     if name == "lqr-delay-oracle":

@@ -52,6 +52,9 @@ def test_bad_arguments_are_named():
         make_policy("lqr-delay-oracle", env)
     with pytest.raises(ValueError, match=r"delay_range high must leave two commands"):
         DelayScheduledLQR.from_env(env, delay_range=(0.02, 0.25), **TUNING)
+    for bias in (-0.01, 1.0, True, "0.02"):
+        with pytest.raises(ValueError, match=r"lag_bias must be a number of seconds in \[0, 1\), got"):
+            DelayScheduledLQR.from_env(env, lag_bias=bias, **TUNING)
 
 
 def test_the_gentle_estimate_is_the_gentle_lqr_on_the_estimated_delay():
@@ -65,3 +68,16 @@ def test_the_gentle_estimate_is_the_gentle_lqr_on_the_estimated_delay():
     assert (policy.q_angle, policy.q_rate) == (gentle.q_angle, gentle.q_rate) != (TUNING["q_angle"], TUNING["q_rate"])
     evaluate(policy, env=env, seeds=[5, 6])
     np.testing.assert_array_equal(policy._state["lag"][:, 0], 60)  # the true 60 ms, from the nominal 90
+
+
+@pytest.mark.parametrize(("delay", "used"), [(0.06, 80), (0.14, 150)])
+def test_the_ahead_base_runs_20_ms_past_the_estimate_and_at_most_the_longest(delay, used):
+    """``lqr_gentle_delay_estimate_ahead``: the estimate still finds the true lag; the controller runs 20 ms more."""
+    from baselines.factories import lqr_gentle_delay_estimate_ahead
+
+    env = SteerByWireVectorEnv(num_envs=2, friction=False, aligning="linear", delay=delay, **SHORT)
+    policy = lqr_gentle_delay_estimate_ahead(env)
+    assert policy.lag_bias == 0.02
+    evaluate(policy, env=env, seeds=[3, 4])
+    np.testing.assert_array_equal(policy._state["chosen"][:, 0], round(delay / 1e-3))
+    np.testing.assert_array_equal(policy._state["lag"][:, 0], used)
