@@ -25,13 +25,18 @@ TINY = {
 }
 
 
+# Every YAML on the random-delay id; PPO's also on every condition at once, the entry of ppo-residual-all
+# (a residual on the delay estimate's base, named in its env_wrapper).
+CASES = [(algo, "sbw_gym/SteerByWireRandom-v1") for algo in ALGOS] + [("ppo", "sbw_gym/SteerByWireRandomAll-v1")]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("algo", ALGOS)
-def test_the_zoo_trains_from_every_shipped_yaml(tmp_path, algo):
+@pytest.mark.parametrize(("algo", "env_id"), CASES)
+def test_the_zoo_trains_from_every_shipped_yaml(tmp_path, algo, env_id):
     command = [
         sys.executable, "-m", "rl_zoo3.train",
         "--algo", ZOO_NAMES.get(algo, algo),
-        "--env", "sbw_gym/SteerByWireRandom-v1",
+        "--env", env_id,
         "--gym-packages", "sbw_gym",
         "-conf", str(HYPERPARAMS_DIR / f"{algo}.yml"),
         "-n", "300",
