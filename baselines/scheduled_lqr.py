@@ -62,7 +62,8 @@ class DelayScheduledLQR(PredictorLQR):
         The estimate switches to the best candidate when its score is under this
         multiple of the current one's (default 0.5).
     lag_bias
-        Seconds added to the estimated lag, rounded to control periods (default 0).
+        Seconds added to the estimated lag, rounded to control periods (default 0;
+        the estimate's schedule only).
     **kwargs
         The predictor LQR's tuning and design inputs (see :class:`~baselines.lqr.PredictorLQR`);
         ``delay`` is the nominal delay the estimate starts from.
@@ -116,7 +117,7 @@ class DelayScheduledLQR(PredictorLQR):
         self._initial.update(
             commands=np.zeros(longest + 1),
             lag=np.array([float(nominal)]),  # the lag the controller runs
-            chosen=np.array([float(nominal)]),  # the estimate's choice (the lag less the bias, or the longest)
+            chosen=np.array([float(nominal)]),  # the estimate's choice, which its hysteresis holds to
             # One observer per candidate lag (the estimate's bank), and each one's innovation score;
             # a small prior for the nominal lag wins until the angle has answered some command.
             priors=np.zeros((len(self._c), candidates)),
