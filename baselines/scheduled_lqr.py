@@ -147,13 +147,11 @@ class DelayScheduledLQR(PredictorLQR):
             lag = np.rint(fields["delay"] / self.control_period)
             return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
         used = np.empty(len(fields["angle"]), dtype=np.int64)
-        chosen = state["chosen"][:, 0].copy()
         _observe_bank(
             np.ascontiguousarray(fields["angle"], dtype=np.float64), state["priors"], state["estimates"],
-            state["score"], chosen, state["prior"], self.observer_gain, self._measured, self._leak,
+            state["score"], state["chosen"][:, 0], state["prior"], self.observer_gain, self._measured, self._leak,
             self.hysteresis, self._bias, int(self.lags[0]), used,
         )  # fmt: skip
-        state["chosen"][:, 0] = chosen
         return self.lags[used]
 
     def current(self, fields, state):

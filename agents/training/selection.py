@@ -121,6 +121,11 @@ def _model_folder(candidate: Candidate, metadata: dict, out: Path) -> None:
     write_text_atomic(out / "metadata.json", json.dumps(metadata, indent=2) + "\n")
 
 
+def _registered(env_ids: Sequence[str]) -> dict[str, dict]:
+    """Each id's env keyword arguments as registered."""
+    return {env_id: dict(gym.spec(env_id).kwargs) for env_id in env_ids}
+
+
 def _baselines(scenarios: Mapping[str, dict], seeds: Sequence[int]) -> dict[str, tuple]:
     """Each scenario's (IMC score, LQR score) on ``seeds``."""
     from baselines import make_policy
@@ -166,7 +171,7 @@ def select(
         raise ValueError(f"episodes must be a whole number from 1 to {len(VALIDATION_SEEDS)}, got {episodes!r}")
     run = Path(run)
     found = candidates(run, every)
-    scenarios = dict(scenarios) if scenarios is not None else {e: dict(gym.spec(e).kwargs) for e in SCENARIOS}
+    scenarios = dict(scenarios) if scenarios is not None else _registered(SCENARIOS)
     seeds = VALIDATION_SEEDS[:episodes]
     reference = reference if reference is not None else _baselines(scenarios, seeds)
     metadata = json.loads((run / "model" / "metadata.json").read_text())
@@ -232,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(line)
 
     seeds = VALIDATION_SEEDS[: args.episodes]
-    reference = _baselines({e: dict(gym.spec(e).kwargs) for e in SCENARIOS}, seeds)
+    reference = _baselines(_registered(SCENARIOS), seeds)
     chosen = []
     for run in args.runs:
         selection = select(run, args.every, args.episodes, reference=reference, report=report)
