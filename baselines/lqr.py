@@ -245,9 +245,12 @@ def _compile_hold(fingerprint: int):
     """
 
     @njit(cache=True, _nrt=False)
-    def hold(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace, batch, action,
+    def hold(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace, action,
              arguments):  # fmt: skip
-        """Each step what ``Simulator.step_compiled`` does: observations in, LQR, offsets, the simulator's step."""
+        """Each step what ``Simulator.step_compiled`` does: the LQR on the observations, offsets, the simulator's step.
+
+        The LQR reads the observations in place (each as float64), not a copy.
+        """
         if fingerprint < 0:
             return 0
         actions = views(fa, ia)[2]
@@ -279,11 +282,8 @@ def _compile_hold(fingerprint: int):
             values,
         ) = arguments  # fmt: skip  (an inlined call takes no *arguments)
         for step in range(repeats):
-            for i in range(batch.shape[0]):
-                for j in range(batch.shape[1]):
-                    batch[i, j] = obs[i, j]
             _lqr_actions(
-                batch, ri, yi, limit, period, horizon, extrapolate, friction, stiffness, damping, input_gain,
+                obs, ri, yi, limit, period, horizon, extrapolate, friction, stiffness, damping, input_gain,
                 friction_current, gain, c, observer_gain, phi_n, spread, a, b, prior, estimate, commands, reference,
                 started, frames, values, action,
             )  # fmt: skip

@@ -21,7 +21,9 @@ design delay N. Here N is per row and per step:
     the plant all along. No privileged information: the commands are the
     controller's own, the angle the measured one. With ``lag_bias`` the
     controller runs the candidate that many seconds longer than the chosen
-    one (its observer and its prediction horizon), the longest at most.
+    one (its observer and its prediction horizon), the longest at most. With
+    ``lag_spacing`` the candidates are that many seconds apart (fewer
+    observers, a coarser estimate).
 
 The gain K, the observer and the feedforward are the predictor LQR's (its
 tuning, the presets' ``lqr``); only the observer's input lag and the prediction
@@ -62,8 +64,13 @@ class DelayScheduledLQR(PredictorLQR):
         The estimate switches to the best candidate when its score is under this
         multiple of the current one's (default 0.5).
     lag_bias
-        Seconds added to the estimated lag, rounded to control periods (default 0;
+        Seconds added to the estimated lag, rounded to candidates (default 0;
         the estimate's schedule only).
+    lag_spacing
+        Seconds between candidate lags, rounded to control periods, one at least
+        (default 5 ms: 27 observers over 20-150 ms, where 1 ms takes 131 and
+        scores alike, ``research/experiments/lag-spacing.txt``; the estimate's
+        schedule only).
     **kwargs
         The predictor LQR's tuning and design inputs (see :class:`~baselines.lqr.PredictorLQR`);
         ``delay`` is the nominal delay the estimate starts from.
@@ -76,6 +83,7 @@ class DelayScheduledLQR(PredictorLQR):
         estimator_time: float = 0.5,
         hysteresis: float = 0.5,
         lag_bias: float = 0.0,
+        lag_spacing: float = 0.005,
         **kwargs: object,
     ) -> None:
         if schedule not in SCHEDULES:
@@ -93,7 +101,13 @@ class DelayScheduledLQR(PredictorLQR):
         low, high = (positive("delay_range low", delay_range[0]), positive("delay_range high", delay_range[1]))
         T = design.control_period
         self.schedule = schedule
-        self.lags = np.arange(max(1, delay_steps(low, T)), delay_steps(high, T) + 1)
+        if isinstance(lag_spacing, bool) or not isinstance(lag_spacing, (int, float)) or not 0 < lag_spacing < high:
+            raise ValueError(
+                f"lag_spacing must be a number of seconds in (0, delay_range high = {high!r}), got {lag_spacing!r}"
+            )
+        self.lag_spacing = float(lag_spacing)
+        self._stride = max(1, delay_steps(self.lag_spacing, T)) if schedule == "estimate" else 1
+        self.lags = np.arange(max(1, delay_steps(low, T)), delay_steps(high, T) + 1, self._stride)
         if self.lags[-1] + 2 > design.layout.history_length:
             raise ValueError(
                 f"delay_range high must leave two commands of the observation's history_length "
@@ -104,7 +118,7 @@ class DelayScheduledLQR(PredictorLQR):
         if isinstance(lag_bias, bool) or not isinstance(lag_bias, (int, float)) or not 0 <= lag_bias < 1:
             raise ValueError(f"lag_bias must be a number of seconds in [0, 1), got {lag_bias!r}")
         self.lag_bias = float(lag_bias)
-        self._bias = delay_steps(self.lag_bias, T)
+        self._bias = round(delay_steps(self.lag_bias, T) / self._stride)  # in candidates
         self._measured = int(np.flatnonzero(self._c)[0])  # the observer state the sensor reads (c is a unit row)
         longest = int(self.lags[-1])
         powers = [np.eye(2)]
@@ -112,7 +126,7 @@ class DelayScheduledLQR(PredictorLQR):
             powers.append(self._phi @ powers[-1])
         self._powers = np.stack(powers)  # Phi^j, j = 0 .. longest
         self._spreads = np.stack([p @ self._gamma for p in powers[:longest]])  # Phi^j Gamma, j < longest
-        nominal = int(np.clip(self._lag, self.lags[0], self.lags[-1]))
+        nominal = int(self.lags[np.argmin(np.abs(self.lags - self._lag))])  # the candidate nearest the design's
         candidates = len(self.lags) if schedule == "estimate" else 0
         self._initial.update(
             commands=np.zeros(longest + 1),
@@ -135,8 +149,8 @@ class DelayScheduledLQR(PredictorLQR):
             layout.index("reference"), layout.index("angle"), layout.index("delay") if oracle else -1, oracle,
             self.max_current, self.control_period, self.extrapolate, self.friction_compensation, params.stiffness,
             params.damping, params.input_gain, params.friction_current, self.gain, self._c, self.observer_gain,
-            self._measured, self._leak, self.hysteresis, self._bias, self.lags, self._powers, self._spreads, self._a,
-            self._b,
+            self._measured, self._leak, self.hysteresis, self._bias, self._stride, self.lags, self._powers,
+            self._spreads, self._a, self._b,
         )  # fmt: skip
         arrays = tuple(state[name] for name in _STATE)
         return _scheduled_actions, (settings, arrays), _scheduled_hold
@@ -150,7 +164,7 @@ class DelayScheduledLQR(PredictorLQR):
         _observe_bank(
             np.ascontiguousarray(fields["angle"], dtype=np.float64), state["priors"], state["estimates"],
             state["score"], state["chosen"][:, 0], state["prior"], self.observer_gain, self._measured, self._leak,
-            self.hysteresis, self._bias, int(self.lags[0]), used,
+            self.hysteresis, self._bias, int(self.lags[0]), self._stride, used,
         )  # fmt: skip
         return self.lags[used]
 
@@ -171,19 +185,21 @@ class DelayScheduledLQR(PredictorLQR):
     def applied(self, current, state):
         super().applied(current, state)
         if self.schedule == "estimate":
-            _advance_bank(state["estimates"], state["priors"], state["commands"], int(self.lags[0]), self._a, self._b)
+            first = int(self.lags[0])
+            _advance_bank(state["estimates"], state["priors"], state["commands"], first, self._stride, self._a, self._b)
 
     def __repr__(self) -> str:
         return f"DelayScheduledLQR({self.schedule!r}, q_angle={self.q_angle:g}, q_rate={self.q_rate:g})"
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, bias, first):
+def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, leak, hysteresis, bias, first, stride):
     """Row ``i``'s candidate observers: their measurement update with the angle ``y`` and innovation scores.
 
     The bank is laid out (row, state, candidate), so that the loops over the
     candidates run over contiguous memory (and vectorize). ``lag`` is the
-    lag the estimate chose last. Returns the chosen candidate and the one
+    lag the estimate chose last; the candidates' lags are ``first``,
+    ``first + stride``, ... Returns the chosen candidate and the one
     ``bias`` candidates longer (at most the last), whose prior becomes the
     controller's own (``prior``).
     """
@@ -197,7 +213,7 @@ def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, lea
     for j in range(1, priors.shape[2]):
         if score[i, j] < least:
             best, least = j, score[i, j]
-    current = int(lag) - first
+    current = (int(lag) - first) // stride
     # Switch only on clear evidence: the best candidate's score under hysteresis times the current lag's.
     pick = best if score[i, best] < hysteresis * score[i, current] else current
     used = min(pick + bias, priors.shape[2] - 1)
@@ -207,7 +223,8 @@ def _observe_row(i, y, priors, estimates, score, lag, prior, gain, measured, lea
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _observe_bank(y, priors, estimates, score, chosen, prior, gain, measured, leak, hysteresis, bias, first, used):
+def _observe_bank(y, priors, estimates, score, chosen, prior, gain, measured, leak, hysteresis, bias, first, stride,
+                  used):  # fmt: skip
     """:func:`_observe_row` for every row (a batch is exactly its rows run alone).
 
     ``chosen`` holds each row's last choice (a lag) and gets the new one; the
@@ -215,21 +232,34 @@ def _observe_bank(y, priors, estimates, score, chosen, prior, gain, measured, le
     """
     for i in range(priors.shape[0]):
         pick, used[i] = _observe_row(
-            i, y[i], priors, estimates, score, chosen[i], prior, gain, measured, leak, hysteresis, bias, first
+            i, y[i], priors, estimates, score, chosen[i], prior, gain, measured, leak, hysteresis, bias, first, stride
         )
-        chosen[i] = pick + first
+        chosen[i] = first + pick * stride
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _advance_row(i, estimates, priors, commands, first, a, b):
+def _advance_row(i, estimates, priors, commands, first, stride, a, b):
     """Z <- A z + b u_{k-n}: row ``i``'s candidate observers' time update, with the command their lag n ago (A).
 
-    The candidates' lags are ``first``, ``first + 1``, ...: each candidate's
-    command is the next one of the row's record, so the loops read contiguous
-    memory. Each sum in the same order as ``b[r] u + sum over m of a[r, m] z[m]``
-    (the zero entries of ``a`` skipped), with the candidates innermost.
+    The candidates' lags are ``first``, ``first + stride``, ...: each
+    candidate's command is every ``stride``-th of the row's record, read
+    through a view (its index needs no wraparound check), a contiguous one
+    for every lag.
     """
-    sent = commands[i, first : first + priors.shape[2]]  # (a view: its index j needs no wraparound check)
+    n = priors.shape[2]
+    if stride == 1:
+        _advance_candidates(i, estimates, priors, commands[i, first : first + n], a, b)
+    else:
+        _advance_candidates(i, estimates, priors, commands[i, first : first + stride * n : stride], a, b)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _advance_candidates(i, estimates, priors, sent, a, b):
+    """:func:`_advance_row` with each candidate's command ``sent[j]``.
+
+    Each sum in the same order as ``b[r] u + sum over m of a[r, m] z[m]`` (the
+    zero entries of ``a`` skipped), with the candidates innermost.
+    """
     for r in range(priors.shape[1]):
         for j in range(priors.shape[2]):
             priors[i, r, j] = sent[j] * b[r]
@@ -241,10 +271,10 @@ def _advance_row(i, estimates, priors, commands, first, a, b):
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _advance_bank(estimates, priors, commands, first, a, b):
+def _advance_bank(estimates, priors, commands, first, stride, a, b):
     """:func:`_advance_row` for every row."""
     for i in range(priors.shape[0]):
-        _advance_row(i, estimates, priors, commands, first, a, b)
+        _advance_row(i, estimates, priors, commands, first, stride, a, b)
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -289,18 +319,18 @@ def _scheduled_actions(obs, settings, arrays, action):
     """
     (
         ri, yi, di, oracle, limit, period, extrapolate, friction, stiffness, damping, input_gain, friction_current,
-        gain, c, observer_gain, measured, leak, hysteresis, bias, lags, powers, spreads, a, b,
+        gain, c, observer_gain, measured, leak, hysteresis, bias, stride, lags, powers, spreads, a, b,
     ) = settings  # fmt: skip
     prior, estimate, commands, reference, started, lag_state, chosen, priors, estimates, score = arrays
     nz = c.shape[0]
     for i in range(obs.shape[0]):
         y = np.float64(obs[i, yi])
         if oracle:
-            lag = int(min(max(np.rint(obs[i, di] / period), lags[0]), lags[-1]))
+            lag = int(min(max(np.rint(np.float64(obs[i, di]) / period), lags[0]), lags[-1]))
         else:
             pick, used = _observe_row(
                 i, y, priors, estimates, score, chosen[i, 0], prior, observer_gain, measured, leak, hysteresis, bias,
-                lags[0],
+                lags[0], stride,
             )  # fmt: skip
             chosen[i, 0] = lags[pick]
             lag = lags[used]
@@ -313,7 +343,7 @@ def _scheduled_actions(obs, settings, arrays, action):
             started,
         )  # fmt: skip
         if not oracle:
-            _advance_row(i, estimates, priors, commands, lags[0], a, b)
+            _advance_row(i, estimates, priors, commands, lags[0], stride, a, b)
 
 
 def _compile_hold(fingerprint: int):
@@ -325,18 +355,18 @@ def _compile_hold(fingerprint: int):
     """
 
     @njit(cache=True, _nrt=False)
-    def hold(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace, batch, action,
+    def hold(fa, ia, hist, obs, repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace, action,
              arguments):  # fmt: skip
-        """Each step what ``Simulator.step_compiled`` does: observations in, the law, offsets, the simulator's step."""
+        """Each step what ``Simulator.step_compiled`` does: the law on the observations, offsets, the simulator's step.
+
+        The law reads the observations in place (each as float64), not a copy.
+        """
         if fingerprint < 0:
             return 0
         actions = views(fa, ia)[2]
         settings, arrays = arguments
         for step in range(repeats):
-            for i in range(batch.shape[0]):
-                for j in range(batch.shape[1]):
-                    batch[i, j] = obs[i, j]
-            _scheduled_actions(batch, settings, arrays, action)
+            _scheduled_actions(obs, settings, arrays, action)
             for i in range(action.shape[0]):
                 actions[i] = min(max(action[i] + offsets[i], -1.0), 1.0) if add else action[i]
                 sent[step, i] = actions[i]

@@ -36,7 +36,7 @@ from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFe
 from sbw_gym.wrappers import wrap
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
-# The base of the shipped ppo-residual-all: lqr-gentle on the online delay estimate (131 observers per row).
+# The base of the shipped ppo-residual-all: lqr-gentle on the online delay estimate (27 observers per row).
 ESTIMATE_BASE = "baselines.factories:lqr_gentle_delay_estimate"
 
 

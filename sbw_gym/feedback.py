@@ -137,11 +137,13 @@ class CompiledLoop:
         Optional: the same loop as one compiled call for a whole hold, so that
         no Python runs between the control steps: ``hold(fa, ia, hist, obs,
         repeats, max_angle, episode_steps, rewards, offsets, add, sent, trace,
-        batch, action, arguments)`` with the simulator's buffers, doing at
-        every step what :meth:`~sbw_gym.simulator.Simulator.step_compiled`
-        does (observations copied into ``batch``, ``function``, offsets added
-        if ``add``, the actions to ``sent``, then
-        :func:`~sbw_gym.kernels.held_step`); returns the steps taken. It
+        action, arguments)`` with the simulator's buffers, doing at every
+        step what :meth:`~sbw_gym.simulator.Simulator.step_compiled` does
+        (``function``'s law on the observations, offsets added if ``add``,
+        the actions to ``sent``, then :func:`~sbw_gym.kernels.held_step`);
+        returns the steps taken. Its law reads the simulator's float32
+        observations in place (each value it reads as float64, as from the
+        float64 copy the function gets), not a copy of them. It
         inlines the simulator's step, so its cache must be keyed on
         :func:`~sbw_gym.kernels.held_step_fingerprint` (see :mod:`baselines.lqr`).
     """

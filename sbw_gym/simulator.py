@@ -293,7 +293,6 @@ class Simulator:
         zero they are applied as they are, else ``clip(action + offset, -1, 1)``.
         """
         function, arguments = loop.function, loop.arguments
-        batch = np.empty(self.obs.shape)
         action = np.empty(self.actions.shape[0])
         add = bool(offsets.any())
         trace = self._trace(trace)
@@ -301,9 +300,10 @@ class Simulator:
             return int(
                 loop.hold(
                     self._floats, self._ints, self.hist, self.obs, repeats, max_angle, episode_steps, rewards,
-                    offsets, add, sent, trace, batch, action, arguments,
+                    offsets, add, sent, trace, action, arguments,
                 )
             )  # fmt: skip
+        batch = np.empty(self.obs.shape)
         for step in range(repeats):
             batch[...] = self.obs
             function(batch, *arguments, action)

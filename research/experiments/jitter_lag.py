@@ -8,12 +8,13 @@ Under jitter each command's delay is drawn in 90 +- 30 ms and a command that
 is overtaken is dropped (``sbw_gym.delay``), so the command acting at any
 time is the newest that has arrived. This prints, on the jitter id and on the
 same scenario without jitter (90 ms, random references): the quantiles of the
-lag ``lqr-gentle-delay-estimate`` chooses (rows and steps after the first
-second); the age of the acting command from the delay model alone (a command
-k ms old has arrived with probability (k - 60) / 60 for k in 60-120 ms); and
-the mean and max errors of ``lqr-gentle`` scheduled on a fixed lag (its
-estimate's candidates narrowed to one), for lags around 90 ms. Episodes from
-seed 400000 on, apart from training, validation and the held-out seeds.
+lag ``lqr-gentle`` on the delay estimate chooses, with a candidate at every
+lag (1 ms apart; rows and steps after the first second); the age of the
+acting command from the delay model alone (a command k ms old has arrived
+with probability (k - 60) / 60 for k in 60-120 ms); and the mean and max
+errors of ``lqr-gentle`` scheduled on a fixed lag (its estimate's candidates
+narrowed to one), for lags around 90 ms. Episodes from seed 400000 on, apart
+from training, validation and the held-out seeds.
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ import numpy as np
 
 import sbw_gym  # noqa: F401  (registers the ids)
 from agents.training.selection import scenario_score
-from baselines.factories import lqr_gentle_delay_estimate
 from baselines.presets import preset_for
 from baselines.scheduled_lqr import DelayScheduledLQR
 from sbw_gym.vector_env import SteerByWireVectorEnv
@@ -38,10 +38,15 @@ SCENARIOS = {
 LAGS_MS = (60, 70, 80, 90, 100, 110)
 
 
+def every_lag(env):
+    """``lqr-gentle`` on the delay estimate with a candidate at every lag (1 ms apart, as this was first measured)."""
+    return DelayScheduledLQR.from_env(env, lag_spacing=0.001, **preset_for("lqr-gentle", False).kwargs)
+
+
 def chosen_lags(env_kwargs: dict, rows: int, steps: int = 5000) -> np.ndarray:
     """The lags (ms) the estimate holds at each step after the first second, over ``rows`` episodes."""
     env = SteerByWireVectorEnv(num_envs=rows, **env_kwargs)
-    controller = lqr_gentle_delay_estimate(env)
+    controller = every_lag(env)
     obs, _ = env.reset(seed=SEED)
     lags = []
     for t in range(steps):
@@ -75,7 +80,7 @@ def main() -> None:
         lags = chosen_lags(kwargs, rows=min(args.episodes, 16))
         print(f"\n{name}")
         print(f"  lag chosen by the estimate (quantiles 5/25/50/75/95): {np.percentile(lags, [5, 25, 50, 75, 95])} ms")
-        score = scenario_score(lqr_gentle_delay_estimate, kwargs, seeds)
+        score = scenario_score(every_lag, kwargs, seeds)
         print(f"  lqr-gentle on the estimate: mean {1e3 * score[0]:.2f} mrad, max {1e3 * score[1]:.1f} mrad")
         for ms in LAGS_MS:
 

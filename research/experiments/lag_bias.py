@@ -7,7 +7,8 @@
 ``lqr-gentle``'s error falls as its fixed lag grows past the true delay
 (``jitter-lag.txt``). This scores ``lqr-gentle`` scheduled on the online delay
 estimate with the lag it runs 0, 10, 20 and 30 ms past the estimate's choice
-(``DelayScheduledLQR(lag_bias=...)``) on the randomized-delay, randomized-plant
+(``DelayScheduledLQR(lag_bias=...)``, candidates at every lag, 1 ms apart, as
+when it was measured) on the randomized-delay, randomized-plant
 and jitter ids, on episodes from seed 400000 (apart from training, validation
 and the held-out seeds). ``baselines.factories.lqr_gentle_delay_estimate_ahead``
 took 20 ms from it.
@@ -41,7 +42,7 @@ def main() -> None:
         for ms in BIASES_MS:
 
             def biased(env, bias=ms / 1e3):
-                return DelayScheduledLQR.from_env(env, schedule="estimate", lag_bias=bias, **gentle)
+                return DelayScheduledLQR.from_env(env, lag_bias=bias, lag_spacing=0.001, **gentle)
 
             mean, peak = scenario_score(biased, dict(gym.spec(env_id).kwargs), seeds)
             print(f"  lqr-gentle {ms:2d} ms past the estimate: mean {1e3 * mean:.2f} mrad, max {1e3 * peak:.1f} mrad")

@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 from baselines import make_policy
+from baselines.presets import preset_for
+from baselines.scheduled_lqr import DelayScheduledLQR
 from sbw_gym.entry_points import load
 from sbw_gym.evaluation import evaluate
 from sbw_gym.vector_env import SteerByWireVectorEnv
@@ -20,9 +22,17 @@ CASES = [
 ]
 
 
-def _run(name: str, compiled: bool, kwargs: dict):
+def _every_lag(env):
+    """The delay estimate with a candidate at every lag (1 ms apart, its views of the command record contiguous)."""
+    return DelayScheduledLQR.from_env(env, lag_spacing=0.001, **preset_for("lqr", False).kwargs)
+
+
+def _run(name, compiled: bool, kwargs: dict):
     env = SteerByWireVectorEnv(num_envs=3, reference="random", episode_duration=0.4, **kwargs)
-    policy = load(name)(env) if ":" in name else make_policy(name, env)
+    if callable(name):
+        policy = name(env)
+    else:
+        policy = load(name)(env) if ":" in name else make_policy(name, env)
     policy.compiled = compiled
     steps = []
     observation, _ = env.reset(seed=[0, 1, 2])
@@ -33,7 +43,7 @@ def _run(name: str, compiled: bool, kwargs: dict):
     return np.array(steps), {k: np.array(v) for k, v in policy._state.items()}
 
 
-# (the last: a residual base, run past the estimated delay)
+# (the last two: a residual base, run past the estimated delay; the estimate at every lag)
 NAMES = [
     "pid",
     "smith-pid",
@@ -41,6 +51,7 @@ NAMES = [
     "lqr-delay-estimate",
     "lqr-delay-oracle",
     "baselines.factories:lqr_gentle_delay_estimate_ahead",
+    pytest.param(_every_lag, id="lqr-delay-estimate-every-lag"),
 ]
 
 

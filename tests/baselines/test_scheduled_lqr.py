@@ -26,13 +26,18 @@ def test_the_oracle_on_a_fixed_delay_is_the_lqr_designed_for_it():
         assert a.metrics._asdict() == pytest.approx(b.metrics._asdict(), rel=1e-9, abs=1e-12)
 
 
-@pytest.mark.parametrize("delay", [0.04, 0.1, 0.14])
-def test_the_estimate_finds_the_delay_of_the_linear_plant(delay):
-    """Friction off and the aligning torque linear: the model is exact, and its right lag explains the angle."""
+@pytest.mark.parametrize(
+    ("delay", "spacing", "found"),
+    [(0.04, 0.005, 40), (0.1, 0.005, 100), (0.14, 0.005, 140), (0.037, 0.001, 37), (0.037, 0.005, 35)],
+)
+def test_the_estimate_finds_the_delay_of_the_linear_plant(delay, spacing, found):
+    """Friction off and the aligning torque linear: the model is exact, and the candidate nearest the true lag
+    explains the angle best (the lag itself when the candidates are every lag)."""
     env = SteerByWireVectorEnv(num_envs=2, friction=False, aligning="linear", delay=delay, **SHORT)
-    policy = DelayScheduledLQR.from_env(env, schedule="estimate", delay_range=(0.02, 0.15), **TUNING)
+    policy = DelayScheduledLQR.from_env(env, delay_range=(0.02, 0.15), lag_spacing=spacing, **TUNING)
+    assert len(policy.lags) == {0.001: 131, 0.005: 27}[spacing]
     evaluate(policy, env=env, seeds=[3, 4])
-    np.testing.assert_array_equal(policy._state["lag"][:, 0], round(delay / 1e-3))
+    np.testing.assert_array_equal(policy._state["lag"][:, 0], found)
 
 
 def test_the_estimate_lowers_the_lqr_error_on_random_delays():
@@ -55,6 +60,10 @@ def test_bad_arguments_are_named():
     for bias in (-0.01, 1.0, True, "0.02"):
         with pytest.raises(ValueError, match=r"lag_bias must be a number of seconds in \[0, 1\), got"):
             DelayScheduledLQR.from_env(env, lag_bias=bias, **TUNING)
+    spacing_range = r"lag_spacing must be a number of seconds in \(0, delay_range high = 0.15\), got"
+    for spacing in (0.0, -0.005, 0.15, True, "0.005"):
+        with pytest.raises(ValueError, match=spacing_range):
+            DelayScheduledLQR.from_env(env, lag_spacing=spacing, **TUNING)
 
 
 def test_the_gentle_estimate_is_the_gentle_lqr_on_the_estimated_delay():
