@@ -29,23 +29,35 @@ SEED = 400_000
 BIASES_MS = (0, 10, 20, 30)
 
 
-def main() -> None:
-    """Print each bias's mean and max error per scenario."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def sweep(script: str, doc: str, variants: dict[str, dict]) -> None:
+    """A sweep's command line and output: each variant's mean and max error per scenario.
+
+    ``variants`` maps each output line's label to the options of
+    :class:`~baselines.scheduled_lqr.DelayScheduledLQR` on ``lqr-gentle``'s
+    tuning (the estimate's candidates at every lag unless given);
+    ``script`` is the file's name, ``doc`` its docstring.
+    """
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=30)
     args = parser.parse_args()
     seeds = list(range(SEED, SEED + args.episodes))
     gentle = preset_for("lqr-gentle", False).kwargs
-    print(f"python research/experiments/lag_bias.py --episodes {args.episodes}")
+    print(f"python research/experiments/{script} --episodes {args.episodes}")
     for env_id in SCENARIOS:
         print(f"\n{env_id}")
-        for ms in BIASES_MS:
+        for label, options in variants.items():
 
-            def biased(env, bias=ms / 1e3):
-                return DelayScheduledLQR.from_env(env, lag_bias=bias, lag_spacing=0.001, **gentle)
+            def variant(env, options=options):
+                return DelayScheduledLQR.from_env(env, **{"lag_spacing": 0.001, **options}, **gentle)
 
-            mean, peak = scenario_score(biased, dict(gym.spec(env_id).kwargs), seeds)
-            print(f"  lqr-gentle {ms:2d} ms past the estimate: mean {1e3 * mean:.2f} mrad, max {1e3 * peak:.1f} mrad")
+            mean, peak = scenario_score(variant, dict(gym.spec(env_id).kwargs), seeds)
+            print(f"  {label}: mean {1e3 * mean:.2f} mrad, max {1e3 * peak:.1f} mrad")
+
+
+def main() -> None:
+    """Print each bias's mean and max error per scenario."""
+    variants = {f"lqr-gentle {ms:2d} ms past the estimate": {"lag_bias": ms / 1e3} for ms in BIASES_MS}
+    sweep("lag_bias.py", __doc__, variants)
 
 
 if __name__ == "__main__":

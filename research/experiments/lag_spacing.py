@@ -15,37 +15,26 @@ randomized-plant and jitter ids, on the episodes of ``lag_bias.py`` (from seed
 
 from __future__ import annotations
 
-import argparse
-
 import gymnasium as gym
+from lag_bias import sweep  # (this folder's: the scripts run as files)
 
 import sbw_gym  # noqa: F401  (registers the ids)
-from agents.training.selection import SCENARIOS, scenario_score
+from agents.training.selection import SCENARIOS
 from baselines.presets import preset_for
 from baselines.scheduled_lqr import DelayScheduledLQR
 
-SEED = 400_000
 SPACINGS_MS = (1, 2, 3, 4, 5)
 
 
 def main() -> None:
     """Print each spacing's mean and max error per scenario."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--episodes", type=int, default=30)
-    args = parser.parse_args()
-    seeds = list(range(SEED, SEED + args.episodes))
+    env = gym.make(SCENARIOS[0])
     gentle = preset_for("lqr-gentle", False).kwargs
-    print(f"python research/experiments/lag_spacing.py --episodes {args.episodes}")
-    for env_id in SCENARIOS:
-        print(f"\n{env_id}")
-        for ms in SPACINGS_MS:
-
-            def spaced(env, spacing=ms / 1e3):
-                return DelayScheduledLQR.from_env(env, schedule="estimate", lag_spacing=spacing, **gentle)
-
-            mean, peak = scenario_score(spaced, dict(gym.spec(env_id).kwargs), seeds)
-            count = len(spaced(gym.make(env_id)).lags)
-            print(f"  candidates {ms} ms apart ({count:3d}): mean {1e3 * mean:.2f} mrad, max {1e3 * peak:.1f} mrad")
+    variants = {}
+    for ms in SPACINGS_MS:
+        count = len(DelayScheduledLQR.from_env(env, lag_spacing=ms / 1e3, **gentle).lags)
+        variants[f"candidates {ms} ms apart ({count:3d})"] = {"lag_spacing": ms / 1e3}
+    sweep("lag_spacing.py", __doc__, variants)
 
 
 if __name__ == "__main__":
