@@ -5,8 +5,8 @@
     python research/experiments/lag_spacing.py [--episodes 30] > research/experiments/lag-spacing.txt
 
 The estimate runs one observer per candidate lag, 131 per row at 1 ms apart
-over 20-150 ms; they are most of the residual base's cost in training
-(``benchmarks/training_throughput.py``). This scores ``lqr-gentle`` scheduled on
+over 20-150 ms; in PPO training they took about half of what the residual
+base added to the env's share (``agents/README.md``). This scores ``lqr-gentle`` scheduled on
 the estimate with its candidates 1, 2, 3, 4 and 5 ms apart
 (``DelayScheduledLQR(lag_spacing=...)``) on the randomized-delay,
 randomized-plant and jitter ids, on the episodes of ``lag_bias.py`` (from seed
