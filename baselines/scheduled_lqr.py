@@ -243,23 +243,11 @@ def _advance_row(i, estimates, priors, commands, first, stride, a, b):
 
     The candidates' lags are ``first``, ``first + stride``, ...: each
     candidate's command is every ``stride``-th of the row's record, read
-    through a view (its index needs no wraparound check), a contiguous one
-    for every lag.
+    through a view (its index needs no wraparound check). Each sum in the same
+    order as ``b[r] u + sum over m of a[r, m] z[m]`` (the zero entries of ``a``
+    skipped), with the candidates innermost.
     """
-    n = priors.shape[2]
-    if stride == 1:
-        _advance_candidates(i, estimates, priors, commands[i, first : first + n], a, b)
-    else:
-        _advance_candidates(i, estimates, priors, commands[i, first : first + stride * n : stride], a, b)
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _advance_candidates(i, estimates, priors, sent, a, b):
-    """:func:`_advance_row` with each candidate's command ``sent[j]``.
-
-    Each sum in the same order as ``b[r] u + sum over m of a[r, m] z[m]`` (the
-    zero entries of ``a`` skipped), with the candidates innermost.
-    """
+    sent = commands[i, first : first + stride * priors.shape[2] : stride]
     for r in range(priors.shape[1]):
         for j in range(priors.shape[2]):
             priors[i, r, j] = sent[j] * b[r]

@@ -19,18 +19,13 @@ from training, validation and the held-out seeds.
 
 from __future__ import annotations
 
-import argparse
-
 import gymnasium as gym
 import numpy as np
+from gentle_estimate import SEED, episodes, gentle_estimate, print_score  # (this folder's: the scripts run as files)
 
 import sbw_gym  # noqa: F401  (registers the ids)
-from agents.training.selection import scenario_score
-from baselines.presets import preset_for
-from baselines.scheduled_lqr import DelayScheduledLQR
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
-SEED = 400_000
 SCENARIOS = {
     "jitter (SteerByWireJitter-v1)": dict(gym.spec("sbw_gym/SteerByWireJitter-v1").kwargs),
     "no jitter (90 ms, random references)": {"params": "sim", "delay": 0.09, "reference": "random"},
@@ -38,15 +33,10 @@ SCENARIOS = {
 LAGS_MS = (60, 70, 80, 90, 100, 110)
 
 
-def every_lag(env):
-    """``lqr-gentle`` on the delay estimate with a candidate at every lag (1 ms apart, as this was first measured)."""
-    return DelayScheduledLQR.from_env(env, lag_spacing=0.001, **preset_for("lqr-gentle", False).kwargs)
-
-
 def chosen_lags(env_kwargs: dict, rows: int, steps: int = 5000) -> np.ndarray:
     """The lags (ms) the estimate holds at each step after the first second, over ``rows`` episodes."""
     env = SteerByWireVectorEnv(num_envs=rows, **env_kwargs)
-    controller = every_lag(env)
+    controller = gentle_estimate()(env)
     obs, _ = env.reset(seed=SEED)
     lags = []
     for t in range(steps):
@@ -68,27 +58,17 @@ def acting_age_quantiles(base_ms: float = 90, jitter_ms: float = 30, q=(5, 25, 5
 
 def main() -> None:
     """Print the lags and the errors (the module docstring)."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--episodes", type=int, default=30)
-    args = parser.parse_args()
-    seeds = list(range(SEED, SEED + args.episodes))
-    gentle = preset_for("lqr-gentle", False).kwargs
-    print(f"python research/experiments/jitter_lag.py --episodes {args.episodes}")
+    seeds = episodes("jitter_lag.py", __doc__)
     ages = acting_age_quantiles()
     print(f"acting command's age from the delay model, 90 +- 30 ms (quantiles 5/25/50/75/95): {ages} ms")
     for name, kwargs in SCENARIOS.items():
-        lags = chosen_lags(kwargs, rows=min(args.episodes, 16))
+        lags = chosen_lags(kwargs, rows=min(len(seeds), 16))
         print(f"\n{name}")
         print(f"  lag chosen by the estimate (quantiles 5/25/50/75/95): {np.percentile(lags, [5, 25, 50, 75, 95])} ms")
-        score = scenario_score(every_lag, kwargs, seeds)
-        print(f"  lqr-gentle on the estimate: mean {1e3 * score[0]:.2f} mrad, max {1e3 * score[1]:.1f} mrad")
+        print_score("lqr-gentle on the estimate", gentle_estimate(), kwargs, seeds)
         for ms in LAGS_MS:
-
-            def fixed(env, d=ms / 1e3):
-                return DelayScheduledLQR.from_env(env, schedule="estimate", delay_range=(d, d), **gentle)
-
-            score = scenario_score(fixed, kwargs, seeds)
-            print(f"  lqr-gentle on a fixed {ms} ms: mean {1e3 * score[0]:.2f} mrad, max {1e3 * score[1]:.1f} mrad")
+            fixed = gentle_estimate(delay_range=(ms / 1e3, ms / 1e3))  # one candidate: that lag
+            print_score(f"lqr-gentle on a fixed {ms} ms", fixed, kwargs, seeds)
 
 
 if __name__ == "__main__":

@@ -16,16 +16,12 @@ took 20 ms from it.
 
 from __future__ import annotations
 
-import argparse
-
 import gymnasium as gym
+from gentle_estimate import episodes, gentle_estimate, print_score  # (this folder's: the scripts run as files)
 
 import sbw_gym  # noqa: F401  (registers the ids)
-from agents.training.selection import SCENARIOS, scenario_score
-from baselines.presets import preset_for
-from baselines.scheduled_lqr import DelayScheduledLQR
+from agents.training.selection import SCENARIOS
 
-SEED = 400_000
 BIASES_MS = (0, 10, 20, 30)
 
 
@@ -33,25 +29,14 @@ def sweep(script: str, doc: str, variants: dict[str, dict]) -> None:
     """A sweep's command line and output: each variant's mean and max error per scenario.
 
     ``variants`` maps each output line's label to the options of
-    :class:`~baselines.scheduled_lqr.DelayScheduledLQR` on ``lqr-gentle``'s
-    tuning (the estimate's candidates at every lag unless given);
-    ``script`` is the file's name, ``doc`` its docstring.
+    :func:`gentle_estimate.gentle_estimate`; ``script`` is the file's name,
+    ``doc`` its docstring.
     """
-    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
-    parser.add_argument("--episodes", type=int, default=30)
-    args = parser.parse_args()
-    seeds = list(range(SEED, SEED + args.episodes))
-    gentle = preset_for("lqr-gentle", False).kwargs
-    print(f"python research/experiments/{script} --episodes {args.episodes}")
+    seeds = episodes(script, doc)
     for env_id in SCENARIOS:
         print(f"\n{env_id}")
         for label, options in variants.items():
-
-            def variant(env, options=options):
-                return DelayScheduledLQR.from_env(env, **{"lag_spacing": 0.001, **options}, **gentle)
-
-            mean, peak = scenario_score(variant, dict(gym.spec(env_id).kwargs), seeds)
-            print(f"  {label}: mean {1e3 * mean:.2f} mrad, max {1e3 * peak:.1f} mrad")
+            print_score(label, gentle_estimate(**options), dict(gym.spec(env_id).kwargs), seeds)
 
 
 def main() -> None:

@@ -16,12 +16,11 @@ randomized-plant and jitter ids, on the episodes of ``lag_bias.py`` (from seed
 from __future__ import annotations
 
 import gymnasium as gym
-from lag_bias import sweep  # (this folder's: the scripts run as files)
+from gentle_estimate import gentle_estimate  # (this folder's: the scripts run as files)
+from lag_bias import sweep
 
 import sbw_gym  # noqa: F401  (registers the ids)
 from agents.training.selection import SCENARIOS
-from baselines.presets import preset_for
-from baselines.scheduled_lqr import DelayScheduledLQR
 
 SPACINGS_MS = (1, 2, 3, 4, 5)
 
@@ -29,10 +28,9 @@ SPACINGS_MS = (1, 2, 3, 4, 5)
 def main() -> None:
     """Print each spacing's mean and max error per scenario."""
     env = gym.make(SCENARIOS[0])
-    gentle = preset_for("lqr-gentle", False).kwargs
     variants = {}
     for ms in SPACINGS_MS:
-        count = len(DelayScheduledLQR.from_env(env, lag_spacing=ms / 1e3, **gentle).lags)
+        count = len(gentle_estimate(lag_spacing=ms / 1e3)(env).lags)
         variants[f"candidates {ms} ms apart ({count:3d})"] = {"lag_spacing": ms / 1e3}
     sweep("lag_spacing.py", __doc__, variants)
 
