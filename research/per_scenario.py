@@ -2,7 +2,8 @@
 
 ::
 
-    python -m research.per_scenario MODEL_DIR_OR_NAME ... [--seeds NAME=MODEL,MODEL,...] [--episodes 50] [--out FILE]
+    python -m research.per_scenario MODEL_DIR_OR_NAME ... [--seeds NAME=MODEL,MODEL,...] [--episodes 50]
+        [--jobs 1] [--out FILE]
 
 For each of the randomized-delay, randomized-plant and jitter ids, on held-out
 seeds (from 300000 on: apart from training, validation, the leaderboard and
@@ -14,20 +15,23 @@ distance from the LQR to the delay oracle that an agent covers (above 100%: it
 beats the oracle). ``--seeds`` adds, per id, a line for the mean over
 the training seeds of one command (each seed's mean and max errors averaged),
 with the targets checked on that mean and the count of seeds that meet them
-alone.
+alone, and below the table how precise that mean's ratio to the LQR is: its
+spread over the episodes (a bootstrap) and over the seeds (the standard error
+of their mean).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
-from agents.training.selection import SCENARIOS, target_ratio
-from agents.training.selection import scenario_score as _score
+from agents.training.selection import SCENARIOS, episode_errors, target_ratio
 from sbw_gym.entry_points import load
 from sbw_gym.files import write_text_atomic
 
@@ -35,6 +39,7 @@ __all__ = ["IDS", "main"]
 
 IDS = SCENARIOS
 HELD_OUT_SEED = 300_000
+MAX_EPISODES = 100_000  # the held-out seeds stop short of the research experiments' (400000 on)
 BASELINES = ("imc-allpole", "lqr", "lqr-gentle", "lqr-delay-estimate", "lqr-delay-oracle")
 # Not on the leaderboard: the residual bases of the agents trained on the delay estimate.
 FACTORIES = {
@@ -73,14 +78,70 @@ def _row(env_name: str, label: str, score, imc, lqr, oracle, verdict: str | None
     return line
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print (and optionally write) the table."""
+def ratio_spread(errors: np.ndarray, reference: np.ndarray, resamples: int = 1000) -> float:
+    """The standard deviation of ``mean(errors) / mean(reference)`` over bootstrap resamples of the episodes.
+
+    ``errors`` and ``reference`` are per-episode errors on the same episodes; each resample draws
+    episodes with replacement, the same ones for both. The draws are seeded, so the table reprints.
+    """
+    errors, reference = np.asarray(errors, dtype=float), np.asarray(reference, dtype=float)
+    if errors.shape != reference.shape or errors.ndim != 1 or len(errors) < 2:
+        raise ValueError(
+            f"errors and reference must be per-episode errors of one shape, 2 episodes or more; "
+            f"got {errors.shape} and {reference.shape}"
+        )
+    draws = np.random.default_rng(0).integers(0, len(errors), size=(resamples, len(errors)))
+    return float(np.std(errors[draws].mean(axis=1) / reference[draws].mean(axis=1)))
+
+
+def _spread_line(env_name: str, name: str, members: list[str], errors: dict, lqr: np.ndarray) -> str:
+    """How precise a seed group's mean error over the LQR's is: over the episodes and over the seeds."""
+    ratios = [errors[m][0].mean() / lqr.mean() for m in members]
+    group = np.mean([errors[m][0] for m in members], axis=0)
+    line = (
+        f"- {env_name}, `{name}`: mean / LQR {np.mean(ratios):.3f}, +-{ratio_spread(group, lqr):.3f} over the episodes "
+        f"(bootstrap standard deviation)"
+    )
+    if len(members) > 1:
+        spread = np.std(ratios, ddof=1) / np.sqrt(len(members))
+        line += (
+            f", +-{spread:.3f} over the seeds (standard error of the mean of {len(members)}; "
+            f"the seeds {min(ratios):.3f}-{max(ratios):.3f})"
+        )
+    return line
+
+
+def _errors(env_id: str, name: str, seeds: list[int]) -> np.ndarray:
+    """Per-episode errors (:func:`episode_errors`) of the baseline, residual base or model ``name`` on ``env_id``."""
     import torch
 
     torch.set_num_threads(1)
     import agents
     from baselines import PRIVILEGED, make_policy
 
+    kwargs = dict(gym.spec(env_id).kwargs)
+    if name in BASELINES:
+        extra = {"observe_delay": True} if name in PRIVILEGED else {}
+        return episode_errors(lambda env: make_policy(name, env), {**kwargs, **extra}, seeds)
+    if name in FACTORIES:
+        return episode_errors(load(FACTORIES[name]), kwargs, seeds)
+    return episode_errors(lambda env: agents.load(name, env=env), kwargs, seeds)
+
+
+def _all_errors(tasks: list[tuple[str, str]], seeds: list[int], jobs: int) -> dict[tuple[str, str], np.ndarray]:
+    """Each (id, policy) task's per-episode errors, scored in ``jobs`` processes.
+
+    Each evaluation runs on its own, so the numbers are the same for any ``jobs``.
+    """
+    if jobs == 1:
+        return {task: _errors(*task, seeds) for task in tasks}
+    ids, names = zip(*tasks, strict=True)
+    with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return dict(zip(tasks, pool.map(_errors, ids, names, [seeds] * len(tasks)), strict=True))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print (and optionally write) the table."""
     parser = argparse.ArgumentParser(prog="python -m research.per_scenario", description=__doc__.split("\n\n")[0])
     parser.add_argument("models", nargs="*", help="model folders or shipped model names")
     parser.add_argument(
@@ -90,9 +151,14 @@ def main(argv: list[str] | None = None) -> int:
         metavar="NAME=MODEL,MODEL,...",
         help="the training seeds of one command, scored as their mean (repeatable)",
     )
-    parser.add_argument("--episodes", type=int, default=50, help="held-out episodes per id")
+    parser.add_argument("--episodes", type=int, default=50, help=f"held-out episodes per id (1-{MAX_EPISODES})")
+    parser.add_argument("--jobs", type=int, default=1, help="processes that score the policies (default 1)")
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if not 1 <= args.episodes <= MAX_EPISODES:
+        parser.error(f"--episodes must be from 1 to {MAX_EPISODES}, got {args.episodes}")
+    if args.jobs < 1:
+        parser.error(f"--jobs must be a whole number of processes >= 1, got {args.jobs}")
     groups = {}
     for entry in args.seeds:
         name, _, members = entry.partition("=")
@@ -110,16 +176,12 @@ def main(argv: list[str] | None = None) -> int:
         "| id | policy | mean | max | mean / LQR | mean / IMC | max / IMC | targets | gap closed |",
         "|---|---|---:|---:|---:|---:|---:|---|---:|",
     ]
+    names = [*BASELINES, *FACTORIES, *models]
+    measured = _all_errors([(env_id, name) for env_id in IDS for name in names], seeds, args.jobs)
+    spreads = []
     for env_id in IDS:
-        kwargs = dict(gym.spec(env_id).kwargs)
-        scores = {}
-        for name in BASELINES:
-            extra = {"observe_delay": True} if name in PRIVILEGED else {}
-            scores[name] = _score(lambda env, name=name: make_policy(name, env), {**kwargs, **extra}, seeds)
-        for name, path in FACTORIES.items():
-            scores[name] = _score(load(path), kwargs, seeds)
-        for model in models:
-            scores[model] = _score(lambda env, model=model: agents.load(model, env=env), kwargs, seeds)
+        errors = {name: measured[env_id, name] for name in names}  # name -> per-episode (mean, max) errors
+        scores = {name: tuple(float(x) for x in e.mean(axis=1)) for name, e in errors.items()}
         imc, lqr, oracle = scores["imc-allpole"], scores["lqr"], scores["lqr-delay-oracle"]
 
         name_of_id = env_id.split("/")[1]
@@ -135,6 +197,9 @@ def main(argv: list[str] | None = None) -> int:
             lines.append(
                 _row(name_of_id, f"`{name}` (mean of {len(members)} seeds)", (mean, peak), imc, lqr, oracle, verdict)
             )
+            spreads.append(_spread_line(name_of_id, name, members, errors, errors["lqr"][0]))
+    if spreads:
+        lines += ["", "How precise each seed group's mean error over the LQR's is:", "", *spreads]
     text = "\n".join(lines) + "\n"
     print(text)
     if args.out:

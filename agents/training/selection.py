@@ -44,6 +44,7 @@ __all__ = [
     "SCENARIOS",
     "Candidate",
     "candidates",
+    "episode_errors",
     "main",
     "scenario_score",
     "select",
@@ -69,16 +70,23 @@ def target_ratio(score: tuple[float, float], imc: tuple[float, float], lqr: tupl
     return max(mean / (LQR_MEAN * lqr[0]), mean / (IMC_MEAN * imc[0]), peak / (IMC_MAX * imc[1]))
 
 
-def scenario_score(build: Callable[[object], object], env_kwargs: dict, seeds: Sequence[int]) -> tuple[float, float]:
-    """(mean error, mean max error) over the episodes ``seeds`` of the controller ``build(env)``, run as one batch."""
+def episode_errors(build: Callable[[object], object], env_kwargs: dict, seeds: Sequence[int]) -> np.ndarray:
+    """The mean errors (row 0) and max errors (row 1) of the controller ``build(env)``, per episode of ``seeds`` (rad).
+
+    The episodes run as one batch; the array's shape is ``(2, len(seeds))``.
+    """
     from sbw_gym.evaluation import evaluate
     from sbw_gym.vector_env import SteerByWireVectorEnv
 
     env = SteerByWireVectorEnv(num_envs=len(seeds), **env_kwargs)
     results = evaluate(build(env), env=env, seeds=list(seeds))
-    return float(np.mean([r.metrics.mean_abs_error for r in results])), float(
-        np.mean([r.metrics.max_abs_error for r in results])
-    )
+    return np.array([[r.metrics.mean_abs_error for r in results], [r.metrics.max_abs_error for r in results]])
+
+
+def scenario_score(build: Callable[[object], object], env_kwargs: dict, seeds: Sequence[int]) -> tuple[float, float]:
+    """(mean error, mean max error) over the episodes ``seeds`` of the controller ``build(env)``, run as one batch."""
+    mean, peak = episode_errors(build, env_kwargs, seeds).mean(axis=1)
+    return float(mean), float(peak)
 
 
 @dataclass(frozen=True)
