@@ -11,8 +11,9 @@ by 0.03 in the median and up to a quarter.
 This scores every ``every``-th checkpoint of a run (``RUN_DIR/checkpoints``,
 the last of which is the final network) on each scenario of
 :data:`SCENARIOS`, on the validation episodes
-(:data:`~agents.training.validation.VALIDATION_SEEDS`: apart from the training
-seeds, the leaderboard's and the held-out ones of ``research.per_scenario``),
+(:data:`SELECTION_SEEDS`: the training's validation seeds
+:data:`~agents.training.validation.VALIDATION_SEEDS` first, all apart from the
+training seeds, the leaderboard's and the held-out ones of ``research.per_scenario``),
 against the paper's IMC and the LQR on the same episodes. It keeps the
 checkpoint whose worst :func:`target_ratio` over the scenarios is least, as
 ``RUN_DIR/selected-model``: a model folder like the final one, whose metadata
@@ -42,6 +43,7 @@ __all__ = [
     "IMC_MEAN",
     "LQR_MEAN",
     "SCENARIOS",
+    "SELECTION_SEEDS",
     "Candidate",
     "candidates",
     "episode_errors",
@@ -57,6 +59,9 @@ SCENARIOS = ("sbw_gym/SteerByWireRandom-v1", "sbw_gym/SteerByWireRandomPlant-v1"
 LQR_MEAN, IMC_MEAN, IMC_MAX = 0.8, 0.5, 0.9
 """The agents' targets per scenario: mean error at most 0.8x the (non-oracle) LQR's and 0.5x the IMC's,
 mean max error at most 0.9x the IMC's."""
+
+SELECTION_SEEDS = tuple(range(VALIDATION_SEEDS[0], VALIDATION_SEEDS[0] + 200))
+"""The episodes a selection may score, 200 per scenario: the training's 50 validation seeds, then the next 150."""
 
 _CHECKPOINT = re.compile(r"model_(\d+)_steps\.zip")
 
@@ -164,7 +169,7 @@ def select(
     every
         Decisions between the checkpoints scored.
     episodes
-        Validation episodes per scenario (the first of :data:`VALIDATION_SEEDS`).
+        Validation episodes per scenario (the first of :data:`SELECTION_SEEDS`).
     scenarios
         Env id -> env keyword arguments (default: each of :data:`SCENARIOS` as registered).
     reference
@@ -175,12 +180,12 @@ def select(
     import agents
     from agents.training.train import record_shipped
 
-    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= len(VALIDATION_SEEDS):
-        raise ValueError(f"episodes must be a whole number from 1 to {len(VALIDATION_SEEDS)}, got {episodes!r}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= len(SELECTION_SEEDS):
+        raise ValueError(f"episodes must be a whole number from 1 to {len(SELECTION_SEEDS)}, got {episodes!r}")
     run = Path(run)
     found = candidates(run, every)
     scenarios = dict(scenarios) if scenarios is not None else _registered(SCENARIOS)
-    seeds = VALIDATION_SEEDS[:episodes]
+    seeds = SELECTION_SEEDS[:episodes]
     reference = reference if reference is not None else _baselines(scenarios, seeds)
     metadata = json.loads((run / "model" / "metadata.json").read_text())
     scored = []
@@ -221,14 +226,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents.training.selection", description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="sbw-train log folders (with checkpoints/ and model/)")
     parser.add_argument("--every", type=int, default=250_000, help="decisions between the checkpoints scored")
-    parser.add_argument("--episodes", type=int, default=50, help="validation episodes per scenario")
+    parser.add_argument(
+        "--episodes", type=int, default=50, help="validation episodes per scenario (1-200; default 50, the training's)"
+    )
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     try:
         for run in args.runs:
             candidates(run, args.every)
-        if not 1 <= args.episodes <= len(VALIDATION_SEEDS):
-            raise ValueError(f"--episodes must be from 1 to {len(VALIDATION_SEEDS)}, got {args.episodes}")
+        if not 1 <= args.episodes <= len(SELECTION_SEEDS):
+            raise ValueError(f"--episodes must be from 1 to {len(SELECTION_SEEDS)}, got {args.episodes}")
     except ValueError as error:
         parser.error(str(error))
     names = " | ".join(f"{e.split('/')[1]} worst ratio" for e in SCENARIOS)
@@ -244,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
         print(line, flush=True)
         lines.append(line)
 
-    seeds = VALIDATION_SEEDS[: args.episodes]
+    seeds = SELECTION_SEEDS[: args.episodes]
     reference = _baselines(_registered(SCENARIOS), seeds)
     chosen = []
     for run in args.runs:

@@ -35,7 +35,9 @@ sbw_gym/SteerByWireRandomPlant-v1:
 # features summarize the whole 200-command history. ppo-residual-all's settings: a residual on lqr-gentle
 # scheduled on the online delay estimate, 8M decisions with the learning rate annealed to 0 (as
 # research/experiments/ppo_all_annealed.yml, which trained it), its network then picked among the run's
-# checkpoints by python -m agents.training.selection.
+# checkpoints by python -m agents.training.selection. Tried against them on held-out episodes (research/experiments/):
+# lqr-gentle alone or the tuned LQR as the base, the base run 20 ms past the estimate, 4M decisions at a constant
+# rate, log_std_init -2; none did better.
 sbw_gym/SteerByWireRandomAll-v1:
   <<: *random
   n_timesteps: !!float 8e6

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from agents.training.selection import candidates, main, scenario_score, select, target_ratio
+from agents.training.selection import SELECTION_SEEDS, candidates, main, scenario_score, select, target_ratio
 
 IMC, LQR = (0.020, 0.100), (0.015, 0.090)
 
@@ -63,9 +63,23 @@ def test_the_command_line_names_bad_arguments(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(tmp_path / "nothing")])
     assert "run must be an sbw-train log folder" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main([str(_fake_run(tmp_path, [100])), "--every", "100", "--episodes", "0"])
-    assert "--episodes must be from 1 to 50" in capsys.readouterr().err
+    run = str(_fake_run(tmp_path, [100]))
+    for episodes in ("0", "201"):
+        with pytest.raises(SystemExit):
+            main([run, "--every", "100", "--episodes", episodes])
+        assert "--episodes must be from 1 to 200" in capsys.readouterr().err
+
+
+def test_the_selection_episodes_start_with_the_training_validation_and_keep_apart_from_the_held_out_ones():
+    from agents.training.train import TRAINING_SEEDS
+    from agents.training.validation import VALIDATION_SEEDS
+    from research.compare import TEST_SEED
+    from research.per_scenario import HELD_OUT_SEED
+
+    # the default 50 episodes are the training's validation set, so a run's own validation and its selection agree
+    assert SELECTION_SEEDS[: len(VALIDATION_SEEDS)] == VALIDATION_SEEDS
+    assert len(set(SELECTION_SEEDS)) == 200
+    assert max(SELECTION_SEEDS) < min(TEST_SEED, HELD_OUT_SEED, TRAINING_SEEDS)
 
 
 @pytest.mark.slow
