@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
+import gymnasium as gym
 import numpy as np
 
 import agents
@@ -30,6 +31,7 @@ from sbw_gym.params import PRESETS
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 BENCH = PRESETS["bench"]
+BENCH_ENV = dict(gym.spec("sbw_gym/SteerByWireBench-v1").kwargs)  # its delay; params and reference set per row
 SENSORS = {
     "as the preset (1 mrad noise, 35 ms filter)": BENCH,
     "a third of the noise": dataclasses.replace(BENCH, sensor_noise_std=BENCH.sensor_noise_std / 3),
@@ -55,7 +57,9 @@ def main() -> None:
             cells = []
             for name, factory in POLICIES.items():
                 env = SteerByWireVectorEnv(
-                    num_envs=len(seeds), params=params, nominal_params="bench", delay=0.045, reference=reference
+                    num_envs=len(seeds),
+                    **{**BENCH_ENV, "params": params, "reference": reference},
+                    nominal_params="bench",
                 )
                 results = evaluate(factory(env), env=env, seeds=seeds, record=True)
                 whole = np.mean([r.metrics.mean_abs_error for r in results])

@@ -53,8 +53,11 @@ POLICIES = {
 AGE_STEPS = 69  # the acting command's median age under 90 +- 30 ms, in 1 ms control periods
 
 
-def input_spread(factory, seeds: list[int]) -> tuple[float, float]:
-    """On the jitter id: the rms of (acting current - the command AGE_STEPS before) (A) and mean |u_k - u_k-1| (A)."""
+def on_jitter(factory, seeds: list[int]) -> tuple[tuple[float, float], float, float]:
+    """On the jitter id, from one recorded run: the score, as :func:`scenario_score`'s, and the input's spread.
+
+    The spread is the rms of (acting current - the command AGE_STEPS before) (A) and the mean |u_k - u_k-1| (A).
+    """
     env = SteerByWireVectorEnv(num_envs=len(seeds), **JITTER)
     results = evaluate(factory(env), env=env, seeds=seeds, record=True)
     spread, rate = [], []
@@ -62,7 +65,11 @@ def input_spread(factory, seeds: list[int]) -> tuple[float, float]:
         command, current = result.trajectory.command, result.trajectory.current[:-1]  # both at t_k, k < N
         spread.append(np.sqrt(np.mean((current[AGE_STEPS:] - command[:-AGE_STEPS]) ** 2)))
         rate.append(np.mean(np.abs(np.diff(command))))
-    return float(np.mean(spread)), float(np.mean(rate))
+    score = (
+        float(np.mean([r.metrics.mean_abs_error for r in results])),
+        float(np.mean([r.metrics.max_abs_error for r in results])),
+    )
+    return score, float(np.mean(spread)), float(np.mean(rate))
 
 
 def main() -> None:
@@ -74,9 +81,9 @@ def main() -> None:
     header = "".join(f"{n:>22s}" for n in names)
     print(f"{'policy':34s}{header}{'cost':>8s}{'rms':>8s}{'|du|':>8s}")
     for label, factory in POLICIES.items():
-        scores = [scenario_score(factory, kwargs, seeds) for kwargs in SCENARIOS.values()]
+        jitter, spread, rate = on_jitter(factory, seeds)
+        scores = [jitter, *(scenario_score(factory, kwargs, seeds) for kwargs in list(SCENARIOS.values())[1:])]
         cells = "".join(f"{1e3 * mean:>13.2f} ({1e3 * peak:5.1f})" for mean, peak in scores)
-        spread, rate = input_spread(factory, seeds)
         print(f"{label:34s}{cells}{scores[0][0] / scores[1][0]:>8.3f}{spread:>8.2f}{rate:>8.3f}", flush=True)
 
 
