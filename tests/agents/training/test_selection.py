@@ -70,6 +70,13 @@ def test_the_command_line_names_bad_arguments(tmp_path, capsys):
         assert "--episodes must be from 1 to 200" in capsys.readouterr().err
 
 
+def test_select_names_a_bad_episode_count_before_scoring_anything(tmp_path):
+    run = _fake_run(tmp_path, [100])  # its checkpoints are empty files: scoring one would fail otherwise
+    for episodes in (0, 201, 2.5, True):
+        with pytest.raises(ValueError, match=r"episodes must be a whole number from 1 to 200, got"):
+            select(run, every=100, episodes=episodes)
+
+
 def test_the_selection_episodes_start_with_the_training_validation_and_keep_apart_from_the_held_out_ones():
     from agents.training.train import TRAINING_SEEDS
     from agents.training.validation import VALIDATION_SEEDS
