@@ -33,14 +33,16 @@ sbw_gym/SteerByWireRandomPlant-v1:
 
 # Every randomized condition at once (delay, plant, per-command jitter): delays up to 150 + 30 ms, so the
 # features summarize the whole 200-command history. ppo-residual-all's settings: a residual on lqr-gentle
-# scheduled on the online delay estimate, 8M decisions with the learning rate annealed to 0 (as
-# research/experiments/ppo_all_annealed.yml, which trained it), its network then picked among the run's
-# checkpoints by python -m agents.training.selection. Tried against them on held-out episodes (research/experiments/):
-# lqr-gentle alone or the tuned LQR as the base, the base run 20 ms past the estimate, 4M decisions at a constant
-# rate, log_std_init -2; none did better.
+# scheduled on the online delay estimate, policy and value networks of 128 x 128, 8M decisions with the
+# learning rate annealed to 0 (as research/experiments/ppo_all_wide.yml, which trained it), its network then
+# picked among the run's checkpoints by python -m agents.training.selection. Tried against them on held-out
+# episodes (research/experiments/): lqr-gentle alone or the tuned LQR as the base, the base run 20 ms past the
+# estimate, 4M decisions at a constant rate, 64 x 64 networks (the previous ppo-residual-all), log_std_init -2
+# with those; none did better.
 sbw_gym/SteerByWireRandomAll-v1:
   <<: *random
   n_timesteps: !!float 8e6
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-1.0)"
   learning_rate: lin_3e-4
   env_wrapper:
     - sbw_gym.wrappers.wrap:

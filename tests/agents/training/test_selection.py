@@ -59,6 +59,13 @@ def test_a_folder_that_is_no_run_or_has_no_checkpoint_is_named(tmp_path):
         candidates(_fake_run(tmp_path, [100, 200]), 300)
 
 
+def test_a_run_whose_checkpoints_miss_every_multiple_is_told_their_spacing(tmp_path):
+    run = _fake_run(tmp_path, [49984, 99968, 149952, 199936, 249920, 299904])  # 64 sub-envs: 781 steps apart
+    with pytest.raises(ValueError, match="its checkpoints are 49984 decisions apart: pass a multiple of that"):
+        candidates(run, 250000)
+    assert [c.timesteps for c in candidates(run, 5 * 49984)] == [249920]
+
+
 def test_the_command_line_names_bad_arguments(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(tmp_path / "nothing")])
