@@ -111,16 +111,18 @@ def candidates(run: str | Path, every: int) -> list[Candidate]:
         raise ValueError(f"every must be a positive whole number of decisions, got {every!r}")
     if not (run / "model" / "metadata.json").is_file():
         raise ValueError(f"run must be an sbw-train log folder with model/metadata.json, got {str(run)!r}")
-    found, saved = [], []
+    saved = {}
     for path in (run / "checkpoints").glob("model_*_steps.zip"):
         match = _CHECKPOINT.fullmatch(path.name)
         if match:
-            saved.append(int(match[1]))
-        if match and int(match[1]) % every == 0:
-            statistics = path.with_name(f"model_vecnormalize_{match[1]}_steps.pkl")
-            found.append(Candidate(int(match[1]), path, statistics if statistics.is_file() else None))
+            saved[int(match[1])] = path
+    found = []
+    for timesteps, path in saved.items():
+        if timesteps % every == 0:
+            statistics = path.with_name(f"model_vecnormalize_{timesteps}_steps.pkl")
+            found.append(Candidate(timesteps, path, statistics if statistics.is_file() else None))
     if not found:
-        # sbw-train saves every (50000 // n_envs) * n_envs decisions: 49984 apart with 64 sub-envs.
+        # sbw-train saves every (TrainConfig.checkpoint_freq // n_envs) * n_envs decisions: 49984 apart at 64 envs.
         grid = f"; its checkpoints are {math.gcd(*saved)} decisions apart: pass a multiple of that" if saved else ""
         raise ValueError(f"run {str(run)!r} has no checkpoint at a multiple of {every} decisions in checkpoints/{grid}")
     return sorted(found, key=lambda c: c.timesteps)

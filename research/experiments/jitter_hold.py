@@ -18,21 +18,15 @@ with a fixed 69 ms delay (the acting command's median age under the jitter,
 
 from __future__ import annotations
 
-import gymnasium as gym
 import numpy as np
 from gentle_estimate import episodes  # (this folder's: the scripts run as files)
+from jitter_cost import POLICIES as SCORED
+from jitter_cost import SCENARIOS
 
 from agents.training.selection import scenario_score
-from baselines import make_policy
-from sbw_gym.entry_points import load
 
-JITTER = dict(gym.spec("sbw_gym/SteerByWireJitter-v1").kwargs)
-FIXED = {**JITTER, "delay": 0.069, "delay_jitter": 0.0}
-POLICIES = {
-    "lqr": lambda env: make_policy("lqr", env),
-    "lqr-gentle": lambda env: make_policy("lqr-gentle", env),
-    "lqr-gentle on the delay estimate": lambda env: load("baselines.factories:lqr_gentle_delay_estimate")(env),
-}
+JITTER, FIXED = SCENARIOS["jitter, 90 +- 30 ms"], SCENARIOS["fixed 69 ms"]  # jitter_cost.py's scenarios
+POLICIES = {name: SCORED[name] for name in ("lqr", "lqr-gentle", "lqr-gentle on the delay estimate")}
 HOLDS = (1, 5, 10)  # control periods (ms) each command is held
 
 
