@@ -3,7 +3,7 @@
 Usage::
 
     sbw-leaderboard [--quick] [--jobs N] [--out DIR] [--policy [NAME=]module:factory ...]
-                    [--only NAME ...] [--no-cache] [--no-plots] [--no-progress]
+                    [--only NAME ...] [--no-cache] [--cache DIR] [--timeout S] [--no-plots] [--no-progress]
     sbw-leaderboard readme [--out DIR] [--readme README.md]
     sbw-leaderboard list [--quick]
     sbw-leaderboard schema
@@ -19,15 +19,20 @@ the total time and episodes/s. The current folder is importable for ``--policy``
 ``python -m``. ``--jobs`` defaults to 2 (1 on a single CPU); results do not
 depend on it.
 
-Only what changed is scored: each policy's complete results are kept in
-``DIR/.cache/`` (never tracked by git), under the suite's and the policy's
-fingerprints (:mod:`leaderboard.cache` states the rule and its limits), so
-``sbw-leaderboard --policy mine=my_pkg.controllers:make`` scores ``mine``
-and ranks it against the cached shipped policies, scoring only those not
-cached yet; a changed model file, controller module, simulator or suite is
-scored again. ``--no-cache`` scores everything (and refreshes the cache).
-Progress: one line per policy as it finishes (episodes, seconds, cached or
-scored) with an estimate of the time left, on stderr.
+Only what changed is scored: each policy's complete results are kept in one
+cache per user (``--cache``, default the platform's cache folder or
+``$SBW_GYM_CACHE``; :mod:`leaderboard.cache`), under the suite's, the
+simulator's and the policy's fingerprints, the last one what the policy does
+on probe observations, computed at every run, so ``sbw-leaderboard --policy
+mine=my_pkg.controllers:make`` scores ``mine`` and ranks it against the cached
+shipped policies from any folder; a policy that does anything differently (a
+retrained model, a changed data file) is scored again, and one that cannot be
+built never gets a cached score. ``--no-cache`` scores everything (and
+refreshes the cache). Every policy's code runs in worker processes, each task
+(a policy's probe, or one of its jobs) within ``--timeout`` seconds: a policy
+that hangs, exits or crashes is that policy's failure. Progress: one line per
+policy as it finishes (episodes, seconds, cached or scored) with an estimate
+of the time left, on stderr.
 
 Exit status: 0, or 1 if any policy failed (the others are still scored),
 130 on Ctrl-C (the policies finished so far are cached: run the same command
@@ -44,14 +49,14 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from leaderboard.cache import CACHE_NAME, ResultCache
+from leaderboard.cache import CacheError, ResultCache, default_folder
 from leaderboard.policies import parse_policy_argument, registered_policies
 from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
 from leaderboard.table import leaderboard_markdown, readme_block, standings, summary_csv, update_readme
 from leaderboard.trajectories import tracking_trajectories
-from leaderboard.workers import start_server
+from leaderboard.workers import DEFAULT_TIMEOUT, start_server
 
 __all__ = ["DEFAULT_OUT", "QUICK_OUT", "main", "write_outputs"]
 
@@ -103,7 +108,21 @@ def _run_parser() -> argparse.ArgumentParser:
         help="score only these shipped policies (repeatable; --policy ones are always scored)",
     )
     parser.add_argument(
-        "--no-cache", action="store_true", help=f"score every policy, none taken from DIR/{CACHE_NAME} (refreshed)"
+        "--no-cache", action="store_true", help="score every policy, none taken from the cache (which is refreshed)"
+    )
+    parser.add_argument(
+        "--cache",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help=f"the result cache, shared by every --out (default {default_folder()}; or set $SBW_GYM_CACHE)",
+    )
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=DEFAULT_TIMEOUT,
+        metavar="S",
+        help=f"time limit in seconds of each task: a policy's probe, or one of its jobs (default {DEFAULT_TIMEOUT:g})",
     )
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG figures")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -130,12 +149,18 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
 
 
 def write_outputs(
-    document: dict, out: Path, plots: bool = True, cache: ResultCache | None = None, recorded: dict | None = None
+    document: dict,
+    out: Path,
+    plots: bool = True,
+    cache: ResultCache | None = None,
+    recorded: dict | None = None,
+    fingerprints: dict | None = None,
 ) -> list[str]:
     """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings.
 
     The tracking figures' trajectories come from what the run's jobs
-    ``recorded``, else from ``cache``, else are recorded (and kept in ``cache``).
+    ``recorded``, else from ``cache`` under the run's ``fingerprints``, else
+    are recorded (and kept in ``cache``).
     """
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
@@ -147,7 +172,7 @@ def write_outputs(
 
     order = [s.policy for s in standings(document) if s.rank is not None]
     order += [s.policy for s in standings(document) if s.rank is None and s.groups]
-    trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded)
+    trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded, fingerprints)
     _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
     return warnings
 
@@ -157,6 +182,13 @@ def _run(argv: Sequence[str]) -> int:
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f"--jobs must be >= 1, got {args.jobs}")
+    if not args.timeout > 0:
+        parser.error(f"--timeout must be a number of seconds > 0, got {args.timeout:g}")
+    cache_folder = args.cache if args.cache is not None else default_folder()
+    try:
+        ResultCache(cache_folder)
+    except CacheError as error:
+        parser.error(f"--cache: {error}")
     if os.getcwd() not in sys.path:
         sys.path.insert(0, os.getcwd())
     suite: Suite = QUICK_SUITE if args.quick else DEFAULT_SUITE
@@ -171,18 +203,27 @@ def _run(argv: Sequence[str]) -> int:
     )
     try:
         summary = run_suite(
-            suite, policies, out, jobs=args.jobs, progress=not args.no_progress, use_cache=not args.no_cache
+            suite,
+            policies,
+            out,
+            jobs=args.jobs,
+            progress=not args.no_progress,
+            use_cache=not args.no_cache,
+            cache=cache_folder,
+            isolate=True,
+            timeout=args.timeout,
         )
     except KeyboardInterrupt:
         print(
             f"\ninterrupted: {out / RESULTS_NAME} is untouched; the policies finished so far are cached in "
-            f"{out / CACHE_NAME}. Run the same command again to score the rest.",
+            f"{cache_folder}. Run the same command again to score the rest.",
             file=sys.stderr,
         )
         return 130
     document = summary.document
-    cache = None if args.no_cache else ResultCache(out / CACHE_NAME)
-    for warning in write_outputs(document, out, plots=not args.no_plots, cache=cache, recorded=summary.trajectories):
+    cache = None if args.no_cache else ResultCache(cache_folder)
+    figures = write_outputs(document, out, not args.no_plots, cache, summary.trajectories, dict(summary.fingerprints))
+    for warning in figures:
         print(f"warning: {warning}", file=sys.stderr)
     print(leaderboard_markdown(document))
     for failure in document["failures"]:

@@ -100,7 +100,7 @@ def run_job(job: Job) -> JobOutcome:
         episodes = tuple(_episode_record(job.policy, job.scenario, r) for r in results)
         trajectory = (results[0].seed, results[0].trajectory) if job.record else None
         error = None
-    except Exception as exception:
+    except (Exception, SystemExit) as exception:  # a policy's sys.exit is its failure, not the run's end
         episodes, trajectory, error = (), None, describe(exception)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     return JobOutcome(job.policy, job.scenario.name, episodes, error, wall, len(job.seeds), cpu, job.index, trajectory)
@@ -160,4 +160,6 @@ def describe(error: BaseException) -> str:
     """The error as a failure record says it: a policy's own message, else the exception's type and message."""
     if isinstance(error, PolicyError):
         return str(error)
+    if isinstance(error, SystemExit):
+        return f"called sys.exit({error.code!r})"
     return f"{type(error).__name__}: {error}"

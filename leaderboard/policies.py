@@ -30,6 +30,7 @@ from sbw_gym.evaluation import PolicyPredictor, policy_actions
 
 __all__ = [
     "AGENT_PREFIX",
+    "SAVED_PREFIX",
     "PolicyError",
     "build_policy",
     "check_policy",
@@ -41,6 +42,8 @@ __all__ = [
 ]
 
 AGENT_PREFIX = "agent:"
+#: The entry prefix of a saved model file or run folder (``saved:<absolute path>``).
+SAVED_PREFIX = "saved:"
 _ENTRY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 _NAME = re.compile(r"^[\w.+-]+$")
 

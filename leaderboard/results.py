@@ -51,11 +51,13 @@ from sbw_gym.files import write_text_atomic
 
 __all__ = [
     "CSV_COLUMNS",
+    "EPISODE_SCHEMA",
     "METRICS",
     "SCHEMA",
     "SCHEMA_ID",
     "SCHEMA_VERSION",
     "atomic_write_text",
+    "check_schema",
     "deterministic_content",
     "episodes_csv",
     "read_results",
@@ -84,7 +86,8 @@ _SCENARIO = {
         "episode_duration": _NUMBER,
     },
 }
-_EPISODE = {
+#: One episode of ``episodes``; also the form of the cache's records (:mod:`leaderboard.cache`).
+EPISODE_SCHEMA: dict[str, Any] = {
     "type": "object",
     "required": ["policy", "scenario", "group", "plant", "reference", "delay", "seed", "terminated", "metrics"],
     "additionalProperties": False,
@@ -141,7 +144,7 @@ SCHEMA: dict[str, Any] = {
         "package_version": {"type": "string"},
         "complete": {"type": "boolean"},
         "policies": {"type": "object", "additionalProperties": {"type": "string"}},
-        "episodes": {"type": "array", "items": _EPISODE},
+        "episodes": {"type": "array", "items": EPISODE_SCHEMA},
         "failures": {
             "type": "array",
             "items": {
@@ -170,8 +173,8 @@ _TYPES = {
 }
 
 
-def _check(value: Any, schema: Mapping[str, Any], path: str) -> None:
-    """The subset of JSON Schema that :data:`SCHEMA` uses."""
+def check_schema(value: Any, schema: Mapping[str, Any], path: str) -> None:
+    """``value`` checked against ``schema`` (the subset of JSON Schema :data:`SCHEMA` uses); ``ValueError`` at ``path``."""
     if "enum" in schema and value not in schema["enum"]:
         raise ValueError(f"{path} must be one of {schema['enum']}, got {value!r}")
     if "type" in schema:
@@ -188,14 +191,14 @@ def _check(value: Any, schema: Mapping[str, Any], path: str) -> None:
         extra = schema.get("additionalProperties", True)
         for key, item in value.items():
             if key in properties:
-                _check(item, properties[key], f"{path}.{key}")
+                check_schema(item, properties[key], f"{path}.{key}")
             elif extra is False:
                 raise ValueError(f"{path} has an unknown key {key!r}")
             elif isinstance(extra, dict):
-                _check(item, extra, f"{path}.{key}")
+                check_schema(item, extra, f"{path}.{key}")
     if isinstance(value, list) and "items" in schema:
         for i, item in enumerate(value):
-            _check(item, schema["items"], f"{path}[{i}]")
+            check_schema(item, schema["items"], f"{path}[{i}]")
 
 
 def validate(document: Any, name: str = "results") -> None:
@@ -204,7 +207,7 @@ def validate(document: Any, name: str = "results") -> None:
     Raises ``ValueError`` naming the offending path, e.g.
     ``results.episodes[3].metrics.rms_error must be of type number``.
     """
-    _check(document, SCHEMA, name)
+    check_schema(document, SCHEMA, name)
     scenarios = {s["name"]: s for s in document["suite"]["scenarios"]}
     seen: set[tuple[str, str, int]] = set()
     for i, e in enumerate(document["episodes"]):

@@ -1,25 +1,30 @@
-"""Score the policies of a suite: batched, in parallel, and only what changed.
+"""Score the policies of a suite: batched, in parallel, only what changed, and never a stale score.
 
 Each policy is scored in *jobs* (:mod:`leaderboard.jobs`): one policy on the
-seeds of one scenario, as one batch. With ``jobs > 1`` and more than one
-policy to score, the jobs run in a pool of fresh processes
-(:mod:`leaderboard.workers`).
+seeds of one scenario, as one batch. Everything a run executes of a policy's
+own code is a task of :class:`leaderboard.workers.Workers`: in an isolated
+run (every command-line run) the tasks run in worker processes, each within a
+time limit, so that a policy that raises, exits, crashes or hangs becomes that
+policy's failure and the others are scored.
 
 A run, in named steps:
 
-1. :func:`plan_policies`: each policy's fingerprint and, unless ``use_cache``
-   is False, its complete results from the cache (:mod:`leaderboard.cache`);
-2. :func:`leaderboard.probes.probe_entry` for each policy to score: import,
-   build, one ``predict`` on a batch of two, then a few timed control steps
-   (:data:`leaderboard.probes.PROBE_STEPS`); a policy that fails is recorded
-   as a failure with the reason and skipped, unless it passes on a batch of
-   one: then its episodes run one per job. The timing is the progress
-   estimate's expected cost (:mod:`leaderboard.progress`);
-3. :func:`leaderboard.jobs.plan_jobs`, run one by one or in the pool
-   (:func:`leaderboard.jobs.run_job`); a job that raises (a crash in one
-   policy, NaN or wrongly shaped actions mid-episode) is recorded as a
-   failure of that (policy, scenario) and the run goes on; a policy whose
-   every job succeeded is stored in the cache;
+1. :func:`plan_policies`: each policy's file fingerprint and behaviour
+   (:func:`leaderboard.behaviour.assess_entry`, a task per policy: built and
+   probed on every family of the suite, every run) and, unless ``use_cache``
+   is False, its complete results from the cache (:mod:`leaderboard.cache`),
+   looked up under both. A policy that cannot be built or probed fails the run
+   (exit 1 on the command line) and is never taken from the cache; a damaged
+   cache record is reported and the policy scored again;
+2. :func:`leaderboard.probes.probe_entry` for each policy to score (a task):
+   a few timed control steps, the progress estimate's expected cost
+   (:mod:`leaderboard.progress`); a policy that takes one observation at a
+   time gets one job per seed;
+3. :func:`leaderboard.jobs.plan_jobs`, run as tasks
+   (:func:`leaderboard.jobs.run_job`); a job that fails (raises, NaN or
+   wrongly shaped actions, exits, is killed, runs past the time limit) is
+   recorded as a failure of that (policy, scenario) and the run goes on; a
+   policy whose every job succeeded is stored in the cache;
 4. :func:`results_document`, written atomically to ``results.json``.
 
 ``results.json`` is only ever replaced whole, by a finished run; an
@@ -42,13 +47,14 @@ from pathlib import Path
 from typing import Any
 
 import sbw_gym
-from leaderboard.cache import CACHE_NAME, ResultCache, policy_fingerprint
-from leaderboard.jobs import Job, JobOutcome, clear_designs, episode_steps, plan_jobs
-from leaderboard.probes import probe_policies
+from leaderboard.behaviour import assess_entry
+from leaderboard.cache import ResultCache, default_folder, policy_fingerprint
+from leaderboard.jobs import Job, JobOutcome, clear_designs, episode_steps, plan_jobs, run_job
+from leaderboard.probes import Probe, probe_entry, probe_policies
 from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Suite
-from leaderboard.workers import Workers
+from leaderboard.workers import DEFAULT_TIMEOUT, TaskFailure, Workers
 from sbw_gym.evaluation import Trajectory
 
 __all__ = ["RESULTS_NAME", "PolicyPlan", "RunSummary", "plan_policies", "results_document", "run_suite"]
@@ -59,12 +65,22 @@ RUN_RECORD_NAME = "last-run.json"
 
 @dataclass(frozen=True)
 class PolicyPlan:
-    """A policy of the run: its entry, its fingerprint (None: cannot be cached) and its cached episodes."""
+    """A policy of the run: its entry, fingerprints, and its cached episodes or why it cannot be scored.
+
+    ``fingerprint`` is that of its files, ``behaviour`` that of its actions
+    (None when it could not be built or probed: ``reason`` says why), and
+    ``batched`` whether it takes a batch of observations. ``problem`` names a
+    damaged cache record that was set aside.
+    """
 
     name: str
     entry: str
     fingerprint: str | None
+    behaviour: str | None = None
+    batched: bool = True
     cached: tuple[dict[str, Any], ...] | None = None
+    reason: str | None = None
+    problem: str | None = None
 
 
 @dataclass(frozen=True)
@@ -81,6 +97,10 @@ class RunSummary:
     job_cpu_time: float = 0.0
     #: (policy, scenario) -> (seed, trajectory) recorded by the jobs: the tracking figures' episodes
     trajectories: Mapping[tuple[str, str], tuple[int, Trajectory]] = field(default_factory=dict)
+    #: What the run set aside: damaged cache records, each naming its file.
+    warnings: tuple[str, ...] = ()
+    #: policy -> (files, behaviour) fingerprints, the keys of its cached trajectories
+    fingerprints: Mapping[str, tuple[str | None, str | None]] = field(default_factory=dict)
 
     @property
     def episodes_per_second(self) -> float:
@@ -89,14 +109,30 @@ class RunSummary:
 
 
 def plan_policies(
-    suite: Suite, policies: Mapping[str, str], cache: ResultCache | None, use_cache: bool = True
+    suite: Suite,
+    policies: Mapping[str, str],
+    cache: ResultCache | None,
+    use_cache: bool = True,
+    workers: Workers | None = None,
 ) -> dict[str, PolicyPlan]:
-    """Each policy's fingerprint and, when ``use_cache``, its complete cached episodes on ``suite``."""
+    """Each policy's fingerprints and, when ``use_cache``, its complete cached episodes on ``suite``.
+
+    The behaviour probes run as tasks of ``workers`` (in this process without).
+    """
+    workers = workers or Workers(1, list(policies.values()), len(policies), isolate=False)
+    names = list(policies)
+    assessed: dict[str, tuple[str | None, bool, str | None]] = {}
+    for index, result in workers.run(assess_entry, [(policies[name], suite) for name in names]):
+        assessed[names[index]] = (None, False, result.reason) if isinstance(result, TaskFailure) else result
     plans = {}
-    for name, entry in policies.items():
+    for name in names:
+        entry = policies[name]
+        behaviour, batched, reason = assessed[name]
         fingerprint = policy_fingerprint(entry)
-        cached = cache.load(suite, fingerprint, name) if cache is not None and use_cache else None
-        plans[name] = PolicyPlan(name, entry, fingerprint, tuple(cached) if cached is not None else None)
+        read = cache.load(suite, fingerprint, behaviour, name) if cache is not None and use_cache else None
+        cached = tuple(read.episodes) if read is not None and read.episodes is not None else None
+        problem = read.problem if read is not None else None
+        plans[name] = PolicyPlan(name, entry, fingerprint, behaviour, batched, cached, reason, problem)
     return plans
 
 
@@ -167,11 +203,13 @@ class _Collector:
         failed = any(p == name for p, _ in self.failures)
         if not failed and self.cache is not None:
             plan = self.plans[name]
-            self.cache.store(self.suite, plan.fingerprint, plan.entry, mine)
+            self.cache.store(self.suite, plan.fingerprint, plan.behaviour, plan.entry, mine)
             scenarios = {s.name: s for s in self.suite.scenarios}
             for (policy, scenario), (seed, trajectory) in self.trajectories.items():
                 if policy == name:
-                    self.cache.store_trajectory(self.suite, plan.fingerprint, scenarios[scenario], seed, trajectory)
+                    self.cache.store_trajectory(
+                        self.suite, plan.fingerprint, plan.behaviour, scenarios[scenario], seed, trajectory
+                    )
         progress.policy_done(name, len(mine), self.seconds[name], failed=failed)
 
 
@@ -184,6 +222,8 @@ def run_suite(
     on_outcome: Callable[[JobOutcome], None] | None = None,
     use_cache: bool = True,
     cache: str | os.PathLike | None = None,
+    isolate: bool | None = None,
+    timeout: float | None = DEFAULT_TIMEOUT,
 ) -> RunSummary:
     """Score ``policies`` (name -> entry) on ``suite``, those in the cache taken from it; write ``out/results.json``.
 
@@ -192,11 +232,11 @@ def run_suite(
     suite
         The scenarios to run.
     policies
-        Name -> entry (``"module:factory"`` or ``"agent:<name>"``), in display order.
+        Name -> entry (``"module:factory"``, ``"agent:<name>"`` or ``"saved:<path>"``), in display order.
     out
         The output folder.
     jobs
-        Worker processes; 1 runs in this process, as does a run that scores one policy.
+        Worker processes.
     progress
         Write a line per finished policy and an estimate of the time left (on stderr).
     on_outcome
@@ -204,24 +244,48 @@ def run_suite(
     use_cache
         Take complete results from the cache; False scores every policy (and refreshes the cache).
     cache
-        The cache folder (default ``out/.cache``).
+        The cache folder (default :func:`leaderboard.cache.default_folder`).
+    isolate
+        Run the policies' code in worker processes, each task within ``timeout`` (see
+        :mod:`leaderboard.workers`); default: when ``jobs > 1``. False runs everything in this process.
+    timeout
+        A task's time limit (s) in worker processes, None for none.
     """
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     if not policies:
         raise ValueError("policies must not be empty")
+    if timeout is not None and not (isinstance(timeout, (int, float)) and timeout > 0):
+        raise ValueError(f"timeout must be a number of seconds > 0 or None, got {timeout!r}")
     out = Path(out)
     start = time.perf_counter()
     clear_designs()  # designed anew by each run: its code may have changed since the last
-    store = ResultCache(cache if cache is not None else out / CACHE_NAME)
-    plans = plan_policies(suite, policies, store, use_cache)
-    to_score = {name: p.entry for name, p in plans.items() if p.cached is None}
-    # one policy to score runs here: the workers' start-up would cost more than they save
-    workers = Workers(jobs if len(to_score) > 1 else 1, list(to_score.values()), len(to_score) * len(suite.scenarios))
+    store = ResultCache(cache if cache is not None else default_folder())
+    isolate = jobs > 1 if isolate is None else isolate
+    workers = Workers(jobs, list(policies.values()), max(len(policies), 1) * len(suite.scenarios), isolate, timeout)
     try:
-        return _score(suite, policies, out, plans, to_score, workers, store, progress, on_outcome, start)
+        plans = plan_policies(suite, policies, store, use_cache, workers)
+        return _score(suite, policies, out, plans, workers, store, progress, on_outcome, start)
     finally:
         workers.close()
+
+
+def _probes(suite: Suite, to_score: Mapping[str, str], workers: Workers) -> dict[str, Probe]:
+    """The timing probe of each policy to score, as tasks (in this process: after a warm-up run)."""
+    if not workers.isolate:
+        return probe_policies(suite, to_score)
+    names = list(to_score)
+    scenario = _probe_scenario(suite)
+    found = {}
+    for index, result in workers.run(probe_entry, [(to_score[name], scenario) for name in names]):
+        found[names[index]] = Probe(result.reason) if isinstance(result, TaskFailure) else result
+    return found
+
+
+def _probe_scenario(suite: Suite):
+    from leaderboard.probes import _probe_scenario as scenario_of
+
+    return scenario_of(suite)
 
 
 def _score(
@@ -229,23 +293,27 @@ def _score(
     policies: Mapping[str, str],
     out: Path,
     plans: Mapping[str, PolicyPlan],
-    to_score: Mapping[str, str],
     workers: Workers,
     store: ResultCache,
     progress: bool,
     on_outcome: Callable[[JobOutcome], None] | None,
     start: float,
 ) -> RunSummary:
-    """:func:`run_suite` from the probes on: check, plan, run, collect, write."""
+    """:func:`run_suite` from the plans on: probe, plan the jobs, run, collect, write."""
     cached = [p for p in plans.values() if p.cached is not None]
-    probes = probe_policies(suite, to_score)
-    failures = {(name, None): probe.reason for name, probe in probes.items() if probe.reason is not None}
+    failures = {(p.name, None): p.reason for p in plans.values() if p.reason is not None}
+    to_score = {p.name: p.entry for p in plans.values() if p.cached is None and p.reason is None}
+    probes = _probes(suite, to_score, workers)
+    failures.update({(name, None): probe.reason for name, probe in probes.items() if probe.reason is not None})
     runnable = {name: entry for name, entry in to_score.items() if (name, None) not in failures}
-    unbatched = frozenset(name for name in runnable if not probes[name].batched)
+    unbatched = frozenset(name for name in runnable if not (probes[name].batched and plans[name].batched))
     planned = plan_jobs(suite, runnable, unbatched)
     steps = {s.name: episode_steps(s) for s in suite.scenarios}
     expected = {(j.policy, j.index): probes[j.policy].expected(steps[j.scenario.name]) for j in planned}
     report = Progress(expected, min(workers.size, max(1, len(planned))), enabled=progress)
+    warnings = tuple(f"cache record {p.problem}; {p.name!r} is scored again" for p in plans.values() if p.problem)
+    for warning in warnings:
+        report.write(f"warning: {warning}")
     for (name, _), reason in failures.items():
         report.write(f"policy {name!r} ({policies[name]}) failed its check and is skipped: {reason}")
     for name in unbatched:
@@ -256,10 +324,13 @@ def _score(
     for plan in cached:
         collector.add_cached(plan)
         report.policy_done(plan.name, len(plan.cached or ()), None)
-    for outcome in workers.outcomes(planned):
-        collector.collect(outcome, report)
+    for index, result in workers.run(run_job, [(job,) for job in planned]):
+        job = planned[index]
+        if isinstance(result, TaskFailure):
+            result = JobOutcome(job.policy, job.scenario.name, (), result.reason, 0.0, len(job.seeds), 0.0, job.index)
+        collector.collect(result, report)
         if on_outcome is not None:
-            on_outcome(outcome)
+            on_outcome(result)
     document = results_document(suite, policies, collector.episodes, collector.failures)
     write_results(out / RESULTS_NAME, document)
     wall = time.perf_counter() - start
@@ -273,6 +344,8 @@ def _score(
         tuple(p.name for p in cached),
         collector.cpu_time,
         collector.trajectories,
+        warnings,
+        {p.name: (p.fingerprint, p.behaviour) for p in plans.values()},
     )
     _record_run(store, summary, max(1, workers.size))
     return summary

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from leaderboard.behaviour import assess_entry
 from leaderboard.cache import ResultCache, policy_fingerprint
 from leaderboard.jobs import policy_for
 from leaderboard.policies import scenario_env_kwargs
@@ -34,15 +35,19 @@ def tracking_trajectories(
     top: Sequence[str],
     cache: ResultCache | None = None,
     known: Mapping[tuple[str, str], tuple[int, Trajectory]] | None = None,
+    fingerprints: Mapping[str, tuple[str | None, str | None]] | None = None,
 ) -> dict[tuple[str, str], tuple[int, Trajectory]]:
     """The trajectories of the tracking figures, (policy, scenario) -> (seed, trajectory): known, cached or recorded.
 
     The ``top`` policies on each of :meth:`Suite.tracking_scenarios`, at its
     first seed (what :mod:`leaderboard.plots` draws), taken from ``known``
-    (what the run's jobs recorded), else from ``cache``, else recorded now; a
-    policy that fails is left out (the figures then say why).
+    (what the run's jobs recorded), else from ``cache`` under the policy's
+    (files, behaviour) ``fingerprints`` found by the run (found here for a
+    policy they lack), else recorded now; a policy that fails is left out (the
+    figures then say why).
     """
     suite = Suite.from_dict(document["suite"])
+    fingerprints = dict(fingerprints or {})
     found: dict[tuple[str, str], tuple[int, Trajectory]] = {}
     for scenario in suite.tracking_scenarios():
         seed = scenario.seeds[0]
@@ -52,14 +57,16 @@ def tracking_trajectories(
                 found[(name, scenario.name)] = recorded
                 continue
             entry = document["policies"][name]
-            fingerprint = policy_fingerprint(entry) if cache is not None else None
-            trajectory = cache.load_trajectory(suite, fingerprint, scenario, seed) if cache is not None else None
+            if cache is not None and name not in fingerprints:
+                fingerprints[name] = (policy_fingerprint(entry), assess_entry(entry, suite)[0])
+            files, behaviour = fingerprints.get(name, (None, None))
+            trajectory = cache.load_trajectory(suite, files, behaviour, scenario, seed) if cache is not None else None
             if trajectory is None:
                 try:
                     trajectory = record_trajectories(entry, scenario, (seed,))[0].trajectory
                 except Exception:
                     continue
                 if cache is not None and trajectory is not None:
-                    cache.store_trajectory(suite, fingerprint, scenario, seed, trajectory)
+                    cache.store_trajectory(suite, files, behaviour, scenario, seed, trajectory)
             found[(name, scenario.name)] = (seed, trajectory)
     return found

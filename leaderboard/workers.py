@@ -1,68 +1,144 @@
-"""The worker pool: the jobs of a run in fresh processes, side by side.
+"""The worker pool: a run's tasks in fresh processes, each within a time limit.
 
-With ``jobs > 1`` and more than one policy to score, the jobs
-(:mod:`leaderboard.jobs`) run in a pool of fresh processes (forkserver where
-available, else spawn; the forkserver imports the packages once, so workers
-start warm); each worker imports the policy's factory and builds its own env
-and policy. The pool starts in a background thread, so that its start-up
-overlaps the probes (:mod:`leaderboard.probes`).
+Everything a run executes of a policy's own code (building it, its behaviour
+probe, its timing probe, its jobs) is a *task*. In an isolated run (every run
+of the command line; :func:`leaderboard.runner.run_suite` with
+``isolate=True``) the tasks run in worker processes: a task that raises,
+calls ``sys.exit``, ends its process (``os._exit``, a crash in compiled code,
+a signal) or runs past the time limit becomes that task's failure, its worker
+is replaced, and the other tasks go on. Pebble's ``ProcessPool`` does the
+bookkeeping (it kills a worker whose task is late and restarts a worker that
+died, and says which of the two happened), which the standard library's pools
+do not: theirs wait forever for the result of a worker that died.
+
+The workers start from a forkserver where available (else they are spawned);
+the server imports the packages once (:func:`start_server`), so workers start
+warm. The pool starts in a background thread, so that its start-up overlaps
+this process's own.
+
+A run that is not isolated (``jobs=1`` from Python, as the tests do) runs
+each task in this process, with no time limit: a policy that hangs hangs it.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import multiprocessing
-import multiprocessing.pool
 import os
 import signal
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
 
-from leaderboard.jobs import Job, JobOutcome, limit_threads, run_job
-from leaderboard.policies import AGENT_PREFIX
+from leaderboard.jobs import describe, limit_threads
+from leaderboard.policies import AGENT_PREFIX, SAVED_PREFIX
 
-__all__ = ["Workers", "start_server"]
+__all__ = ["DEFAULT_TIMEOUT", "TaskFailure", "Workers", "start_server"]
+
+#: The default time limit of one task (s). A job of the full suite takes at most a few seconds once the kernels
+#: are compiled; the first task of a worker may compile a controller's kernels (up to about a minute each on the
+#: project's 2-core machine), so the limit leaves room for that.
+DEFAULT_TIMEOUT = 300.0
+
+
+@dataclass(frozen=True)
+class TaskFailure:
+    """Why a task produced no result: its exception, its process's end, or its time limit."""
+
+    reason: str
 
 
 class Workers:
-    """The pool of worker processes, started in a background thread so that its start-up overlaps the probes.
+    """Runs tasks in worker processes with a time limit, or in this process (see the module docstring).
 
-    With one worker (or one job) the jobs run in this process.
+    Parameters
+    ----------
+    workers
+        Processes to run side by side (at most ``tasks_hint``).
+    entries
+        The policies' entries, to decide what the forkserver imports.
+    tasks_hint
+        How many tasks there will be at most at once (no more workers are started).
+    isolate
+        Run the tasks in worker processes (even with one worker); False runs them here.
+    timeout
+        A task's time limit (s) in worker processes; None for no limit.
     """
 
-    def __init__(self, workers: int, entries: Sequence[str], jobs_hint: int) -> None:
-        self.size = min(workers, jobs_hint)
+    def __init__(
+        self,
+        workers: int,
+        entries: Sequence[str],
+        tasks_hint: int,
+        isolate: bool = True,
+        timeout: float | None = DEFAULT_TIMEOUT,
+    ) -> None:
+        self.size = max(1, min(workers, tasks_hint))
+        self.isolate = isolate
+        self.timeout = timeout
         self._entries = list(entries)
-        self._pool: multiprocessing.pool.Pool | None = None
+        self._pool: Any = None
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
-        if self.size > 1:
+        if isolate:
             self._thread = threading.Thread(target=self._start, daemon=True)
             self._thread.start()
 
     def _start(self) -> None:
         try:
-            self._pool = _pool_context(self._entries).Pool(self.size, initializer=_worker_init)
+            import pebble
+
+            self._pool = pebble.ProcessPool(
+                max_workers=self.size, initializer=_worker_init, context=_pool_context(self._entries)
+            )
         except BaseException as error:  # re-raised in the main thread
             self._error = error
 
-    def outcomes(self, jobs: Sequence[Job]) -> Iterator[JobOutcome]:
-        """The jobs' outcomes as they finish."""
-        if self._thread is None or len(jobs) <= 1:
-            for job in jobs:
-                yield run_job(job)
+    def run(self, function: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+        """``function(*call)`` for each call, as they finish: (index of the call, its result or a :class:`TaskFailure`).
+
+        ``function`` must be importable by name (it runs in another process)
+        and should catch what it can itself; whatever escapes it becomes a
+        :class:`TaskFailure`, as do its process's end and its time limit.
+        """
+        if not self.isolate:
+            for index, call in enumerate(calls):
+                try:
+                    yield index, function(*call)
+                except (Exception, SystemExit) as error:
+                    yield index, TaskFailure(describe(error))
             return
+        assert self._thread is not None
         self._thread.join()
         if self._error is not None:
             raise self._error
-        assert self._pool is not None
-        yield from self._pool.imap_unordered(run_job, jobs)
+        futures = {self._pool.schedule(function, args=call, timeout=self.timeout): i for i, call in enumerate(calls)}
+        for future in concurrent.futures.as_completed(futures):
+            yield futures[future], self._result(future)
+
+    def _result(self, future: concurrent.futures.Future) -> Any:
+        import pebble
+
+        try:
+            return future.result()
+        except concurrent.futures.TimeoutError:
+            return TaskFailure(
+                f"timed out after {self.timeout:g} s (the time limit of a task; change it with --timeout)"
+            )
+        except pebble.ProcessExpired as error:
+            return TaskFailure(
+                f"its worker process ended with exit code {error.exitcode} (os._exit, a crash or a signal)"
+            )
+        except (Exception, SystemExit) as error:
+            return TaskFailure(describe(error))
 
     def close(self) -> None:
         """Stop the workers (at once: on an error or Ctrl-C, nothing of theirs is wanted)."""
         if self._thread is not None:
             self._thread.join()
         if self._pool is not None:
-            self._pool.terminate()
+            self._pool.stop()
             self._pool.join()
 
 
@@ -73,8 +149,8 @@ def _preloaded_modules(entries: Sequence[str]) -> list[str]:
     done in the server, no worker pays it, and only when an agent is to be
     scored. A module that is not installed is skipped.
     """
-    modules = ["leaderboard.jobs", "baselines"]
-    if any(entry.startswith(AGENT_PREFIX) for entry in entries):
+    modules = ["leaderboard.jobs", "leaderboard.behaviour", "baselines"]
+    if any(entry.startswith((AGENT_PREFIX, SAVED_PREFIX)) for entry in entries):
         modules += ["agents", "agents.algorithms", "sb3_contrib"]
     return modules
 
@@ -84,7 +160,7 @@ def start_server(agents: bool) -> None:
 
     Its imports (the simulator, the baselines and, with ``agents``, SB3 and
     torch) take seconds; started early, they overlap this process's imports
-    and probes instead of delaying the first job. A later :class:`Workers`
+    and checks instead of delaying the first task. A later :class:`Workers`
     forks its workers from this server. Nothing where the forkserver is not
     available (the pool then spawns).
     """
@@ -107,7 +183,7 @@ def _pool_context(entries: Sequence[str]) -> multiprocessing.context.BaseContext
 
 def _worker_init() -> None:
     # Ctrl-C reaches the whole process group; the main process alone handles it
-    # (terminate the pool), so workers die quietly.
+    # (stop the pool), so workers die quietly.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MKL_NUM_THREADS", "1")

@@ -106,3 +106,72 @@ def trained_agent(env):
     import agents
 
     return agents.load(os.environ["SBW_TEST_MODEL"], env=env)
+
+
+def gain_from_file(env):
+    """A proportional gain read from the JSON file named by ``SBW_TEST_GAIN_FILE`` (a data file of a user's policy)."""
+    import json
+    import os
+
+    with open(os.environ["SBW_TEST_GAIN_FILE"]) as file:
+        return Proportional(env, gain=json.load(file)["gain"])
+
+
+def gain_from_environment(env):
+    """A proportional gain from the environment variable ``SBW_TEST_GAIN``."""
+    import os
+
+    return Proportional(env, gain=float(os.environ["SBW_TEST_GAIN"]))
+
+
+class Sleeps(Zero):
+    """Hangs in its first ``predict`` (a policy waiting on something that never comes)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import time
+
+        time.sleep(3600)
+        return super().predict(observation, state, episode_start, deterministic)
+
+
+def sleeps(env):
+    return Sleeps()
+
+
+class SleepsOnThree(Zero):
+    """Hangs on a batch of three (the tiny suite's random-delay job), not in its probes (batches of one and two)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if len(observation) == 3:
+            import time
+
+            time.sleep(3600)
+        return super().predict(observation, state, episode_start, deterministic)
+
+
+def sleeps_on_three(env):
+    return SleepsOnThree()
+
+
+class EndsProcess(Zero):
+    """Ends its process from inside ``predict``, as a crash in compiled code would."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import os
+
+        os._exit(3)
+
+
+def ends_process(env):
+    return EndsProcess()
+
+
+class CallsExit(Zero):
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        import sys
+
+        sys.exit(4)
+
+
+def calls_exit(env):
+    return CallsExit()

@@ -6,7 +6,6 @@ import sys
 import pytest
 
 from leaderboard import cache
-from leaderboard.cache import CACHE_NAME
 from leaderboard.results import deterministic_content, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import Scenario, Suite
@@ -79,7 +78,7 @@ def test_bad_policies_are_reported_by_name_with_the_reason_and_the_others_still_
 def test_interrupted_run_leaves_the_previous_results_intact_and_a_rerun_scores_only_the_rest(
     tmp_path, suite, good_policies
 ):
-    reference = run(suite, good_policies, tmp_path / "reference").document
+    reference = run(suite, good_policies, tmp_path / "reference", cache=tmp_path / "reference-cache").document
     out = tmp_path / "run"
     run(suite, {"zero": f"{P}:zero"}, out)
     before = (out / RESULTS_NAME).read_bytes()
@@ -125,8 +124,9 @@ def test_a_second_run_takes_everything_from_the_cache_and_rewrites_the_same_byte
     assert second.document == first.document
     assert (tmp_path / RESULTS_NAME).read_bytes() == before
     # the cache ignores itself in git, and the run's times are beside it, not in results.json
-    assert (tmp_path / CACHE_NAME / ".gitignore").read_text().splitlines()[-1] == "*"
-    assert json.loads((tmp_path / CACHE_NAME / "last-run.json").read_text())["episodes_cached"] == 3 * suite.episodes
+    folder = cache.default_folder()
+    assert (folder / ".gitignore").read_text().splitlines()[-1] == "*"
+    assert json.loads((folder / "last-run.json").read_text())["episodes_cached"] == 3 * suite.episodes
     assert "run" not in first.document
 
 

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from baselines import POLICIES
-from leaderboard.cache import CACHE_NAME
 from leaderboard.runner import run_suite
 from tests.leaderboard.conftest import P, tiny_suite
 
@@ -37,10 +36,10 @@ def test_the_jobs_record_the_tracking_episodes_as_a_run_alone_would(tmp_path, en
 
     # the figures then take them from the run, or from the cache it filled: nothing is recorded again
     monkeypatch.setattr(trajectories, "record_trajectories", _no_recording)
-    from leaderboard.cache import ResultCache
+    from leaderboard.cache import ResultCache, default_folder
 
-    for known, store in ((summary.trajectories, None), (None, ResultCache(tmp_path / CACHE_NAME))):
-        found = trajectories.tracking_trajectories(summary.document, ["p"], store, known)
+    for known, store in ((summary.trajectories, None), (None, ResultCache(default_folder()))):
+        found = trajectories.tracking_trajectories(summary.document, ["p"], store, known, summary.fingerprints)
         assert all(np.array_equal(getattr(found[("p", tracked.name)][1], f), getattr(alone, f)) for f in FIELDS)
 
 
