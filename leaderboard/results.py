@@ -174,7 +174,7 @@ _TYPES = {
 
 
 def check_schema(value: Any, schema: Mapping[str, Any], path: str) -> None:
-    """``value`` checked against ``schema`` (the subset of JSON Schema :data:`SCHEMA` uses); ``ValueError`` at ``path``."""
+    """Check ``value`` against ``schema`` (the JSON Schema subset :data:`SCHEMA` uses); ``ValueError`` at ``path``."""
     if "enum" in schema and value not in schema["enum"]:
         raise ValueError(f"{path} must be one of {schema['enum']}, got {value!r}")
     if "type" in schema:
