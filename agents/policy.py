@@ -12,6 +12,18 @@ distribution object to take its mode): :func:`deterministic_actions` computes
 the same numbers, bit for bit, with the network already in evaluation mode,
 at about a third of the cost per call, and :func:`recurrent_actions` the same for a
 recurrent network (``tests/agents/test_policy.py``).
+
+Results that do not depend on the CPU: a float32 matrix product sums in an
+order its library picks for the CPU's instruction set (torch's kernels for
+AVX2 and AVX-512 differ), so the same float32 network gives actions that
+differ in their last bits from one machine to another, and a closed loop of
+5000 steps over stick-slip friction grows that into a different score (5e-5
+relative, measured). An agent therefore acts through a float64 copy of its
+network (:func:`float64_copy`): every product of float32 weights and inputs is
+exact in float64, the sums' rounding errors (about 1e-16) stay far below
+float32's resolution (6e-8), and the actions, rounded to float32 at the end,
+are the same bits on every CPU but for a chance of about 1e-8 per action
+(``research/cpu/README.md`` measures it).
 """
 
 from __future__ import annotations
@@ -21,7 +33,22 @@ import numpy as np
 from sbw_gym.features import HistoryFeatures
 from sbw_gym.wrapped_policy import WrappedPolicy
 
-__all__ = ["AgentPolicy", "deterministic_actions", "normalized", "recurrent_actions"]
+__all__ = ["AgentPolicy", "deterministic_actions", "float64_copy", "normalized", "recurrent_actions"]
+
+
+def float64_copy(network: object) -> object:
+    """A copy of an SB3 network in float64, in evaluation mode: what an agent acts with (module docstring)."""
+    import copy
+
+    import torch
+
+    exact = copy.deepcopy(network).to(torch.float64)
+    exact.set_training_mode(False)
+    return exact
+
+
+def _dtype(network: object) -> object:
+    return next(network.parameters()).dtype
 
 
 def normalized(features: np.ndarray, normalize: tuple[np.ndarray, np.ndarray, float, float] | None) -> np.ndarray:
@@ -42,14 +69,15 @@ def deterministic_actions(network: object, features: np.ndarray) -> np.ndarray:
     the mean of its action head, the distribution's mode; any other
     (SAC's squashed Gaussian, TD3's deterministic actor) its own ``_predict``.
     Then, as SB3 does, a squashing network's actions are mapped to the action
-    space and any other's are clipped to it.
+    space and any other's are clipped to it. A float64 network
+    (:func:`float64_copy`) computes in float64 and rounds its actions to float32.
     """
     import torch
     from stable_baselines3.common.distributions import DiagGaussianDistribution
     from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 
     with torch.no_grad():
-        obs = torch.as_tensor(features, device=network.device)
+        obs = torch.as_tensor(features, dtype=_dtype(network), device=network.device)
         if isinstance(network, ActorCriticPolicy) and isinstance(network.action_dist, DiagGaussianDistribution):
             # ActorCriticPolicy.get_distribution's features and latent, then its action head (the mode).
             latent = network.mlp_extractor.forward_actor(
@@ -58,7 +86,7 @@ def deterministic_actions(network: object, features: np.ndarray) -> np.ndarray:
             actions = network.action_net(latent)
         else:
             actions = network._predict(obs, deterministic=True)
-    actions = actions.cpu().numpy().reshape((-1, *network.action_space.shape))
+    actions = actions.to(torch.float32).cpu().numpy().reshape((-1, *network.action_space.shape))
     if network.squash_output:
         return network.unscale_action(actions)
     return np.clip(actions, network.action_space.low, network.action_space.high)
@@ -74,15 +102,18 @@ def recurrent_actions(
     (the actor's features, the LSTM step with the states of the rows of
     ``starts`` zeroed, the actor's latent, the distribution's mode), without
     switching the modules' mode and building a distribution object on every call.
+    A float64 network (:func:`float64_copy`) computes in float64 and rounds its
+    actions and states to float32.
     """
     import torch
     from stable_baselines3.common.distributions import DiagGaussianDistribution
     from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 
+    dtype = _dtype(network)
     with torch.no_grad():
-        obs = torch.as_tensor(features, device=network.device)
-        states = tuple(torch.tensor(s, dtype=torch.float32, device=network.device) for s in lstm)
-        episode_starts = torch.tensor(starts, dtype=torch.float32, device=network.device)
+        obs = torch.as_tensor(features, dtype=dtype, device=network.device)
+        states = tuple(torch.tensor(s, dtype=dtype, device=network.device) for s in lstm)
+        episode_starts = torch.tensor(starts, dtype=dtype, device=network.device)
         extracted = BaseModel.extract_features(network, obs, network.pi_features_extractor)
         latent, states = network._process_sequence(extracted, states, episode_starts, network.lstm_actor)
         latent = network.mlp_extractor.forward_actor(latent)
@@ -90,8 +121,8 @@ def recurrent_actions(
             actions = network.action_net(latent)
         else:
             actions = ActorCriticPolicy._get_action_dist_from_latent(network, latent).get_actions(deterministic=True)
-        states = (states[0].cpu().numpy(), states[1].cpu().numpy())
-    actions = actions.cpu().numpy().reshape((-1, *network.action_space.shape))
+        states = tuple(s.to(torch.float32).cpu().numpy() for s in states)
+    actions = actions.to(torch.float32).cpu().numpy().reshape((-1, *network.action_space.shape))
     if network.squash_output:
         return network.unscale_action(actions), states
     return np.clip(actions, network.action_space.low, network.action_space.high), states
@@ -143,11 +174,13 @@ class AgentPolicy(WrappedPolicy):
         self.statistics = normalize
         from stable_baselines3.common.policies import BasePolicy
 
-        # An SB3 network acts through deterministic_actions, in evaluation mode set once here (SB3's
-        # predict sets it on every call); any other network (a stand-in) through its predict.
+        # An SB3 network acts deterministically through deterministic_actions on its float64 copy, in
+        # evaluation mode set once here (SB3's predict sets it on every call); any other network (a stand-in)
+        # through its predict.
         self._sb3 = isinstance(network, BasePolicy)
         if self._sb3:
             network.set_training_mode(False)
+            self._exact = float64_copy(network)
         # A recurrent network (RecurrentPPO) carries its LSTM state per row, restarted with the episode.
         self._recurrent = hasattr(network, "lstm_hidden_state_shape")
         self._lstm: tuple[np.ndarray, np.ndarray] | None = None
@@ -163,14 +196,14 @@ class AgentPolicy(WrappedPolicy):
     def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
         if not self._recurrent:
             if deterministic and self._sb3:
-                return deterministic_actions(self.network, features)
+                return deterministic_actions(self._exact, features)
             return super()._network(features, due, starts, deterministic)
         if self._lstm is None:
             return super()._network(features, due, starts, deterministic)
         self._first |= starts
         lstm = tuple(s[:, due] for s in self._lstm)
         if deterministic and self._sb3:
-            decisions, lstm = recurrent_actions(self.network, features, lstm, self._first[due])
+            decisions, lstm = recurrent_actions(self._exact, features, lstm, self._first[due])
         else:
             decisions, lstm = self.network.predict(
                 features, state=lstm, episode_start=self._first[due], deterministic=deterministic

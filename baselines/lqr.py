@@ -46,7 +46,7 @@ from numba import njit
 from scipy.linalg import solve_discrete_are
 
 from baselines.policy import Controller, make_design, non_negative, positive
-from baselines.state_space import row_products
+from baselines.state_space import float32_rounded, row_products
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD, DEFAULT_MAX_CURRENT
 from sbw_gym.kernels import held_step, held_step_fingerprint
 from sbw_gym.observation import ObservationLayout
@@ -353,21 +353,26 @@ class PredictorLQR(Controller):
         self.friction_compensation = bool(friction_compensation)
         T = design.control_period
         p = design.params
+        # Every matrix of the design is rounded to float32 (baselines.state_space.float32_rounded): the same on
+        # every CPU, where BLAS and LAPACK would leave last bits that the closed loop grows into the scores.
         plant = ct.sample_system(plant_state_space(p), T, method="zoh")
-        phi, gamma = np.asarray(plant.A), np.asarray(plant.B)[:, 0]
+        phi, gamma = float32_rounded(plant.A), float32_rounded(np.asarray(plant.B)[:, 0])
         self._phi, self._gamma = phi, gamma
         gain, _, _ = ct.dlqr(phi, gamma[:, None], np.diag([self.q_angle, self.q_rate]), np.array([[1.0]]))
-        self.gain = np.asarray(gain)[0]
-        self._a, self._b, self._c, self.observer_gain = _observer(
-            phi, gamma, design.sensor_filter_gain, self.process_noise, self.measurement_noise
+        self.gain = float32_rounded(np.asarray(gain)[0])
+        self._a, self._b, self._c, self.observer_gain = (
+            float32_rounded(m)
+            for m in _observer(phi, gamma, design.sensor_filter_gain, self.process_noise, self.measurement_noise)
         )
         # The observer models the sensor filter (if any): the prediction covers the transport delay alone.
         self._lag = N = design.transport_steps
         powers = [np.eye(2)]
         for _ in range(N):
             powers.append(phi @ powers[-1])
-        self._phi_n = powers[N]
-        self._spread = np.stack([powers[i] @ gamma for i in range(N)], axis=1) if N else np.zeros((2, 0))
+        self._phi_n = float32_rounded(powers[N])
+        self._spread = float32_rounded(
+            np.stack([powers[i] @ gamma for i in range(N)], axis=1) if N else np.zeros((2, 0))
+        )
         self._horizon = (N + 1) * T
         super().__init__(
             design,

@@ -38,6 +38,7 @@ from numba import njit
 from baselines import lqr as _lqr_module
 from baselines.lqr import PredictorLQR, act_row, measure_row
 from baselines.policy import positive
+from baselines.state_space import float32_rounded
 from sbw_gym.config import delay_steps
 from sbw_gym.kernels import held_step, held_step_fingerprint
 from sbw_gym.state import views
@@ -124,8 +125,9 @@ class DelayScheduledLQR(PredictorLQR):
         powers = [np.eye(2)]
         for _ in range(longest):
             powers.append(self._phi @ powers[-1])
-        self._powers = np.stack(powers)  # Phi^j, j = 0 .. longest
-        self._spreads = np.stack([p @ self._gamma for p in powers[:longest]])  # Phi^j Gamma, j < longest
+        # rounded to float32 as the predictor LQR's design is (baselines.state_space.float32_rounded)
+        self._powers = float32_rounded(np.stack(powers))  # Phi^j, j = 0 .. longest
+        self._spreads = float32_rounded(np.stack([p @ self._gamma for p in powers[:longest]]))  # Phi^j Gamma
         nominal = int(self.lags[np.argmin(np.abs(self.lags - self._lag))])  # the candidate nearest the design's
         candidates = len(self.lags) if schedule == "estimate" else 0
         self._initial.update(

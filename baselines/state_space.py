@@ -16,7 +16,25 @@ from dataclasses import dataclass
 import control as ct
 import numpy as np
 
-__all__ = ["DiscreteFilter", "row_products"]
+__all__ = ["DiscreteFilter", "float32_rounded", "row_products"]
+
+
+def float32_rounded(values: object) -> np.ndarray:
+    """``values`` rounded to the nearest float32 and kept as float64: a design the same on every CPU.
+
+    A design computed with BLAS and LAPACK (a Riccati equation's gain, a matrix
+    power) differs in its last bits from one CPU to another, since the
+    libraries pick their kernels, and so their order of summation, by the
+    instruction set; a closed loop over stick-slip friction grows those bits
+    into scores that differ at 1e-6 (relative, measured for the LQRs under
+    OpenBLAS's kernels for another core: ``research/cpu/``). Rounded to float32
+    (a relative step of 6e-8, far above those last bits and far below what moves
+    a controller), the design is the same on every CPU but for a chance of
+    about 1e-8 per entry. Not for a transfer function's polynomial
+    coefficients, whose repeated roots float32 would move: only for gains and
+    matrices of physical states.
+    """
+    return np.asarray(values, dtype=np.float64).astype(np.float32).astype(np.float64)
 
 
 def row_products(x: np.ndarray, matrix: np.ndarray) -> np.ndarray:
