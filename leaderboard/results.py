@@ -17,7 +17,10 @@ printed by ``sbw-leaderboard schema``)::
                      "rms_current": ..., "saturation_fraction": ..., "steps": 5000}},
         ...],
       "failures": [                          # sorted by (policy, scenario)
-        {"policy": "mine", "scenario": null, "error": "cannot import module 'mine': ..."}]
+        {"policy": "mine", "scenario": null, "error": "cannot import module 'mine': ..."}],
+      "about": {                             # optional: what each policy is (leaderboard.about)
+        "pid": {"kind": "baseline", "entry": "baselines.factories:pid", "privileged": false,
+                "description": "The paper's PID baseline.", "source": "baselines/factories.py", ...}}
     }
 
 Units: errors in rad, current in A, ``delay`` is the episode's base delay in s
@@ -109,6 +112,20 @@ _EPISODE = {
     },
 }
 
+_ABOUT = {
+    "type": "object",
+    "required": ["kind", "entry", "privileged", "description"],
+    "properties": {
+        "kind": {"enum": ["baseline", "agent", "user"]},
+        "entry": {"type": "string"},
+        "privileged": {"type": "boolean"},
+        "description": {"type": "string"},
+        "source": {"type": "string"},
+        "tuning": {"type": "array", "items": {"type": "object"}},
+        "training": {"type": "object"},
+    },
+}
+
 #: JSON Schema (draft 2020-12) of results.json; :func:`validate` checks it.
 SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
@@ -156,6 +173,8 @@ SCHEMA: dict[str, Any] = {
             },
         },
         "run": {"type": "object"},
+        # optional: what each policy is and where it comes from (leaderboard.about.describe)
+        "about": {"type": "object", "additionalProperties": _ABOUT},
     },
 }
 

@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Any
 
 import sbw_gym
+from leaderboard.about import describe
 from leaderboard.cache import CACHE_NAME, ResultCache, policy_fingerprint
 from leaderboard.jobs import Job, JobOutcome, clear_designs, episode_steps, plan_jobs
 from leaderboard.probes import probe_policies
@@ -123,6 +124,7 @@ def results_document(
             {"policy": p, "scenario": s, "error": failures[(p, s)]}
             for p, s in sorted(failures, key=lambda key: (key[0], key[1] or ""))
         ],
+        "about": {name: describe(name, entry) for name, entry in sorted(policies.items())},
     }
 
 
