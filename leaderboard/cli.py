@@ -3,7 +3,8 @@
 Usage::
 
     sbw-leaderboard [--quick] [--jobs N] [--out DIR] [--policy [NAME=]module:factory ...]
-                    [--only NAME ...] [--no-cache] [--no-plots] [--no-progress]
+                    [--only NAME ...] [--no-cache] [--no-plots] [--no-html] [--no-progress]
+    sbw-leaderboard html [--out DIR]
     sbw-leaderboard readme [--out DIR] [--readme README.md]
     sbw-leaderboard list [--quick]
     sbw-leaderboard schema
@@ -14,7 +15,9 @@ on ``sbw-suite`` (``--quick``: ``sbw-suite-quick``), then writes into
 with ``--quick``): ``results.json``, ``results.csv`` (one row per episode),
 ``summary.csv`` (per policy and group/scenario: means and 95% intervals),
 ``leaderboard.md``, ``results.schema.json`` (the JSON Schema results.json
-follows) and the PNG figures; it prints the Markdown table sorted by rank,
+follows), the PNG figures and the web page (``index.html`` and
+``policies/<name>.html``, :mod:`leaderboard.html`; ``sbw-leaderboard html``
+rewrites them from ``results.json`` alone); it prints the Markdown table sorted by rank,
 the total time and episodes/s. The current folder is importable for ``--policy``, as with
 ``python -m``. ``--jobs`` defaults to 2 (1 on a single CPU); results do not
 depend on it.
@@ -45,6 +48,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from leaderboard.cache import CACHE_NAME, ResultCache
+from leaderboard.html import INDEX_NAME, POLICY_DIR, write_html
 from leaderboard.policies import parse_policy_argument, registered_policies
 from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
@@ -70,7 +74,8 @@ def _run_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="sbw-leaderboard",
         description="Score every policy on the sbw-gym benchmark suite and write the leaderboard. "
-        "Other commands: 'sbw-leaderboard readme' (regenerate the README's leaderboard block), "
+        "Other commands: 'sbw-leaderboard html' (rewrite the web page from results.json), "
+        "'sbw-leaderboard readme' (regenerate the README's leaderboard block), "
         "'sbw-leaderboard list' (policies and scenarios), 'sbw-leaderboard schema' (results.json's JSON Schema).",
     )
     parser.add_argument("--quick", action="store_true", help="the small sbw-suite-quick (CI, a first look)")
@@ -106,6 +111,7 @@ def _run_parser() -> argparse.ArgumentParser:
         "--no-cache", action="store_true", help=f"score every policy, none taken from DIR/{CACHE_NAME} (refreshed)"
     )
     parser.add_argument("--no-plots", action="store_true", help="do not draw the PNG figures")
+    parser.add_argument("--no-html", action="store_true", help=f"do not write the web page (DIR/{INDEX_NAME})")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -130,9 +136,14 @@ def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict
 
 
 def write_outputs(
-    document: dict, out: Path, plots: bool = True, cache: ResultCache | None = None, recorded: dict | None = None
+    document: dict,
+    out: Path,
+    plots: bool = True,
+    cache: ResultCache | None = None,
+    recorded: dict | None = None,
+    html: bool = True,
 ) -> list[str]:
-    """results.csv, summary.csv, leaderboard.md, the schema and the figures of a finished run; returns warnings.
+    """results.csv, summary.csv, leaderboard.md, the schema, the figures and the web page of a run; returns warnings.
 
     The tracking figures' trajectories come from what the run's jobs
     ``recorded``, else from ``cache``, else are recorded (and kept in ``cache``).
@@ -141,14 +152,16 @@ def write_outputs(
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
     atomic_write_text(out / SUMMARY_NAME, summary_csv(document))
     atomic_write_text(out / SCHEMA_NAME, json.dumps(SCHEMA, indent=1) + "\n")
-    if not plots:
-        return []
-    from leaderboard.plots import write_figures
+    warnings: list[str] = []
+    if plots:
+        from leaderboard.plots import write_figures
 
-    order = [s.policy for s in standings(document) if s.rank is not None]
-    order += [s.policy for s in standings(document) if s.rank is None and s.groups]
-    trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded)
-    _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
+        order = [s.policy for s in standings(document) if s.rank is not None]
+        order += [s.policy for s in standings(document) if s.rank is None and s.groups]
+        trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded)
+        _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
+    if html:
+        write_html(document, out, tracked=TRACKED)
     return warnings
 
 
@@ -182,7 +195,10 @@ def _run(argv: Sequence[str]) -> int:
         return 130
     document = summary.document
     cache = None if args.no_cache else ResultCache(out / CACHE_NAME)
-    for warning in write_outputs(document, out, plots=not args.no_plots, cache=cache, recorded=summary.trajectories):
+    warnings = write_outputs(
+        document, out, plots=not args.no_plots, cache=cache, recorded=summary.trajectories, html=not args.no_html
+    )
+    for warning in warnings:
         print(f"warning: {warning}", file=sys.stderr)
     print(leaderboard_markdown(document))
     for failure in document["failures"]:
@@ -219,6 +235,24 @@ def _readme(argv: Sequence[str]) -> int:
     return 0
 
 
+def _html(argv: Sequence[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="sbw-leaderboard html",
+        description=f"Rewrite the web page ({INDEX_NAME} and {POLICY_DIR}/<name>.html) from results.json alone.",
+    )
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help=f"results folder ({DEFAULT_OUT})")
+    args = parser.parse_args(argv)
+    try:
+        document = read_results(args.out / RESULTS_NAME)
+    except (OSError, ValueError) as error:
+        reason = " ".join(str(error).split())
+        print(f"sbw-leaderboard html: cannot read {args.out / RESULTS_NAME}: {reason}", file=sys.stderr)
+        return 2
+    written = write_html(document, args.out, tracked=TRACKED)
+    print(f"sbw-leaderboard html: wrote {args.out / INDEX_NAME} and {len(written) - 1} policy pages", file=sys.stderr)
+    return 0
+
+
 def _list(argv: Sequence[str]) -> int:
     parser = argparse.ArgumentParser(prog="sbw-leaderboard list", description="Policies and scenarios.")
     parser.add_argument("--quick", action="store_true", help="the quick suite")
@@ -236,7 +270,7 @@ def _list(argv: Sequence[str]) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sbw-leaderboard`` console script."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    commands = {"readme": _readme, "list": _list, "schema": _schema}
+    commands = {"readme": _readme, "html": _html, "list": _list, "schema": _schema}
     try:
         if argv and argv[0] in commands:
             return commands[argv[0]](argv[1:])
