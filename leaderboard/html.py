@@ -228,7 +228,7 @@ def _incomplete(document: Mapping[str, Any]) -> list[str]:
 
 def _figure(src: str, caption: str) -> str:
     return (
-        f'<figure><img src="{_e(src)}" alt="{_e(caption)}" loading="lazy">'
+        f'<figure><img src="{_e(src)}" alt="{_e(caption)}">'
         f"<figcaption>{_e(caption)}</figcaption></figure>"
     )
 

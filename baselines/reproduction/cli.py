@@ -19,6 +19,7 @@ from baselines.reproduction.experiments import (
     run_study,
 )
 from baselines.reproduction.figures import make_figures
+from baselines.reproduction.html import INDEX_NAME, render_html
 from baselines.reproduction.report import describe_reading, render_report
 from baselines.reproduction.sensitivity import FACTORS, Factor, run_sensitivity
 from sbw_gym.cli import HelpFormatter
@@ -34,12 +35,12 @@ QUICK_FACTORS = tuple(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the study and write the figures and ``REPORT.md`` into ``--out``."""
+    """Run the study and write the figures, ``REPORT.md`` and its web page ``index.html`` into ``--out``."""
     parser = argparse.ArgumentParser(
         prog="sbw-reproduce",
         description="Regenerate the reproduction of the paper from scratch: the paper's cases under both friction "
-        "laws, the sensitivity study, the claims C1-C6, the figures and REPORT.md (about 5-10 minutes on a 2-core "
-        "machine; --quick about half a minute).",
+        "laws, the sensitivity study, the claims C1-C6, the figures, REPORT.md and its web page index.html (about "
+        "5-10 minutes on a 2-core machine; --quick about half a minute).",
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=Path("results/reproduction"), help="output folder")
@@ -54,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[{time.perf_counter() - start:5.0f} s] {message}", file=sys.stderr)
 
     print(
-        f"sbw-reproduce: writing REPORT.md and the figures into {args.out}/; "
+        f"sbw-reproduce: writing REPORT.md, index.html and the figures into {args.out}/; "
         + ("the quick run takes about half a minute" if args.quick else "the full run takes about 5-10 minutes")
         + " on a 2-core machine",
         file=sys.stderr,
@@ -81,7 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     seconds = time.perf_counter() - start
     report = render_report(study, figures, command, max_current, sensitivity, best_sweep)
     write_text_atomic(args.out / "REPORT.md", report)
-    print(f"sbw-reproduce: wrote {args.out / 'REPORT.md'} and {len(figures)} figures in {seconds:.0f} s",
+    write_text_atomic(args.out / INDEX_NAME, render_html(study, figures, command, sensitivity, best_sweep))
+    print(f"sbw-reproduce: wrote {args.out / 'REPORT.md'}, {INDEX_NAME} and {len(figures)} figures in {seconds:.0f} s",
           file=sys.stderr)  # fmt: skip
     print(args.out / "REPORT.md")
     return 0
