@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from leaderboard.aggregate import GroupSummary, Interval, Standing, summarize
+from leaderboard.policies import is_privileged
 from leaderboard.results import atomic_write_text
 from leaderboard.table import standings
 
@@ -208,7 +209,11 @@ def _about(document: Mapping[str, Any], policy: str) -> dict[str, Any]:
 
 
 def _privileged(document: Mapping[str, Any], policy: str) -> bool:
-    return bool(_about(document, policy).get("privileged", False))
+    """From the ``about`` block; for a file written before it, by the rule the Markdown table applies."""
+    about = _about(document, policy)
+    if "privileged" in about:
+        return bool(about["privileged"])
+    return is_privileged(document["policies"][policy])
 
 
 def _suite_line(document: Mapping[str, Any]) -> str:
@@ -227,10 +232,7 @@ def _incomplete(document: Mapping[str, Any]) -> list[str]:
 
 
 def _figure(src: str, caption: str) -> str:
-    return (
-        f'<figure><img src="{_e(src)}" alt="{_e(caption)}">'
-        f"<figcaption>{_e(caption)}</figcaption></figure>"
-    )
+    return f'<figure><img src="{_e(src)}" alt="{_e(caption)}"><figcaption>{_e(caption)}</figcaption></figure>'
 
 
 def _figure_caption(name: str) -> str:
@@ -452,7 +454,7 @@ def _policy_page(
     else:
         tie = " (tied)" if _tied(standing.rank, ranks) else ""
         place = f"Rank {standing.rank}{tie} of {sum(r is not None for r in ranks)}, score {standing.score:.2f}."
-    privileged = " †" if about.get("privileged") else ""
+    privileged = " †" if _privileged(document, policy) else ""
     parts = [
         '<nav><a href="../index.html">← leaderboard</a></nav>',
         f"<h1>{_e(policy)}{privileged}</h1>",

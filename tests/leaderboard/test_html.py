@@ -204,12 +204,14 @@ def test_pages_are_byte_stable_and_follow_the_document(tmp_path):
     assert [r["cells"][0]["text"] for r in rows][:3] == ["1", "2", "3"]
 
 
-def test_a_document_without_about_still_renders():
+def test_a_document_without_about_still_renders_and_marks_the_oracle_by_its_entry():
     document = synthetic_document()
     del document["about"]
+    document["policies"]["c"] = "baselines.factories:lqr_delay_oracle"
     pages = leaderboard_pages(document)
     assert "no <code>about</code>" in pages[f"{POLICY_DIR}/a.html"]
-    assert "privileged" not in _parse(pages[INDEX_NAME]).rows[2].get("class", "")
+    rows = _parse(pages[INDEX_NAME]).rows
+    assert "privileged" in rows[2].get("class", "") and "privileged" not in rows[0].get("class", "")
 
 
 def test_page_names_are_safe_and_distinct():
