@@ -44,7 +44,7 @@ def _first_line(text: str | None) -> str:
         if not line:
             break
         paragraph.append(line)
-    return " ".join(paragraph)
+    return " ".join(paragraph).replace("``", "")  # reST literals read as plain text on a page
 
 
 def _kind(entry: str) -> str:

@@ -25,7 +25,9 @@ def test_a_baseline_is_described_by_its_docstring_and_both_tunings():
 
 
 def test_the_oracle_is_privileged():
-    assert describe("lqr-delay-oracle", "baselines.factories:lqr_delay_oracle")["privileged"] is True
+    oracle = describe("lqr-delay-oracle", "baselines.factories:lqr_delay_oracle")
+    assert oracle["privileged"] is True
+    assert oracle["description"].endswith("(privileged: it needs the env's observe_delay=True).")
     assert describe("lqr", "baselines.factories:lqr")["privileged"] is False
 
 
