@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any
 
 import sbw_gym
+from leaderboard.about import describe
 from leaderboard.behaviour import assess_entry
 from leaderboard.cache import ResultCache, default_folder, policy_fingerprint
 from leaderboard.jobs import Job, JobOutcome, clear_designs, episode_steps, plan_jobs, run_job
@@ -159,6 +160,7 @@ def results_document(
             {"policy": p, "scenario": s, "error": failures[(p, s)]}
             for p, s in sorted(failures, key=lambda key: (key[0], key[1] or ""))
         ],
+        "about": {name: describe(name, entry) for name, entry in sorted(policies.items())},
     }
 
 
