@@ -172,6 +172,13 @@ class SteerByWireEnv(gym.Env):
 
     ## Version History
 
+    - v2 (``SteerByWire-v2`` only; every other id stays v1): the paper's
+      simulation study at the reading its whole text supports best
+      (``results/reproduction/REPORT.md``): the paper's eq. (2) friction,
+      ``friction="coulomb"``, and the Fig. 3 ramp at 0.175 rad/s for 1 s, in
+      place of v1's stick-slip friction and 0.25 rad/s. The class, its
+      arguments, observation and reward are unchanged; ``SteerByWire-v1``
+      stays registered for comparison.
     - v1: one observation space for every id: the command history is 200
       entries long whatever the delay (it was ``ceil(max_delay / T)``), and the
       ``delay`` field's upper bound is the history's span. Dynamics and reward

@@ -12,6 +12,7 @@ import copy
 import gymnasium as gym
 
 from sbw_gym.config import DEFAULT_EPISODE_STEPS
+from sbw_gym.references import Ramp
 
 __all__ = ["ENV_IDS", "ENV_KWARGS", "PLANT_RANDOMIZATION", "register_envs"]
 
@@ -29,6 +30,15 @@ PLANT_RANDOMIZATION: dict[str, tuple[float, float]] = {
 ENV_KWARGS: dict[str, dict] = {
     # The paper's simulation study (section 4.1): Table 1-2 plant, 90 ms delay, the ramp of Fig. 3.
     "SteerByWire-v1": {"params": "sim", "delay": 0.09, "reference": "paper-ramp"},
+    # The paper's simulation study at the reading its whole text supports best (results/reproduction/REPORT.md:
+    # the ten 90 ms numbers within 7%, C1-C6 reproduced): the paper's eq. (2) Coulomb friction with sign(0) = 0,
+    # and the Fig. 3 ramp at 0.175 rad/s for 1 s. v1 (stick-slip friction, 0.25 rad/s) stays for comparison.
+    "SteerByWire-v2": {
+        "params": "sim",
+        "delay": 0.09,
+        "reference": Ramp(slope=0.175, ramp_time=1.0),
+        "friction": "coulomb",
+    },
     # Training: any delay from 20 to 150 ms (the range of Fig. 4), random references.
     "SteerByWireRandom-v1": {"params": "sim", "delay": (0.02, 0.15), "reference": "random"},
     # Training for robustness: as SteerByWireRandom-v1 with the plant drawn per episode (PLANT_RANDOMIZATION).

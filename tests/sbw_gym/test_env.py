@@ -35,7 +35,7 @@ def test_seeded_rollouts_are_bit_identical(env_id):
     assert np.array_equal(runs[0][0], runs[1][0])
     assert np.array_equal(runs[0][1], runs[1][1])
     other = rollout(gym.make(env_id), actions, seed=8)
-    if env_id != "sbw_gym/SteerByWire-v1":  # the paper's env has nothing random
+    if env_id not in ("sbw_gym/SteerByWire-v1", "sbw_gym/SteerByWire-v2"):  # the paper's envs have nothing random
         assert not np.array_equal(runs[0][0], other[0])
 
 
