@@ -5,12 +5,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import gymnasium as gym
 
-from baselines.reproduction.claims import evaluate_claims
 from baselines.reproduction.experiments import (
+    DESIGNS,
     FRICTION_LAWS,
     PAPER_CONTROLLERS,
     SIM_ID,
@@ -19,13 +20,14 @@ from baselines.reproduction.experiments import (
     run_study,
 )
 from baselines.reproduction.figures import make_figures
-from baselines.reproduction.report import describe_reading, render_report
-from baselines.reproduction.sensitivity import FACTORS, Factor, run_sensitivity
+from baselines.reproduction.readings import Candidate, best_candidate, candidate
+from baselines.reproduction.report import bench_metrics, describe_reading, render_report
+from baselines.reproduction.sensitivity import FACTORS, Factor, Fit, Reading, run_sensitivity
 from sbw_gym.cli import HelpFormatter
 from sbw_gym.config import EnvConfig
 from sbw_gym.files import write_text_atomic
 
-__all__ = ["main"]
+__all__ = ["main", "whole_paper_candidates"]
 
 #: The quick run's sensitivity study: one level of two factors (for tests).
 QUICK_FACTORS = tuple(
@@ -33,13 +35,47 @@ QUICK_FACTORS = tuple(
 )
 
 
+def whole_paper_candidates(study, sensitivity, episode_duration, log) -> list[Candidate]:
+    """Every reading of the whole paper the run judges, under each sweep design.
+
+    The default reading under each friction law (its sweeps from ``study``),
+    and the 90 ms sensitivity study's best-supported reading with its changes
+    applied under each law (the delay sweep rerun there under each design).
+    C6 comes from the bench under each reading's law.
+    """
+    candidates = []
+    for law in study.laws:
+        bench = bench_metrics(study, law)
+        for design in DESIGNS:
+            candidates.append(
+                candidate(sensitivity.default(law), design, study.delays, study.sweep[design][law], bench)
+            )
+    best = sensitivity.best
+    moved = best.reading.changes(Reading.default(best.reading.law))
+    moved.pop("law", None)
+    if not moved:
+        return candidates
+    for law in study.laws:
+        reading = replace(Reading.default(law), **moved)
+        fit = sensitivity.fit_of(reading)
+        if fit is None:
+            log(f"the best-supported reading under friction {law!r} at 90 ms")
+            runs = run_settings(PAPER_CONTROLLERS, reading.env_kwargs(episode_duration), record=True)
+            fit = Fit(reading, None, {name: replace(run, trajectory=None) for name, run in runs.items()})
+        for design in DESIGNS:
+            log(f"delay sweep under the best-supported reading, friction {law!r}, design {design!r}")
+            sweep = run_delay_sweep(PAPER_CONTROLLERS, reading.env_kwargs(episode_duration), study.delays, design)
+            candidates.append(candidate(fit, design, study.delays, sweep, bench_metrics(study, law)))
+    return candidates
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the study and write the figures and ``REPORT.md`` into ``--out``."""
     parser = argparse.ArgumentParser(
         prog="sbw-reproduce",
         description="Regenerate the reproduction of the paper from scratch: the paper's cases under both friction "
-        "laws, the sensitivity study, the claims C1-C6, the figures and REPORT.md (about 5-10 minutes on a 2-core "
-        "machine; --quick about half a minute).",
+        "laws, both designs of the delay sweep, the sensitivity study, the claims C1-C6, the figures and REPORT.md "
+        "(about 20 minutes on a shared 2-core machine; --quick a few minutes).",
         formatter_class=HelpFormatter,
     )
     parser.add_argument("--out", type=Path, default=Path("results/reproduction"), help="output folder")
@@ -55,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
 
     print(
         f"sbw-reproduce: writing REPORT.md and the figures into {args.out}/; "
-        + ("the quick run takes about half a minute" if args.quick else "the full run takes about 5-10 minutes")
+        + ("the quick run takes a few minutes" if args.quick else "the full run takes about 20 minutes")
         + " on a 2-core machine",
         file=sys.stderr,
     )
@@ -63,23 +99,16 @@ def main(argv: list[str] | None = None) -> int:
     duration = 1.5 if args.quick else None
     factors = QUICK_FACTORS if args.quick else FACTORS
     sensitivity = run_sensitivity(PAPER_CONTROLLERS, FRICTION_LAWS, factors, episode_duration=duration, log=log)
-    best = sensitivity.best
-    best_sweep = None
-    if best.factor is not None:
-        log("delay sweep under the best-supported reading")
-        sweep = run_delay_sweep(PAPER_CONTROLLERS, best.reading.env_kwargs(duration), study.delays)
-        means = {name: [run.mean_error for run in runs] for name, runs in sweep.items()}
-        best_sweep = evaluate_claims(best.errors, study.delays, means)
-    best_runs = None
-    if best.factor is not None:
-        log("the best-supported reading, recorded for its Fig. 3 analogue")
-        runs = run_settings(PAPER_CONTROLLERS, best.reading.env_kwargs(duration), record=True)
-        best_runs = (describe_reading(best), best.reading.law, runs)
-    figures = make_figures(study, args.out, sensitivity, best_runs)
+    candidates = whole_paper_candidates(study, sensitivity, duration, log)
+    chosen = best_candidate(candidates)
+    log("the whole paper's best-supported reading, recorded for its Fig. 3 analogue")
+    runs = run_settings(PAPER_CONTROLLERS, chosen.reading.env_kwargs(duration), record=True)
+    best_runs = (describe_reading(chosen.fit), chosen.reading.law, runs)
+    figures = make_figures(study, args.out, sensitivity, best_runs, candidates, chosen)
     command = "sbw-reproduce" + (" --quick" if args.quick else "")
     max_current = EnvConfig.from_kwargs(**gym.spec(SIM_ID).kwargs).max_current
     seconds = time.perf_counter() - start
-    report = render_report(study, figures, command, max_current, sensitivity, best_sweep)
+    report = render_report(study, figures, command, max_current, sensitivity, candidates, chosen)
     write_text_atomic(args.out / "REPORT.md", report)
     print(f"sbw-reproduce: wrote {args.out / 'REPORT.md'} and {len(figures)} figures in {seconds:.0f} s",
           file=sys.stderr)  # fmt: skip

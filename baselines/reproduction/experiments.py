@@ -8,6 +8,14 @@ The paper's cases run under each friction law the env offers for the
 comparison (:data:`FRICTION_LAWS`: the env's default stick-slip and the
 paper's eq. (2), Coulomb friction with sign(0) = 0), and once without
 friction, to tell what friction as such does.
+
+The delay sweep (Figs. 4 and 6) runs under each design of :data:`DESIGNS`.
+The paper says only that the controllers' "control parameters" were tuned at
+90 ms (section 4.1 after Fig. 4, section 4.2 after Fig. 6), so
+:data:`FIXED` designs every controller for 90 ms at every plant delay, and
+:data:`MATCHED` gives the nominal model the plant's delay at each point while
+the tuned constants (the filters' lambda, the PID gains) keep their 90 ms
+values (the presets carry no delay of their own).
 """
 
 from __future__ import annotations
@@ -25,7 +33,10 @@ from sbw_gym.vector_env import SteerByWireVectorEnv
 __all__ = [
     "BENCH_INPUTS",
     "DEFAULT_LAW",
+    "DESIGNS",
+    "FIXED",
     "FRICTION_LAWS",
+    "MATCHED",
     "NO_FRICTION",
     "PAPER_CONTROLLERS",
     "PAPER_LAW",
@@ -49,6 +60,10 @@ DEFAULT_LAW, PAPER_LAW = "stick-slip", "coulomb"
 FRICTION_LAWS = (DEFAULT_LAW, PAPER_LAW)
 #: The plant variant without friction (what friction as such does).
 NO_FRICTION = "none"
+#: The delay sweep's designs: every controller designed for the nominal 90 ms at every plant delay, or the
+#: nominal model's delay equal to the plant's at each point (the tunings, lambda and the PID gains, kept).
+FIXED, MATCHED = "fixed", "matched"
+DESIGNS = (FIXED, MATCHED)
 #: The span (s) over which the paper reports IMC_nd's steady-state error (about -0.0070 rad, after Fig. 3).
 SETTLED_WINDOW = (2.0, 5.0)
 
@@ -78,15 +93,16 @@ class Run:
 class Study:
     """Everything the report and figures need.
 
-    ``sim`` and ``sweep`` are keyed by plant variant: each of
-    :data:`FRICTION_LAWS`, and :data:`NO_FRICTION`.
+    ``sim`` is keyed by plant variant (each of :data:`FRICTION_LAWS`, and
+    :data:`NO_FRICTION`), ``sweep`` by design (:data:`DESIGNS`), then variant.
     """
 
     controllers: tuple[str, ...]
     laws: tuple[str, ...] = FRICTION_LAWS
     sim: dict[str, dict[str, Run]] = field(default_factory=dict)  # variant -> controller -> run at 90 ms
     delays: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    sweep: dict[str, dict[str, list[Run]]] = field(default_factory=dict)  # variant -> controller -> per delay
+    # design -> variant -> controller -> per delay
+    sweep: dict[str, dict[str, dict[str, list[Run]]]] = field(default_factory=dict)
     bench: dict[str, dict[str, dict[str, Run]]] = field(default_factory=dict)  # law -> input -> controller -> run
     bench_seeds: tuple[int, ...] = ()
 
@@ -146,19 +162,34 @@ def run_settings(names, env_kwargs: dict, seeds=(0,), options=None, record=False
     return runs
 
 
-def run_delay_sweep(names, env_kwargs: dict, delays) -> dict[str, list[Run]]:
-    """Each controller, designed for the env's nominal delay, at each plant delay of ``delays`` (s)."""
-    # The env's delay range spans the sweep; its nominal delay (the controllers' design delay) is
-    # fixed by the preset, and the plant's is set per episode.
-    sweep_env = {**env_kwargs, "delay": (float(min(delays)), float(max(delays)))}
+def run_delay_sweep(names, env_kwargs: dict, delays, design: str = FIXED) -> dict[str, list[Run]]:
+    """Each controller at each plant delay of ``delays`` (s), under ``design`` (one of :data:`DESIGNS`).
+
+    :data:`FIXED`: every controller designed for the env's nominal delay
+    (``env_kwargs["delay"]``, which ``delays`` must span). :data:`MATCHED`:
+    at each delay every controller designed for that delay, with the same
+    tuning (an env whose fixed delay is the plant's).
+    """
+    if design not in DESIGNS:
+        raise ValueError(f"design must be one of {', '.join(map(repr, DESIGNS))}, got {design!r}")
+    nominal = float(env_kwargs["delay"])
+    if not min(delays) <= nominal <= max(delays):
+        raise ValueError(f"delays must span the nominal delay {nominal} s, got {list(delays)}")
+    sweep_env = dict(env_kwargs)
     # A shorter control period needs more past commands to span the longest delay.
     needed = history_steps(float(max(delays)), EnvConfig.from_kwargs(**env_kwargs).control_period)
     if needed > DEFAULT_HISTORY_LENGTH:
         sweep_env["history_length"] = needed
-    nominal = float(env_kwargs["delay"])
-    if not min(delays) <= nominal <= max(delays):
-        raise ValueError(f"delays must span the nominal delay {nominal} s, got {list(delays)}")
-    per_delay = [run_settings(names, sweep_env, options={"delay": float(d)}) for d in delays]
+    if design == MATCHED:
+        per_delay = [run_settings(names, {**sweep_env, "delay": float(d)}) for d in delays]
+    else:
+        # The env's delay range spans the sweep, its middle (the controllers' design delay) is the
+        # nominal delay, and the plant's is set per episode.
+        low, high = float(min(delays)), float(max(delays))
+        if abs((low + high) / 2 - nominal) > 1e-12:
+            raise ValueError(f"delays must be centred on the nominal delay {nominal} s, got {list(delays)}")
+        sweep_env["delay"] = (low, high)
+        per_delay = [run_settings(names, sweep_env, options={"delay": float(d)}) for d in delays]
     return {name: [runs[name] for runs in per_delay] for name in names}
 
 
@@ -179,9 +210,11 @@ def run_study(quick: bool = False, laws: tuple[str, ...] = FRICTION_LAWS, log=pr
     for variant in study.variants:
         log(f"simulation at 90 ms, friction {variant!r}")
         study.sim[variant] = run_settings(study.controllers, {**sim, **friction_kwargs(variant)}, record=True)
-        log(f"delay sweep {study.delays[0]:g}-{study.delays[-1]:g} s, friction {variant!r}")
         names = study.controllers if variant != NO_FRICTION else PAPER_CONTROLLERS
-        study.sweep[variant] = run_delay_sweep(names, {**sim, **friction_kwargs(variant)}, study.delays)
+        for design in DESIGNS:
+            log(f"delay sweep {study.delays[0]:g}-{study.delays[-1]:g} s, friction {variant!r}, design {design!r}")
+            sweep = run_delay_sweep(names, {**sim, **friction_kwargs(variant)}, study.delays, design)
+            study.sweep.setdefault(design, {})[variant] = sweep
     study.bench_seeds = (0,) if quick else tuple(range(5))
     for law in study.laws:
         study.bench[law] = {}

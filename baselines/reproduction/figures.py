@@ -6,8 +6,18 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.reproduction.experiments import BENCH_INPUTS, DEFAULT_LAW, NO_FRICTION, PAPER_LAW, Study
+from baselines.reproduction.experiments import (
+    BENCH_INPUTS,
+    DEFAULT_LAW,
+    DESIGNS,
+    FIXED,
+    MATCHED,
+    NO_FRICTION,
+    PAPER_LAW,
+    Study,
+)
 from baselines.reproduction.paper import BENCH_RESULTS, IMC_ND_SETTLED_ERROR, SIM_RESULTS
+from baselines.reproduction.readings import Candidate
 from baselines.reproduction.sensitivity import Reading, Sensitivity
 from sbw_gym.files import atomic_path
 
@@ -80,24 +90,30 @@ def _tracking(panels: dict[str, dict], names, title: str, path: Path) -> None:
     plt.close(fig)
 
 
-def _sweep(study: Study, names, title: str, path: Path) -> None:
+def _sweep(panels: dict[str, dict[str, dict]], delays, names, title: str, path: Path) -> None:
+    """Mean error against the plant delay, one panel per sweep design.
+
+    ``panels`` maps a panel title to {line label: (line style, controller -> runs per delay)}.
+    """
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(10, 6))
-    delays_ms = study.delays * 1e3
-    for name in names:
-        for variant in study.variants:
-            means = [run.mean_error for run in study.sweep[variant][name]]
-            ax.plot(delays_ms, means, LAW_STYLES[variant], marker="o" if variant == DEFAULT_LAW else None,
-                    color=COLORS[name], ms=4, lw=1.6 if variant != NO_FRICTION else 1.1,
-                    label=f"{LABELS[name]}, {LAW_LABELS[variant]}")  # fmt: skip
-        ax.plot(90, SIM_RESULTS[name][1], "*", color=COLORS[name], ms=15, mec="k", label=f"{LABELS[name]}: paper")
-    ax.axvline(90, color="k", lw=0.8, ls="--")
-    ax.set_xlabel("plant delay $\\tau$ (ms); controllers designed for 90 ms")
-    ax.set_ylabel("mean tracking error (rad)")
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig, axes = plt.subplots(1, len(panels), figsize=(8 * len(panels), 6), sharey=True, squeeze=False)
+    delays_ms = np.asarray(delays) * 1e3
+    for ax, (panel, lines) in zip(axes[0], panels.items(), strict=True):
+        for name in names:
+            for label, (style, sweep) in lines.items():
+                means = [run.mean_error for run in sweep[name]]
+                ax.plot(delays_ms, means, style, marker="o" if style == "-" else None, color=COLORS[name], ms=4,
+                        lw=1.1 if style == ":" else 1.6, label=f"{LABELS[name]}, {label}")  # fmt: skip
+            ax.plot(90, SIM_RESULTS[name][1], "*", color=COLORS[name], ms=15, mec="k", label=f"{LABELS[name]}: paper")
+        ax.axvline(90, color="k", lw=0.8, ls="--")
+        ax.set_xlabel("plant delay $\\tau$ (ms)")
+        ax.set_title(panel, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("mean tracking error (rad)")
+    axes[0, -1].legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.suptitle(title)
+    fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
 
@@ -163,13 +179,26 @@ def _sensitivity(sensitivity: Sensitivity, path: Path) -> None:
     plt.close(fig)
 
 
+#: The sweep designs' panel titles.
+DESIGN_TITLES = {
+    FIXED: "every controller designed for 90 ms at every plant delay",
+    MATCHED: "nominal model's delay = the plant's, the 90 ms tunings (lambda, PID gains)",
+}
+
+
 def make_figures(
-    study: Study, out: Path, sensitivity: Sensitivity | None = None, best: tuple[str, str, dict] | None = None
+    study: Study,
+    out: Path,
+    sensitivity: Sensitivity | None = None,
+    best: tuple[str, str, dict] | None = None,
+    candidates: list[Candidate] | None = None,
+    chosen: Candidate | None = None,
 ) -> list[Path]:
     """Write every figure into ``out``; returns their paths.
 
-    ``best`` is (a label of the best-supported reading, its friction law, its recorded runs), for the Fig. 3
-    analogue under that reading.
+    ``best`` is (a label of the whole paper's best-supported reading, its friction law, its recorded runs), for
+    the Fig. 3 analogue under that reading; ``candidates`` the readings judged, whose sweeps at ``chosen``'s
+    reading (under each law and design) give the Figs. 4 and 6 analogues there.
     """
     import matplotlib
 
@@ -184,10 +213,15 @@ def make_figures(
     three = ("imc-allpole", "imc-nodelay", "pid")
     approx = ("imc-allpole", "imc-pade", "imc-taylor")
     sim = {law: study.sim[law] for law in study.laws}
+    default_panels = {
+        DESIGN_TITLES[d]: {LAW_LABELS[v]: (LAW_STYLES[v], study.sweep[d][v]) for v in study.variants} for d in DESIGNS
+    }
     _tracking(sim, three, "Fig. 3 analogue: paper ramp, $\\tau$ = 90 ms", paths["fig3"])
-    _sweep(study, three, "Fig. 4 analogue: mean error against the plant delay", paths["fig4"])
+    _sweep(default_panels, study.delays, three, "Fig. 4 analogue, default reading: mean error against the plant "
+           "delay", paths["fig4"])  # fmt: skip
     _tracking(sim, approx, "Fig. 5 analogue: delay approximations, $\\tau$ = 90 ms", paths["fig5"])
-    _sweep(study, approx, "Fig. 6 analogue: delay approximations against the plant delay", paths["fig6"])
+    _sweep(default_panels, study.delays, approx, "Fig. 6 analogue, default reading: delay approximations against "
+           "the plant delay", paths["fig6"])  # fmt: skip
     _bench(study, paths["bench"])
     if sensitivity is not None:
         paths["sensitivity"] = out / "sensitivity_90ms.png"
@@ -195,6 +229,23 @@ def make_figures(
     if best is not None:
         label, law, runs = best
         paths["best"] = out / "fig3_best_reading.png"
-        title = f"Fig. 3 analogue under the best-supported reading: {label}, $\\tau$ = 90 ms"
+        title = f"Fig. 3 analogue under the whole paper's best-supported reading: {label}, $\\tau$ = 90 ms"
         _tracking({law: runs}, three, title, paths["best"])
+    if chosen is not None and candidates:
+        moved = chosen.reading.changes(Reading.default(chosen.reading.law))
+        moved.pop("law", None)
+        same = [c for c in candidates if c.reading.changes(chosen.reading).keys() <= {"law"}]
+        panels = {
+            DESIGN_TITLES[d]: {
+                LAW_LABELS[c.reading.law]: (LAW_STYLES[c.reading.law], c.sweep) for c in same if c.design == d
+            }
+            for d in DESIGNS
+        }
+        where = ", ".join(f"{k.replace('_', ' ')} {v:g}" for k, v in moved.items()) or "the default reading"
+        paths["fig4_best"] = out / "fig4_best_reading.png"
+        _sweep(panels, chosen.delays, three, f"Fig. 4 analogue at the whole paper's reading ({where})",
+               paths["fig4_best"])  # fmt: skip
+        paths["fig6_best"] = out / "fig6_best_reading.png"
+        _sweep(panels, chosen.delays, approx, f"Fig. 6 analogue at the whole paper's reading ({where})",
+               paths["fig6_best"])  # fmt: skip
     return list(paths.values())

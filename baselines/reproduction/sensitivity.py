@@ -81,6 +81,22 @@ class Reading:
             raise TypeError(f"{SIM_ID}'s reference must be a Ramp, got {type(ramp).__name__}")
         return cls(law, ramp.slope, ramp.ramp_time, 1.0, config.control_period, config.physics_step, config.max_current)
 
+    @classmethod
+    def registered(cls, env_id: str) -> Reading:
+        """The reading a registered simulation id (e.g. ``"sbw_gym/SteerByWire-v2"``) makes, friction law included.
+
+        Its friction magnitude is counted from ``SteerByWire-v1``'s plant.
+        """
+        config = EnvConfig.from_kwargs(**gym.spec(env_id).kwargs)
+        ramp = config.reference
+        if not isinstance(ramp, Ramp):
+            raise TypeError(f"{env_id}'s reference must be a Ramp, got {type(ramp).__name__}")
+        scale = config.params.friction_torque / EnvConfig.from_kwargs(**gym.spec(SIM_ID).kwargs).params.friction_torque
+        return cls(
+            config.friction, ramp.slope, ramp.ramp_time, scale, config.control_period, config.physics_step,
+            config.max_current,
+        )  # fmt: skip
+
     def env_kwargs(self, episode_duration: float | None = None) -> dict:
         """The simulation env's keyword arguments for this reading."""
         spec = dict(gym.spec(SIM_ID).kwargs)
@@ -220,6 +236,10 @@ class Sensitivity:
     def of_factor(self, factor: str, law: str) -> list[Fit]:
         """The fits that move ``factor`` under ``law``, by level."""
         return [f for f in self.fits if f.factor == factor and f.reading.law == law]
+
+    def fit_of(self, reading: Reading) -> Fit | None:
+        """The first fit of ``reading``, or None if it was not tried."""
+        return next((f for f in self.fits if f.reading == reading), None)
 
     def around(self) -> list[Fit]:
         """The second round's fits (each other factor moved from the best first-round reading)."""

@@ -11,8 +11,19 @@ import pytest
 
 from baselines.reproduction.claims import evaluate_claims, verdict
 from baselines.reproduction.cli import main
-from baselines.reproduction.experiments import DEFAULT_LAW, SIM_ID, Run, run_settings
+from baselines.reproduction.experiments import (
+    DEFAULT_LAW,
+    FIXED,
+    MATCHED,
+    PAPER_LAW,
+    SIM_ID,
+    Run,
+    run_delay_sweep,
+    run_settings,
+)
 from baselines.reproduction.paper import SIM_RESULTS
+from baselines.reproduction.readings import best_candidate, candidate
+from baselines.reproduction.report import PAPER_ID
 from baselines.reproduction.sensitivity import Factor, Fit, Reading, run_sensitivity
 
 
@@ -28,14 +39,20 @@ def test_quick_run_writes_report_with_computed_verdicts(tmp_path):
         "fig6_approximations_vs_delay",
         "tables5_6_bench",
         "sensitivity_90ms",
+        "fig3_best_reading",
+        "fig4_best_reading",
+        "fig6_best_reading",
     ):
         assert (tmp_path / f"{png}.png").stat().st_size > 10_000
         assert f"({png}.png)" in report
     assert not list(tmp_path.glob("*.tmp"))
     # The account of the differences: the best-supported reading, and each of the paper's ten numbers.
     assert re.search(
-        r"Best-supported reading \(experiment 'sensitivity'.*\): .+\. It puts \d+ of the paper's 10", report
+        r"Best-supported reading of the whole paper \(.*\): \*\*.+\*\*\. It reproduces \d+ of the 17", report
     )
+    # The sweep's design is a factor: the default reading's claims under both designs, the paper's words quoted.
+    assert "| claim | stick-slip, all designed for 90 ms | stick-slip, model delay = plant's, 90 ms tunings |" in report
+    assert "控制参数均是在延迟时间为 90 ms 下调校的" in report and "控制器参数均是在时间延迟为 90 ms时调校" in report
     for number in ("IMC_d max", "IMC_d mean", "IMC_nd mean", "PID max", "IMC Taylor mean"):
         assert f"| {number} | " in report
     assert "the paper reports about -0.0070 for IMC_nd" in report
@@ -151,3 +168,68 @@ def test_reading_drives_the_env():
         replace(default, law="viscous")
     with pytest.raises(ValueError, match="friction_scale must be a finite number >= 0"):
         replace(default, friction_scale=-1.0)
+
+
+def _scores(run: Run) -> tuple[float, float, float]:
+    """A run's metrics that every run has (the recorded-only ones are NaN, which equals nothing)."""
+    return run.max_error, run.mean_error, run.saturation_fraction
+
+
+def test_sweep_designs_differ_only_where_the_design_has_a_delay():
+    """PID and IMC_nd have no delay in their design: both designs give them the same runs, bit for bit.
+
+    IMC_d's internal model has one: the designs agree at its 90 ms design delay and differ elsewhere.
+    """
+    names = ("imc-allpole", "imc-nodelay", "pid")
+    kwargs = dict(gym.spec(SIM_ID).kwargs, episode_duration=0.6)
+    delays = (0.03, 0.09, 0.15)
+    fixed, matched = (
+        {name: [_scores(run) for run in runs] for name, runs in run_delay_sweep(names, kwargs, delays, design).items()}
+        for design in (FIXED, MATCHED)
+    )
+    for name in ("imc-nodelay", "pid"):
+        assert fixed[name] == matched[name]
+    assert fixed["imc-allpole"][1] == matched["imc-allpole"][1]
+    assert fixed["imc-allpole"][0] != matched["imc-allpole"][0] and fixed["imc-allpole"][2] != matched["imc-allpole"][2]
+    with pytest.raises(ValueError, match="design must be one of 'fixed', 'matched', got 'adaptive'"):
+        run_delay_sweep(names, kwargs, delays, "adaptive")
+    with pytest.raises(ValueError, match=r"delays must be centred on the nominal delay 0\.09 s"):
+        run_delay_sweep(names, kwargs, (0.03, 0.09), FIXED)
+
+
+def test_the_paper_id_is_a_reading_of_the_sensitivity_study():
+    """SteerByWire-v2 is the Coulomb reading at 0.175 rad/s: its env and the reading's give the same runs."""
+    reading = Reading.registered(PAPER_ID)
+    assert reading == replace(Reading.default(PAPER_LAW), slope=0.175)
+    assert Reading.registered(SIM_ID) == Reading.default(DEFAULT_LAW)
+    names = ("imc-allpole", "pid")
+
+    def scores(kwargs):
+        return {name: _scores(run) for name, run in run_settings(names, kwargs).items()}
+
+    registered = scores(dict(gym.spec(PAPER_ID).kwargs, episode_duration=0.6))
+    assert scores(reading.env_kwargs(0.6)) == registered
+    assert scores(Reading.default(PAPER_LAW).env_kwargs(0.6)) != registered
+
+
+def test_the_whole_paper_reading_is_the_one_with_most_findings_reproduced():
+    """Claims count beside the ten numbers; between equals, fewer changes from the default reading win."""
+    _, delays, sweep, bench = _numbers()
+
+    def runs(means):
+        return {name: [Run(0.0, m, 0.0, 0.0) for m in values] for name, values in means.items()}
+
+    flat = dict(sweep, **{"imc-allpole": [0.004, 0.009, 0.0044, 0.02]})  # IMC_d varies most: C2 and C5 fail
+    exact = _fit(lambda name, metric: 1.0)
+    good = candidate(exact, MATCHED, delays, runs(sweep), bench)
+    bad = candidate(exact, FIXED, delays, runs(flat), bench)
+    assert good.reproduced == 6 and bad.verdicts["C2"] == "partly" and bad.reproduced < 6
+    assert good.agreements == 10 + 6 and good.findings == 17  # the settled error is unknown here (NaN)
+    assert best_candidate([bad, good]) is good
+    # Ten numbers 10% off and every claim beat ten exact numbers and fewer claims.
+    off = candidate(_fit(lambda name, metric: 1.1), FIXED, delays, runs(sweep), bench)
+    assert best_candidate([bad, off]) is off
+    moved = _fit(lambda name, metric: 1.0, replace(Reading.default(DEFAULT_LAW), slope=0.2))
+    assert best_candidate([candidate(moved, MATCHED, delays, runs(sweep), bench), good]) is good
+    with pytest.raises(ValueError, match="design must be one of"):
+        candidate(exact, "adaptive", delays, runs(sweep), bench)
