@@ -49,7 +49,11 @@ __all__ = [
     "write_figures",
 ]
 
-_SWEEP_REFERENCES = {"paper-ramp": "paper ramp (0.25 rad/s for 1 s)", "random": "seeded random references"}
+_SWEEP_REFERENCES = {
+    "paper-ramp": "paper ramp (0.25 rad/s for 1 s)",
+    "paper-ramp-v2": "paper ramp (0.175 rad/s for 1 s, eq. 2 friction)",
+    "random": "seeded random references",
+}
 
 FAMILIES = ("classical baselines", "SB3 agents", "other policies")
 """The families the delay figure groups policies in, in the order of its rows."""

@@ -5,14 +5,15 @@ reference) and the seeds its episodes reset with; all of a scenario's seeds
 run as one batch in the vector env. Scenarios belong to a *group*, the unit
 the leaderboard aggregates and ranks over.
 
-The default suite, ``sbw-suite`` version 1 (:data:`DEFAULT_SUITE`):
+The default suite, ``sbw-suite`` version 2 (:data:`DEFAULT_SUITE`):
 
 ============  ===============================================================  =======
 group         scenarios                                                        seeds
 ============  ===============================================================  =======
-paper         the paper's simulation study (Tables 1-2 plant, exact sensor):   1 each
-              its ramp at 30, 60, 90, 120 and 150 ms (Fig. 4)                  (no
-                                                                               randomness)
+paper         the paper's simulation study as ``sbw_gym/SteerByWire-v2``       1 each
+              (Tables 1-2 plant, exact sensor, eq. 2 Coulomb friction, the     (no
+              Fig. 3 ramp at 0.175 rad/s): at 30, 60, 90, 120 and 150 ms       randomness)
+              (Fig. 4), each controller designed for the scenario's delay
 delay-sweep   seeded random references at 30, 60, 90, 120 and 150 ms           8 each
 random-delay  random references, base delay drawn per episode in 20-150 ms     16
 jitter        random references, 90 ms +- 30 ms per command                    16
@@ -21,7 +22,12 @@ bench         the bench plant (45 ms transport + 35 ms sensor low-pass +       4
 mismatch      random references at 90 ms on the two mismatched plants below    8 each
 ============  ===============================================================  =======
 
-That is 17 scenarios and 105 episodes per policy. Every (policy, scenario)
+That is 17 scenarios and 105 episodes per policy. Version 1
+(:data:`SUITE_V1`, kept and pinned) is the same but for the paper group: the
+reading of ``sbw_gym/SteerByWire-v1`` (stick-slip friction, the ramp at
+0.25 rad/s), which puts one of the paper's ten 90 ms numbers within 15%
+where v2's reading puts all ten and reproduces its claims C1-C6
+(``results/reproduction/REPORT.md``). Every (policy, scenario)
 pair costs about the same (the per-step Python overhead of one batched
 episode, whatever the batch size), so the suite keeps the pairs few and the
 seeds many.
@@ -49,11 +55,33 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from sbw_gym.config import DEFAULT_DELAY, DEFAULT_EPISODE_DURATION
+from sbw_gym.config import DEFAULT_DELAY, DEFAULT_EPISODE_DURATION, FRICTION_LAWS
 from sbw_gym.params import PRESETS, SteerByWireParams
 from sbw_gym.references import PRESET_REFERENCES
+from sbw_gym.registration import ENV_KWARGS
 
-__all__ = ["DEFAULT_SUITE", "PLANTS", "QUICK_SUITE", "SUITES", "Plant", "Scenario", "Suite", "get_suite"]
+__all__ = [
+    "DEFAULT_SUITE",
+    "PLANTS",
+    "PUBLISHED_SUITES",
+    "QUICK_SUITE",
+    "REFERENCES",
+    "SUITES",
+    "SUITE_V1",
+    "Plant",
+    "Scenario",
+    "Suite",
+    "get_suite",
+]
+
+#: The paper's simulation at the reading the reproduction supports best: its ramp and friction law.
+_PAPER_V2 = ENV_KWARGS["SteerByWire-v2"]
+
+#: The references a scenario may name: the env's presets and the paper ramp of ``sbw_gym/SteerByWire-v2``.
+REFERENCES = {**PRESET_REFERENCES, "paper-ramp-v2": _PAPER_V2["reference"]}
+
+#: The friction law a scenario has unless it names one (the env's default).
+_DEFAULT_FRICTION = FRICTION_LAWS[0]
 
 
 @dataclass(frozen=True)
@@ -107,7 +135,7 @@ class Scenario:
     plant
         A key of :data:`PLANTS`.
     reference
-        A key of :data:`sbw_gym.references.PRESET_REFERENCES`.
+        A key of :data:`REFERENCES`.
     delay
         Fixed base delay (s), or a ``(low, high)`` range drawn per episode.
     delay_jitter
@@ -116,6 +144,8 @@ class Scenario:
         The episodes' reset seeds.
     episode_duration
         Episode length (s); the suites use the env's 5 s, tests shorten it.
+    friction
+        The plant's friction law, one of :data:`sbw_gym.config.FRICTION_LAWS`.
     """
 
     name: str
@@ -126,15 +156,21 @@ class Scenario:
     delay_jitter: float = 0.0
     seeds: tuple[int, ...] = (0,)
     episode_duration: float = DEFAULT_EPISODE_DURATION
+    friction: str = _DEFAULT_FRICTION
 
     def __post_init__(self) -> None:
         if not self.name or not self.group:
             raise ValueError(f"scenario name and group must be non-empty, got {self.name!r}, {self.group!r}")
         if self.plant not in PLANTS:
             raise ValueError(f"scenario {self.name!r}: plant must be one of {sorted(PLANTS)}, got {self.plant!r}")
-        if self.reference not in PRESET_REFERENCES:
+        if self.reference not in REFERENCES:
             raise ValueError(
-                f"scenario {self.name!r}: reference must be one of {sorted(PRESET_REFERENCES)}, got {self.reference!r}"
+                f"scenario {self.name!r}: reference must be one of {sorted(REFERENCES)}, got {self.reference!r}"
+            )
+        if self.friction not in FRICTION_LAWS:
+            raise ValueError(
+                f"scenario {self.name!r}: friction must be one of {', '.join(map(repr, FRICTION_LAWS))}, "
+                f"got {self.friction!r}"
             )
         if not self.seeds or len(set(self.seeds)) != len(self.seeds) or any(s < 0 for s in self.seeds):
             raise ValueError(f"scenario {self.name!r}: seeds must be distinct integers >= 0, got {self.seeds!r}")
@@ -159,13 +195,14 @@ class Scenario:
             "nominal_params": plant.nominal_params,
             "delay": self.delay,
             "delay_jitter": self.delay_jitter,
-            "reference": self.reference,
+            "reference": self.reference if self.reference in PRESET_REFERENCES else REFERENCES[self.reference],
             "episode_duration": self.episode_duration,
+            "friction": self.friction,
         }
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready description (the form results files record)."""
-        return {
+        """A JSON-ready description (the form results files record; the friction law only when not the default)."""
+        data = {
             "name": self.name,
             "group": self.group,
             "plant": self.plant,
@@ -175,6 +212,9 @@ class Scenario:
             "seeds": list(self.seeds),
             "episode_duration": self.episode_duration,
         }
+        if self.friction != _DEFAULT_FRICTION:
+            data["friction"] = self.friction
+        return data
 
 
 @dataclass(frozen=True)
@@ -238,7 +278,7 @@ class Suite:
         content = {
             "scenarios": [s.to_dict() for s in self.scenarios],
             "plants": {p: [repr(PLANTS[p].params), repr(PLANTS[p].nominal_params)] for p in plants},
-            "references": {r: repr(PRESET_REFERENCES[r]) for r in sorted({s.reference for s in self.scenarios})},
+            "references": {r: repr(REFERENCES[r]) for r in sorted({s.reference for s in self.scenarios})},
         }
         return hashlib.sha256(json.dumps(content, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -267,13 +307,19 @@ def _scenario(
     seeds: int,
     jitter: float = 0.0,
     condition: str | None = None,
+    friction: str = _DEFAULT_FRICTION,
 ) -> Scenario:
     label = condition or _delay_label(delay, jitter)
-    return Scenario(f"{group}/{reference}/{label}", group, plant, reference, delay, jitter, tuple(range(seeds)))
+    name = f"{group}/{reference}/{label}"
+    return Scenario(name, group, plant, reference, delay, jitter, tuple(range(seeds)), friction=friction)
 
 
-def _default_scenarios() -> tuple[Scenario, ...]:
-    scenarios = [_scenario("paper", "sim", "paper-ramp", d, 1) for d in _SWEEP_DELAYS]
+def _default_scenarios(version: int) -> tuple[Scenario, ...]:
+    if version == 1:
+        scenarios = [_scenario("paper", "sim", "paper-ramp", d, 1) for d in _SWEEP_DELAYS]
+    else:
+        friction = _PAPER_V2["friction"]
+        scenarios = [_scenario("paper", "sim", "paper-ramp-v2", d, 1, friction=friction) for d in _SWEEP_DELAYS]
     scenarios += [_scenario("delay-sweep", "sim", "random", d, 8) for d in _SWEEP_DELAYS]
     scenarios += [
         _scenario("random-delay", "sim", "random", _RANDOM_DELAY, 16),
@@ -286,7 +332,10 @@ def _default_scenarios() -> tuple[Scenario, ...]:
     return tuple(scenarios)
 
 
-DEFAULT_SUITE = Suite("sbw-suite", "1", _default_scenarios())
+#: Version 1: the paper group at ``sbw_gym/SteerByWire-v1``'s reading (published; kept to reproduce its results).
+SUITE_V1 = Suite("sbw-suite", "1", _default_scenarios(1))
+#: Version 2, the default: the paper group at ``sbw_gym/SteerByWire-v2``'s reading, the other groups as in v1.
+DEFAULT_SUITE = Suite("sbw-suite", "2", _default_scenarios(2))
 
 
 def _subset(suite: Suite, name: str, picks: Sequence[tuple[str, int]]) -> Suite:
@@ -303,7 +352,7 @@ QUICK_SUITE = _subset(
     DEFAULT_SUITE,
     "sbw-suite-quick",
     [
-        ("paper/paper-ramp/90ms", 1),
+        ("paper/paper-ramp-v2/90ms", 1),
         ("delay-sweep/random/150ms", 2),
         ("random-delay/random/20-150ms", 4),
         ("jitter/random/90+-30ms", 2),
@@ -314,9 +363,19 @@ QUICK_SUITE = _subset(
 
 SUITES: dict[str, Suite] = {DEFAULT_SUITE.name: DEFAULT_SUITE, QUICK_SUITE.name: QUICK_SUITE}
 
+#: Every published suite by (name, version).
+PUBLISHED_SUITES: dict[tuple[str, str], Suite] = {
+    (suite.name, suite.version): suite for suite in (SUITE_V1, DEFAULT_SUITE, QUICK_SUITE)
+}
 
-def get_suite(name: str) -> Suite:
-    """The published suite called ``name``."""
+
+def get_suite(name: str, version: str | None = None) -> Suite:
+    """The published suite called ``name``: its current version, or ``version`` (e.g. ``"1"``)."""
     if name not in SUITES:
         raise ValueError(f"suite must be one of {sorted(SUITES)}, got {name!r}")
-    return SUITES[name]
+    if version is None:
+        return SUITES[name]
+    versions = sorted(v for n, v in PUBLISHED_SUITES if n == name)
+    if (name, version) not in PUBLISHED_SUITES:
+        raise ValueError(f"version of suite {name!r} must be one of {versions}, got {version!r}")
+    return PUBLISHED_SUITES[(name, version)]

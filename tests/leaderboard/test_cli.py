@@ -40,7 +40,7 @@ def test_quick_suite_end_to_end_validates_against_the_schema(tmp_path, capsys):
     assert {e["policy"] for e in document["episodes"]} == {"imc-allpole", "prop"}
     assert (out / "results.csv").exists() and (out / "leaderboard.md").exists()
     assert json.loads((out / "results.schema.json").read_text()) == SCHEMA
-    assert (out / "tracking-paper-ramp.png").stat().st_size > 10_000
+    assert (out / "tracking-paper-ramp-v2.png").stat().st_size > 10_000
     printed = capsys.readouterr()
     assert printed.out == leaderboard_markdown(document) + "\n"
     assert "episodes/s" in printed.err
@@ -48,7 +48,7 @@ def test_quick_suite_end_to_end_validates_against_the_schema(tmp_path, capsys):
     rows = [line for line in printed.out.splitlines() if line.startswith("| 1 ") or line.startswith("| 2 ")]
     assert rows[0].startswith("| 1 | `imc-allpole`") and rows[1].startswith("| 2 | `prop`")
     # the paper's two metrics on its ramp, in the references table
-    ramp = next(e for e in document["episodes"] if e["policy"] == "imc-allpole" and e["reference"] == "paper-ramp")
+    ramp = next(e for e in document["episodes"] if e["policy"] == "imc-allpole" and e["reference"] == "paper-ramp-v2")
     cell = f"{ramp['metrics']['max_abs_error'] * 1e3:.1f} / {ramp['metrics']['mean_abs_error'] * 1e3:.2f}"
     assert f"| `imc-allpole` | {cell} |" in printed.out
 

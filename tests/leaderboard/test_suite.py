@@ -3,17 +3,41 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 
-from leaderboard.suite import DEFAULT_SUITE, PLANTS, QUICK_SUITE, Scenario, Suite, get_suite
+from leaderboard.suite import DEFAULT_SUITE, PLANTS, QUICK_SUITE, SUITE_V1, Scenario, Suite, get_suite
 from sbw_gym import PRESETS, SteerByWireVectorEnv, nominal_model
 from sbw_gym.registration import ENV_IDS
 
 # Changing the default suite's content changes this fingerprint. Then bump
 # DEFAULT_SUITE's version (results record it) and update the pins here.
-PUBLISHED = {("sbw-suite", "1"): "30a11b93e9255774"}
+PUBLISHED = {("sbw-suite", "1"): "30a11b93e9255774", ("sbw-suite", "2"): "88cf727354726288"}
 
 
 def test_published_suite_content_is_pinned_to_its_version():
     assert PUBLISHED[(DEFAULT_SUITE.name, DEFAULT_SUITE.version)] == DEFAULT_SUITE.fingerprint()
+    assert PUBLISHED[(SUITE_V1.name, SUITE_V1.version)] == SUITE_V1.fingerprint()
+    assert get_suite("sbw-suite") is DEFAULT_SUITE and get_suite("sbw-suite", "1") is SUITE_V1
+    with pytest.raises(ValueError, match=r"version of suite 'sbw-suite' must be one of \['1', '2'\], got '3'"):
+        get_suite("sbw-suite", "3")
+
+
+def test_version_2_moves_only_the_paper_group_to_the_registered_paper_env():
+    """v2's paper scenarios are sbw_gym/SteerByWire-v2 at each delay; every other scenario is v1's."""
+    v1 = {s.name: s for s in SUITE_V1.scenarios if s.group != "paper"}
+    v2 = {s.name: s for s in DEFAULT_SUITE.scenarios if s.group != "paper"}
+    assert v1 == v2
+    paper = [s for s in DEFAULT_SUITE.scenarios if s.group == "paper"]
+    assert [s.delay for s in paper] == [s.delay for s in SUITE_V1.scenarios if s.group == "paper"]
+    assert {(s.reference, s.friction) for s in SUITE_V1.scenarios if s.group == "paper"} == {
+        ("paper-ramp", "stick-slip")
+    }
+    registered = gym.make("sbw_gym/SteerByWire-v2").unwrapped.config
+    for scenario in paper:
+        config = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs()).config
+        assert config.friction == registered.friction == "coulomb"
+        assert config.reference == registered.reference and config.params == registered.params
+        assert config.delay.nominal == scenario.delay
+    assert Suite.from_dict(SUITE_V1.to_dict()) == SUITE_V1
+    assert "friction" not in SUITE_V1.to_dict()["scenarios"][0]
 
 
 def test_fingerprint_changes_with_any_scenario_field():
@@ -26,7 +50,13 @@ def test_fingerprint_changes_with_any_scenario_field():
 def test_default_suite_covers_the_issue():
     s = DEFAULT_SUITE
     assert set(s.groups) == {"paper", "delay-sweep", "random-delay", "jitter", "bench", "mismatch"}
-    assert {sc.reference for sc in s.scenarios} == {"paper-ramp", "bench-ramp", "bench-sine", "bench-chirp", "random"}
+    assert {sc.reference for sc in s.scenarios} == {
+        "paper-ramp-v2",
+        "bench-ramp",
+        "bench-sine",
+        "bench-chirp",
+        "random",
+    }
     fixed = {round(sc.delay * 1000) for sc in s.scenarios if sc.group == "delay-sweep"}
     assert fixed == {30, 60, 90, 120, 150}
     assert any(sc.delay == (0.02, 0.15) for sc in s.scenarios)
@@ -68,6 +98,8 @@ def test_bad_scenarios_and_names_are_refused():
         Scenario("a", "g", "moon", "paper-ramp", 0.09)
     with pytest.raises(ValueError, match="reference must be one of"):
         Scenario("a", "g", "sim", "zigzag", 0.09)
+    with pytest.raises(ValueError, match="friction must be one of 'stick-slip', 'coulomb', 'none', got 'sticky'"):
+        Scenario("a", "g", "sim", "paper-ramp", 0.09, friction="sticky")
     with pytest.raises(ValueError, match="seeds must be distinct integers >= 0"):
         Scenario("a", "g", "sim", "paper-ramp", 0.09, seeds=(1, 1))
     sc = Scenario("a", "g", "sim", "paper-ramp", 0.09)
@@ -80,7 +112,7 @@ def test_bad_scenarios_and_names_are_refused():
 def test_tracking_plots_use_the_paper_ramp_at_90_ms_and_the_bench_references_on_the_bench():
     names = [s.name for s in DEFAULT_SUITE.tracking_scenarios()]
     assert names == [
-        "paper/paper-ramp/90ms",
+        "paper/paper-ramp-v2/90ms",
         "bench/bench-ramp/45ms",
         "bench/bench-sine/45ms",
         "bench/bench-chirp/45ms",
