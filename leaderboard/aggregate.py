@@ -3,20 +3,25 @@
 Spread
     Per (policy, group) and per (policy, scenario), every metric is averaged
     over the episodes (seeds, and the group's scenarios, each episode weighing
-    the same) with a two-sided 95% Student-t interval of the mean,
-    ``mean +- t(0.975, n-1) * s / sqrt(n)`` (``s`` the sample standard
-    deviation). A single episode has no interval (its bounds are NaN). The
-    interval describes the spread over the episodes the suite draws, not a
-    population: the deterministic scenarios contribute one episode each.
+    the same) with the 95% percentile interval of the stratified bootstrap
+    (rliable's estimator, :mod:`leaderboard.intervals`: each scenario a
+    stratum) and the number of episodes. A scenario with fewer than
+    :data:`leaderboard.intervals.MIN_RUNS` episodes gives no interval (its
+    bounds are NaN). The interval describes the spread over the episodes the
+    suite draws, not a population: the deterministic scenarios contribute one
+    episode each.
 
 Rank
     In each group, the ranked policies are ordered by their mean of
     ``mean_abs_error`` (the paper's average tracking error), ties broken by
     their mean of ``max_abs_error``; tied on both they share the lower rank
-    (competition ranking: 1, 2, 2, 4). A policy's *score* is the mean of its
-    group ranks, every group weighing the same. The overall order is by score,
-    ties broken by the mean over groups of the group mean ``max_abs_error``,
-    then by name; policies tied on both share a rank.
+    (competition ranking: 1, 2, 2, 4). Two means are tied when they are equal
+    to :data:`leaderboard.precision.RANK_DIGITS` significant digits (the
+    precision results carry across CPUs: float noise never orders policies).
+    A policy's *score* is the mean of its group ranks, every group weighing
+    the same. The overall order is by score, ties broken by the mean over
+    groups of the group mean ``max_abs_error`` (to the same digits); policies
+    tied on both share a rank, listed by name.
 
     A policy is ranked only if it has every episode of the suite and no
     failure; the others are listed after the ranked ones, without a rank.
@@ -35,7 +40,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from scipy import special
+
+from leaderboard.intervals import CONFIDENCE, Interval, stratified_interval
+from leaderboard.precision import rank_key
 
 __all__ = [
     "CONFIDENCE",
@@ -47,41 +54,17 @@ __all__ = [
     "summarize",
 ]
 
-CONFIDENCE = 0.95
 _SUMMARY_METRICS = ("max_abs_error", "mean_abs_error", "rms_error", "rms_current", "saturation_fraction")
 
 
-@dataclass(frozen=True)
-class Interval:
-    """A mean and its confidence interval over ``n`` values."""
-
-    mean: float
-    low: float
-    high: float
-    n: int
-
-    @property
-    def half_width(self) -> float:
-        return 0.5 * (self.high - self.low)
-
-
 def mean_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> Interval:
-    """The mean of ``values`` with its Student-t confidence interval.
+    """The mean of ``values`` (one stratum) and its interval (:func:`leaderboard.intervals.stratified_interval`).
 
-    >>> interval = mean_interval([1.0, 2.0, 3.0])  # t(0.975, 2) = 4.3027, s / sqrt(3) = 0.5774
-    >>> round(interval.low, 4), round(interval.high, 4)
-    (-0.4841, 4.4841)
+    >>> interval = mean_interval([1.0, 2.0, 3.0, 4.0, 5.0])
+    >>> interval.mean, interval.n, round(interval.low, 1), round(interval.high, 1)
+    (3.0, 5, 1.8, 4.2)
     """
-    if not 0 < confidence < 1:
-        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
-    array = np.asarray(values, dtype=float)
-    if array.ndim != 1 or array.size == 0:
-        raise ValueError(f"values must be a non-empty 1-D sequence, got shape {array.shape}")
-    mean = float(array.mean())
-    if array.size == 1:
-        return Interval(mean, math.nan, math.nan, 1)
-    half = float(special.stdtrit(array.size - 1, 0.5 + confidence / 2) * array.std(ddof=1) / math.sqrt(array.size))
-    return Interval(mean, mean - half, mean + half, int(array.size))
+    return stratified_interval([values], confidence)
 
 
 @dataclass(frozen=True)
@@ -105,10 +88,16 @@ def summarize(episodes: Iterable[Mapping[str, Any]], by: str = "group") -> dict[
     summaries = {}
     for key in sorted(buckets):
         rows = buckets[key]
+        strata: dict[str, list[Mapping[str, Any]]] = defaultdict(list)
+        for r in rows:
+            strata[r["scenario"]].append(r)
         summaries[key] = GroupSummary(
             policy=key[0],
             group=key[1],
-            metrics={m: mean_interval([r["metrics"][m] for r in rows]) for m in _SUMMARY_METRICS},
+            metrics={
+                m: stratified_interval([[r["metrics"][m] for r in stratum] for stratum in strata.values()])
+                for m in _SUMMARY_METRICS
+            },
             terminated_fraction=sum(bool(r["terminated"]) for r in rows) / len(rows),
             episodes=len(rows),
         )
@@ -185,13 +174,16 @@ def rank_policies(
     group_ranks: dict[str, dict[str, int]] = {p: {} for p in policies}
     for g in groups:
         keys = [
-            (summaries[(p, g)].metrics["mean_abs_error"].mean, summaries[(p, g)].metrics["max_abs_error"].mean)
+            (
+                rank_key(summaries[(p, g)].metrics["mean_abs_error"].mean),
+                rank_key(summaries[(p, g)].metrics["max_abs_error"].mean),
+            )
             for p in ranked
         ]
         for p, r in zip(ranked, _competition_ranks(keys), strict=True):
             group_ranks[p][g] = r
     scores = {p: float(np.mean(list(group_ranks[p].values()))) for p in ranked}
-    keys = [(scores[p], overall(p, "max_abs_error")) for p in ranked]
+    keys = [(scores[p], rank_key(overall(p, "max_abs_error"))) for p in ranked]
     overall_ranks = dict(zip(ranked, _competition_ranks(keys), strict=True))
     standings = [
         Standing(

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from leaderboard.policies import PolicyError, build_policy, scenario_env_kwargs
+from leaderboard.precision import stored
 from leaderboard.suite import Scenario, Suite
 from sbw_gym.evaluation import EpisodeResult, PolicyPredictor, Trajectory, evaluate
 from sbw_gym.nominal import nominal_model
@@ -139,7 +140,7 @@ def _episode_record(policy: str, scenario: Scenario, result: EpisodeResult) -> d
         "delay": round(float(result.delay), 9),
         "seed": int(result.seed),
         "terminated": bool(result.terminated),
-        "metrics": {k: (int(v) if k == "steps" else float(v)) for k, v in metrics.items()},
+        "metrics": {k: (int(v) if k == "steps" else stored(v)) for k, v in metrics.items()},
     }
 
 

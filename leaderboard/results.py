@@ -4,7 +4,7 @@
 printed by ``sbw-leaderboard schema``)::
 
     {
-      "schema": "sbw-leaderboard/results", "schema_version": 1,
+      "schema": "sbw-leaderboard/results", "schema_version": 2,
       "suite": {"name": "sbw-suite", "version": "1", "fingerprint": "...", "scenarios": [...]},
       "package_version": "0.1.0",
       "complete": true,                      # every (policy, scenario) either ran or failed
@@ -69,7 +69,8 @@ __all__ = [
 ]
 
 SCHEMA_ID = "sbw-leaderboard/results"
-SCHEMA_VERSION = 1
+#: 2: metrics stored with leaderboard.precision.STORED_DIGITS significant digits, the optional ``about`` block.
+SCHEMA_VERSION = 2
 
 #: The per-episode metrics, as in :class:`sbw_gym.metrics.EpisodeMetrics`.
 METRICS = ("max_abs_error", "mean_abs_error", "rms_error", "rms_current", "saturation_fraction", "steps")

@@ -18,7 +18,9 @@ from typing import Any
 import numpy as np
 
 from leaderboard.aggregate import Interval, Standing, rank_policies
+from leaderboard.intervals import MIN_RUNS
 from leaderboard.policies import is_privileged
+from leaderboard.precision import RANK_DIGITS, stored
 from leaderboard.results import atomic_write_text
 
 __all__ = [
@@ -46,11 +48,19 @@ def standings(document: Mapping[str, Any]) -> list[Standing]:
 def _mrad(interval: Interval) -> str:
     if math.isnan(interval.low):
         return f"{interval.mean * 1e3:.2f}"
-    return f"{interval.mean * 1e3:.2f} ± {interval.half_width * 1e3:.2f}"
+    return f"{interval.mean * 1e3:.2f} [{interval.low * 1e3:.2f}, {interval.high * 1e3:.2f}]"
 
 
 def _mean(values: Sequence[float]) -> float:
     return float(np.mean(values)) if values else math.nan
+
+
+def _group_sizes(suite: Mapping[str, Any]) -> dict[str, int]:
+    """Episodes per group of a results document's suite."""
+    sizes: dict[str, int] = {}
+    for s in suite["scenarios"]:
+        sizes[s["group"]] = sizes.get(s["group"], 0) + len(s["seeds"])
+    return sizes
 
 
 def leaderboard_markdown(document: Mapping[str, Any]) -> str:
@@ -58,7 +68,9 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
     suite = document["suite"]
     groups = list(dict.fromkeys(s["group"] for s in suite["scenarios"]))
     rows = standings(document)
-    header = ["Rank", "Policy", "Score", *groups, "Mean err.", "Max err.", "RMS current (A)", "Sat. %", "Term. %"]
+    sizes = _group_sizes(suite)
+    columns = [f"{g} (n={sizes[g]})" for g in groups]
+    header = ["Rank", "Policy", "Score", *columns, "Mean err.", "Max err.", "RMS current (A)", "Sat. %", "Term. %"]
     lines = [
         "| " + " | ".join(header) + " |",
         "|" + "|".join(["---:", ":---", "---:"] + ["---:"] * (len(header) - 3)) + "|",
@@ -86,12 +98,16 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
     legend = (
         f"Suite `{suite['name']}` version {suite['version']} (fingerprint `{suite['fingerprint']}`), "
         f"package {document['package_version']}, {len(document['episodes'])} episodes. "
-        "Group columns: the paper's average tracking error mean|r − δ| in mrad, mean ± half-width of the 95% "
-        "Student-t interval over the group's episodes. Score: mean over groups of the policy's rank in the group "
-        "(by mean error, ties by max error); lower is better. Mean/Max err.: mean over groups of the group means "
-        "of the average and maximum tracking errors (mrad). Sat.: steps at the current limit; Term.: episodes "
-        "ended by |δ| > max angle."
+        "Group columns: the paper's average tracking error mean|r − δ| in mrad over the group's n episodes, with "
+        "its 95% stratified bootstrap interval [low, high] (rliable's estimator, each scenario a stratum; none "
+        f"where a scenario has fewer than {MIN_RUNS} episodes). Score: mean over groups of the policy's rank in "
+        "the group (by mean error, ties by max error); lower is better. Means equal to "
+        f"{RANK_DIGITS} significant digits are tied: tied policies share a rank and are listed by name. Mean/Max "
+        "err.: mean over groups of the group means of the average and maximum tracking errors (mrad). Sat.: steps "
+        "at the current limit; Term.: episodes ended by |δ| > max angle."
     )
+    if any(size < MIN_RUNS * len([s for s in suite["scenarios"] if s["group"] == g]) for g, size in sizes.items()):
+        legend += " A group without intervals has too few episodes for one: a smoke check, not a measurement."
     if privileged & {s.policy for s in rows}:
         legend += (
             " †: uses privileged information (told each episode's true delay, which no real controller is): "
@@ -140,7 +156,11 @@ def references_markdown(document: Mapping[str, Any], order: Sequence[str]) -> st
 
 
 def summary_csv(document: Mapping[str, Any]) -> str:
-    """Per (policy, group) and (policy, scenario): episodes, termination and each metric's mean, 95% low and high."""
+    """Per (policy, group) and (policy, scenario): episodes, termination, each metric's mean, 95% low and high.
+
+    The interval is the stratified bootstrap's (:mod:`leaderboard.intervals`), empty where there is none;
+    numbers carry :data:`leaderboard.precision.STORED_DIGITS` significant digits.
+    """
     from leaderboard.aggregate import summarize
 
     metrics = ("mean_abs_error", "max_abs_error", "rms_error", "rms_current", "saturation_fraction")
@@ -151,13 +171,13 @@ def summary_csv(document: Mapping[str, Any]) -> str:
     writer.writerow(header)
     for level in ("group", "scenario"):
         for (policy, name), summary in summarize(document["episodes"], by=level).items():
-            row = [level, policy, name, summary.episodes, summary.terminated_fraction]
+            row = [level, policy, name, summary.episodes, stored(summary.terminated_fraction)]
             for m in metrics:
                 interval = summary.metrics[m]
                 row += [
-                    interval.mean,
-                    "" if math.isnan(interval.low) else interval.low,
-                    "" if math.isnan(interval.high) else interval.high,
+                    stored(interval.mean),
+                    "" if math.isnan(interval.low) else stored(interval.low),
+                    "" if math.isnan(interval.high) else stored(interval.high),
                 ]
             writer.writerow(row)
     return buffer.getvalue()
@@ -182,10 +202,12 @@ def readme_block(document: Mapping[str, Any], out: str | os.PathLike, readme_dir
         parts += ["", "Tracking of the top policies: " + ", ".join(tracking) + "."]
     parts += [
         "",
-        "Add your controller with `sbw-leaderboard --policy NAME=package.module:factory` (`factory(env)` returns a "
-        "Stable-Baselines3 `PolicyPredictor`): only it is scored, the shipped policies come from the cache "
-        f"(`{relative}/.cache/`, untracked; `--no-cache` scores everything). Per-episode results: "
-        f"`{relative}/results.csv`; per-group and per-scenario means with 95% intervals: `{relative}/summary.csv`.",
+        "Add your policy with `sbw-leaderboard --policy NAME=model.zip` (a saved SB3 model or a zoo run folder) or "
+        "`--policy NAME=package.module:factory` (`factory(env)` returns a Stable-Baselines3 `PolicyPredictor`): only "
+        "it is scored, the shipped policies come from your result cache (kept per user, keyed on what each policy "
+        "does; `--no-cache` scores everything). Per-episode results: "
+        f"`{relative}/results.csv`; per-group and per-scenario means with 95% bootstrap intervals: "
+        f"`{relative}/summary.csv`.",
         "",
         f"Regenerate: `sbw-leaderboard` then `sbw-leaderboard readme` (files in `{relative}/`).",
         END_MARKER,

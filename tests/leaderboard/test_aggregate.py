@@ -2,6 +2,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from leaderboard.aggregate import mean_interval, rank_policies, summarize
@@ -48,21 +49,21 @@ def hand_made():
     ]
 
 
-def test_t_interval_matches_the_t_table():
-    interval = mean_interval([1.0, 2.0, 3.0, 4.0, 5.0])
-    # t(0.975, 4) = 2.776 (tables); s = sqrt(2.5)
-    half = 2.7764451 * math.sqrt(2.5) / math.sqrt(5)
-    assert interval.mean == 3.0 and interval.n == 5
-    assert interval.low == pytest.approx(3.0 - half, rel=1e-7)
-    assert interval.high == pytest.approx(3.0 + half, rel=1e-7)
+def test_the_interval_of_one_stratum_is_the_plain_bootstrap_of_the_mean():
+    values = np.random.default_rng(1).normal(3.0, 1.0, 64)
+    interval = mean_interval(values)
+    # the percentile bootstrap of a mean of 64 normal values: about mean +- 1.96 s / sqrt(n)
+    half = 1.96 * values.std(ddof=0) / math.sqrt(64)
+    assert interval.mean == pytest.approx(values.mean()) and interval.n == 64
+    assert interval.half_width == pytest.approx(half, rel=0.1)
 
 
-def test_single_value_has_no_interval_and_identical_values_a_zero_one():
+def test_too_few_values_have_no_interval_and_identical_values_a_zero_one():
     one = mean_interval([0.2])
     assert one.mean == 0.2 and math.isnan(one.low) and math.isnan(one.high)
-    same = mean_interval([0.2, 0.2, 0.2])
+    same = mean_interval([0.2] * 4)
     assert same.low == pytest.approx(0.2) and same.high == pytest.approx(0.2)
-    with pytest.raises(ValueError, match="values must be a non-empty"):
+    with pytest.raises(ValueError, match="non-empty"):
         mean_interval([])
     with pytest.raises(ValueError, match="confidence must be in"):
         mean_interval([1.0, 2.0], confidence=1.5)
@@ -117,3 +118,18 @@ def test_failed_and_incomplete_policies_are_listed_unranked_with_the_reason():
     assert f.rank is None and f.reason == "failed: cannot import module 'f'" and f.groups == {}
     # the unranked do not change the ranks of the others
     assert [(r.policy, r.rank) for r in rows[:3]] == [("B", 1), ("C", 2), ("A", 3)]
+
+
+def test_scores_equal_to_the_rank_digits_share_a_rank_listed_by_name():
+    # Z and Y are one controller through two code paths (1e-9 apart, as the LQR and the delay oracle on the bench);
+    # X is worse by one unit of the fourth significant digit: not tied.
+    episodes = []
+    for policy, scale in (("Z", 1.0), ("Y", 1 + 1e-9), ("X", 1.001)):
+        episodes += [
+            episode(policy, "s1", 0, 2.0 * scale, 9.0 * scale),
+            episode(policy, "s1", 1, 2.0 * scale, 9.0 * scale),
+            episode(policy, "s2", 0, 3.0 * scale, 9.0 * scale),
+        ]
+    standings = rank_policies(episodes, [], SCENARIOS, ["X", "Y", "Z"])
+    assert [(s.policy, s.rank) for s in standings] == [("Y", 1), ("Z", 1), ("X", 3)]
+    assert standings[0].group_ranks == standings[1].group_ranks == {"g1": 1, "g2": 1}
