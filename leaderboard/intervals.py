@@ -39,6 +39,7 @@ __all__ = [
     "Interval",
     "interquartile_mean",
     "probability_of_improvement",
+    "ratio_interval",
     "stratified_interval",
 ]
 
@@ -101,6 +102,31 @@ def stratified_interval(
         totals += a[rng.integers(0, a.size, size=(resamples, a.size))].sum(axis=1)
     low, high = np.percentile(totals / n, [50 * (1 - confidence), 50 * (1 + confidence)])
     return Interval(mean, float(low), float(high), n)
+
+
+def ratio_interval(
+    numerator: Sequence[float], denominator: Sequence[float], confidence: float = CONFIDENCE, resamples: int = RESAMPLES
+) -> Interval:
+    """``mean(numerator) / mean(denominator)`` over paired episodes, with its bootstrap percentile interval.
+
+    Each resample draws episodes with replacement, the same ones for both (an
+    agent's errors and a baseline's on the same episodes), from the same
+    seeded generator as :func:`stratified_interval`.
+
+    >>> ratio_interval([1.0, 2.0, 3.0, 4.0], [2.0, 4.0, 6.0, 8.0]).low
+    0.5
+    """
+    x, y = np.asarray(numerator, dtype=float), np.asarray(denominator, dtype=float)
+    if x.shape != y.shape or x.ndim != 1 or x.size == 0:
+        raise ValueError(f"numerator and denominator must be paired 1-D values of one shape, got {x.shape}, {y.shape}")
+    ratio = float(x.mean() / y.mean())
+    if x.size < MIN_RUNS:
+        return Interval(ratio, math.nan, math.nan, int(x.size))
+    draws = np.random.Generator(np.random.PCG64(_SEED)).integers(0, x.size, size=(resamples, x.size))
+    low, high = np.percentile(
+        x[draws].mean(axis=1) / y[draws].mean(axis=1), [50 * (1 - confidence), 50 * (1 + confidence)]
+    )
+    return Interval(ratio, float(low), float(high), int(x.size))
 
 
 def interquartile_mean(values: Sequence[float]) -> float:

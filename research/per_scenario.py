@@ -16,8 +16,11 @@ beats the oracle). ``--seeds`` adds, per id, a line for the mean over
 the training seeds of one command (each seed's mean and max errors averaged),
 with the targets checked on that mean and the count of seeds that meet them
 alone, and below the table how precise that mean's ratio to the LQR is: its
-spread over the episodes (a bootstrap) and over the seeds (the standard error
-of their mean).
+95% interval over the episodes (the bootstrap of :mod:`leaderboard.intervals`,
+shared with the leaderboard), rliable's probability that an episode of the
+agent beats the LQR's, and the spread over the seeds (the standard error of
+their mean). Records printed before this version show a bootstrap standard
+deviation instead of the interval.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.training.selection import SCENARIOS, episode_errors, target_ratio
+from leaderboard.intervals import probability_of_improvement, ratio_interval
 from sbw_gym.entry_points import load
 from sbw_gym.files import write_text_atomic
 
@@ -78,29 +82,20 @@ def _row(env_name: str, label: str, score, imc, lqr, oracle, verdict: str | None
     return line
 
 
-def ratio_spread(errors: np.ndarray, reference: np.ndarray, resamples: int = 1000) -> float:
-    """The standard deviation of ``mean(errors) / mean(reference)`` over bootstrap resamples of the episodes.
-
-    ``errors`` and ``reference`` are per-episode errors on the same episodes; each resample draws
-    episodes with replacement, the same ones for both. The draws are seeded, so the table reprints.
-    """
-    errors, reference = np.asarray(errors, dtype=float), np.asarray(reference, dtype=float)
-    if errors.shape != reference.shape or errors.ndim != 1 or len(errors) < 2:
-        raise ValueError(
-            f"errors and reference must be per-episode errors of one shape, 2 episodes or more; "
-            f"got {errors.shape} and {reference.shape}"
-        )
-    draws = np.random.default_rng(0).integers(0, len(errors), size=(resamples, len(errors)))
-    return float(np.std(errors[draws].mean(axis=1) / reference[draws].mean(axis=1)))
-
-
 def _spread_line(env_name: str, name: str, members: list[str], errors: dict, lqr: np.ndarray) -> str:
     """How precise a seed group's mean error over the LQR's is: over the episodes and over the seeds."""
     ratios = [errors[m][0].mean() / lqr.mean() for m in members]
     group = np.mean([errors[m][0] for m in members], axis=0)
+    interval = ratio_interval(group, lqr)
+    where = (
+        f"[{interval.low:.3f}, {interval.high:.3f}] over the {interval.n} episodes (95% bootstrap interval, "
+        "leaderboard.intervals)"
+        if not np.isnan(interval.low)
+        else f"no interval over {interval.n} episodes"
+    )
     line = (
-        f"- {env_name}, `{name}`: mean / LQR {np.mean(ratios):.3f}, +-{ratio_spread(group, lqr):.3f} over the episodes "
-        f"(bootstrap standard deviation)"
+        f"- {env_name}, `{name}`: mean / LQR {np.mean(ratios):.3f}, {where}, probability of improvement over the "
+        f"LQR per episode {probability_of_improvement(-group, -lqr):.2f} (rliable)"
     )
     if len(members) > 1:
         spread = np.std(ratios, ddof=1) / np.sqrt(len(members))

@@ -55,7 +55,7 @@ def synthetic_document() -> dict:
     }
     document = {
         "schema": "sbw-leaderboard/results",
-        "schema_version": 1,
+        "schema_version": 2,
         "suite": suite,
         "package_version": "0.1.0",
         "complete": True,

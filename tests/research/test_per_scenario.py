@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from research.per_scenario import _label, _meets, _row, _spread_line, main, ratio_spread
+from leaderboard.intervals import ratio_interval
+from research.per_scenario import _label, _meets, _row, _spread_line, main
 
 IMC, LQR, ORACLE = (0.020, 0.100), (0.015, 0.090), (0.012, 0.085)
 
@@ -51,23 +52,24 @@ def test_episodes_out_of_range_name_the_argument_and_the_range(episodes, capsys)
     assert f"--episodes must be from 1 to 100000, got {episodes}" in capsys.readouterr().err
 
 
-def test_ratio_spread_is_zero_when_the_agent_is_a_fixed_fraction_of_the_reference():
+def test_the_ratio_interval_is_a_point_when_the_agent_is_a_fixed_fraction_of_the_reference():
     reference = np.linspace(0.01, 0.03, 40)
-    assert ratio_spread(0.7 * reference, reference) == pytest.approx(0.0, abs=1e-12)
+    interval = ratio_interval(0.7 * reference, reference)
+    assert interval.low == pytest.approx(0.7, abs=1e-12) and interval.high == pytest.approx(0.7, abs=1e-12)
 
 
-def test_ratio_spread_matches_the_delta_method_for_independent_errors():
+def test_the_ratio_interval_matches_the_delta_method_for_independent_errors():
     rng = np.random.default_rng(1)
     agent, reference = rng.normal(6.0, 1.5, 400), rng.normal(8.0, 2.0, 400)
     ratio = agent.mean() / reference.mean()
-    # var(a / l) ~ ratio^2 (var a / (n a^2) + var l / (n l^2)) for independent episodes
-    expected = ratio * np.sqrt((agent.var() / agent.mean() ** 2 + reference.var() / reference.mean() ** 2) / 400)
-    assert ratio_spread(agent, reference) == pytest.approx(expected, rel=0.15)
+    # sd(a / l) ~ ratio sqrt(var a / (n a^2) + var l / (n l^2)) for independent episodes; 95%: +-1.96 sd
+    sd = ratio * np.sqrt((agent.var() / agent.mean() ** 2 + reference.var() / reference.mean() ** 2) / 400)
+    assert ratio_interval(agent, reference).half_width == pytest.approx(1.96 * sd, rel=0.15)
 
 
-def test_ratio_spread_refuses_errors_of_other_episodes():
-    with pytest.raises(ValueError, match="errors and reference must be per-episode errors of one shape"):
-        ratio_spread(np.ones(3), np.ones(4))
+def test_the_ratio_interval_refuses_errors_of_other_episodes():
+    with pytest.raises(ValueError, match="numerator and denominator must be paired 1-D values of one shape"):
+        ratio_interval(np.ones(3), np.ones(4))
 
 
 def test_a_seed_group_reports_its_ratio_and_the_spread_of_its_seeds():
@@ -75,7 +77,7 @@ def test_a_seed_group_reports_its_ratio_and_the_spread_of_its_seeds():
     errors = {"s0": np.array([[0.007, 0.014], [0.05, 0.06]]), "s1": np.array([[0.009, 0.018], [0.05, 0.06]])}
     line = _spread_line("Id-v1", "g", ["s0", "s1"], errors, lqr)
     # the seeds are 0.7 and 0.9 times the LQR on every episode: no spread over the episodes, 0.1 over the seeds
-    assert line.startswith("- Id-v1, `g`: mean / LQR 0.800, +-0.000 over the episodes")
+    assert line.startswith("- Id-v1, `g`: mean / LQR 0.800, no interval over 2 episodes, probability of improvement")
     assert line.endswith("+-0.100 over the seeds (standard error of the mean of 2; the seeds 0.700-0.900)")
 
 
