@@ -37,14 +37,36 @@ __all__ = ["AgentPolicy", "deterministic_actions", "float64_copy", "normalized",
 
 
 def float64_copy(network: object) -> object:
-    """A copy of an SB3 network in float64, in evaluation mode: what an agent acts with (module docstring)."""
+    """A copy of an SB3 network in float64, in evaluation mode: what an agent acts with (module docstring).
+
+    SB3's preprocessing of a Box observation only casts it to float32; the
+    copy's actors (SAC's, TD3's) skip it, so that their features stay float64.
+    """
     import copy
+    import types
 
     import torch
+    from gymnasium import spaces
+    from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
 
+    if not isinstance(network.observation_space, spaces.Box):
+        raise ValueError(f"a float64 copy needs a Box observation space, got {network.observation_space}")
     exact = copy.deepcopy(network).to(torch.float64)
     exact.set_training_mode(False)
+    for module in exact.modules():
+        if isinstance(module, BaseModel) and not isinstance(module, ActorCriticPolicy):
+            module.extract_features = types.MethodType(lambda self, obs, extractor: extractor(obs), module)
     return exact
+
+
+def _extract(network: object, obs: object, extractor: object) -> object:
+    """SB3's ``BaseModel.extract_features`` (preprocess, then ``extractor``), the preprocessing skipped in float64."""
+    import torch
+    from stable_baselines3.common.policies import BaseModel
+
+    if _dtype(network) == torch.float64:
+        return extractor(obs)
+    return BaseModel.extract_features(network, obs, extractor)
 
 
 def _dtype(network: object) -> object:
@@ -74,15 +96,13 @@ def deterministic_actions(network: object, features: np.ndarray) -> np.ndarray:
     """
     import torch
     from stable_baselines3.common.distributions import DiagGaussianDistribution
-    from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+    from stable_baselines3.common.policies import ActorCriticPolicy
 
     with torch.no_grad():
         obs = torch.as_tensor(features, dtype=_dtype(network), device=network.device)
         if isinstance(network, ActorCriticPolicy) and isinstance(network.action_dist, DiagGaussianDistribution):
             # ActorCriticPolicy.get_distribution's features and latent, then its action head (the mode).
-            latent = network.mlp_extractor.forward_actor(
-                BaseModel.extract_features(network, obs, network.pi_features_extractor)
-            )
+            latent = network.mlp_extractor.forward_actor(_extract(network, obs, network.pi_features_extractor))
             actions = network.action_net(latent)
         else:
             actions = network._predict(obs, deterministic=True)
@@ -107,14 +127,14 @@ def recurrent_actions(
     """
     import torch
     from stable_baselines3.common.distributions import DiagGaussianDistribution
-    from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+    from stable_baselines3.common.policies import ActorCriticPolicy
 
     dtype = _dtype(network)
     with torch.no_grad():
         obs = torch.as_tensor(features, dtype=dtype, device=network.device)
         states = tuple(torch.tensor(s, dtype=dtype, device=network.device) for s in lstm)
         episode_starts = torch.tensor(starts, dtype=dtype, device=network.device)
-        extracted = BaseModel.extract_features(network, obs, network.pi_features_extractor)
+        extracted = _extract(network, obs, network.pi_features_extractor)
         latent, states = network._process_sequence(extracted, states, episode_starts, network.lstm_actor)
         latent = network.mlp_extractor.forward_actor(latent)
         if isinstance(network.action_dist, DiagGaussianDistribution):
