@@ -239,9 +239,11 @@ def act_row(
 def _compile_hold(fingerprint: int):
     """The LQR's whole hold in one compiled call (:attr:`sbw_gym.feedback.CompiledLoop.hold`).
 
-    It inlines the simulator's step (:func:`sbw_gym.kernels.held_step`), so it
-    closes over ``fingerprint`` (:func:`sbw_gym.kernels.held_step_fingerprint`),
-    which numba keys its cache on: an edit of the simulator recompiles it.
+    It calls the simulator's compiled step (:func:`sbw_gym.kernels.held_step`, a
+    module global: a compiled function in its closure would keep it out of
+    numba's cache), whose machine code numba links into it; so it closes over
+    ``fingerprint`` (:func:`sbw_gym.kernels.held_step_fingerprint`), which
+    numba keys its cache on: an edit of the simulator recompiles it.
     """
 
     @njit(cache=True, _nrt=False)

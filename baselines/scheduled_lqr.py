@@ -337,8 +337,9 @@ def _scheduled_actions(obs, settings, arrays, action):
 def _compile_hold(fingerprint: int):
     """The scheduled LQR's whole hold in one compiled call (:attr:`sbw_gym.feedback.CompiledLoop.hold`).
 
-    It inlines the simulator's step and the LQR's row helpers, so it closes
-    over ``fingerprint`` (:func:`sbw_gym.kernels.held_step_fingerprint` with
+    It calls the simulator's compiled step (:func:`sbw_gym.kernels.held_step`,
+    linked into it) and inlines the LQR's row helpers, so it closes over
+    ``fingerprint`` (:func:`sbw_gym.kernels.held_step_fingerprint` with
     :mod:`baselines.lqr` added), which numba keys its cache on.
     """
 

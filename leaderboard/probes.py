@@ -6,27 +6,48 @@ few timed control steps (:data:`PROBE_STEPS`). A policy that fails is recorded
 as a failure with the reason and skipped, unless it passes on a batch of one:
 then its episodes run one per job. The timing is the progress estimate's
 expected cost (:mod:`leaderboard.progress`).
+
+On a first run (an empty numba cache, or one made for another CPU or
+before an edit of the simulator) numba compiles the kernels the probes call;
+:func:`compile_notice` says so beforehand, with about how long it takes, so
+that the minutes it can take are not silent.
 """
 
 from __future__ import annotations
 
+import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba.core.dispatcher import Dispatcher
 
 from leaderboard.jobs import describe, episode_steps, policy_for
-from leaderboard.policies import check_policy, scenario_env_kwargs
+from leaderboard.policies import check_policy, load_factory, scenario_env_kwargs
 from leaderboard.suite import Scenario, Suite
 from sbw_gym.evaluation import evaluate
+from sbw_gym.kernels import uncached
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
-__all__ = ["PROBE_STEPS", "PROBE_WARM_UP_STEPS", "Probe", "probe_entry", "probe_policies"]
+__all__ = [
+    "COMPILE_SECONDS",
+    "PROBE_STEPS",
+    "PROBE_WARM_UP_STEPS",
+    "Probe",
+    "compile_notice",
+    "probe_entry",
+    "probe_policies",
+]
 
 #: Control steps of a policy's short and long timed probes, and of the untimed run before them.
 PROBE_STEPS = (25, 125)
 PROBE_WARM_UP_STEPS = 10
+#: CPU seconds numba takes to compile one kernel, on average: 86 s for the 16 of the shipped policies on one core
+#: of a 2-core x86-64 machine (LLVM's znver3; a cold quick suite, one process compiling while the others wait).
+COMPILE_SECONDS = 5.4
+#: The packages whose compiled functions a run calls (with the modules of the policies' factories).
+_COMPILED_PACKAGES = ("sbw_gym", "baselines", "agents")
 
 
 @dataclass(frozen=True)
@@ -47,14 +68,70 @@ class Probe:
         return self.seconds_per_job + self.seconds_per_step * steps
 
 
-def probe_policies(suite: Suite, policies: Mapping[str, str]) -> dict[str, Probe]:
-    """Each policy's :func:`probe_entry`, after one warm-up run so that no probe pays the kernels' loading."""
+def probe_policies(
+    suite: Suite, policies: Mapping[str, str], notify: Callable[[str], None] | None = None
+) -> dict[str, Probe]:
+    """Each policy's :func:`probe_entry`, after one warm-up run so that no probe pays the kernels' loading.
+
+    ``notify`` (default: a line on stderr) gets the :func:`compile_notice`, if any.
+    """
     if not policies:
         return {}
+    notice = compile_notice(policies)
+    if notice is not None:
+        (notify or _to_stderr)(notice)
     scenario = _probe_scenario(suite)
     env = SteerByWireVectorEnv(num_envs=1, max_episode_steps=PROBE_STEPS[0], **scenario.env_kwargs())
     evaluate(_Zero(), env=env, seeds=(0,))
     return {name: probe_entry(entry, scenario) for name, entry in policies.items()}
+
+
+def compile_notice(policies: Mapping[str, str]) -> str | None:
+    """What a first run compiles and about how long it takes, or None if numba's cache holds it all.
+
+    Counts the compiled functions of the simulator, the baselines, the agents
+    and the policies' own modules that are neither compiled in this process
+    nor in numba's on-disk cache (:func:`sbw_gym.kernels.cached`); helpers
+    that are only ever inlined are left out (they compile as part of others),
+    and so are the multithreaded kernels, which only batches of
+    :data:`sbw_gym.simulator.PARALLEL_ROWS` rows or more call (a job's batch
+    is a scenario's seeds).
+    A policy whose factory cannot be imported is left to its probe to report.
+    """
+    modules = set()
+    for entry in policies.values():
+        try:
+            modules.add(load_factory(entry).__module__)
+        except Exception:
+            continue
+    functions = []
+    for name, module in list(sys.modules.items()):
+        if name.split(".")[0] not in _COMPILED_PACKAGES and name not in modules:
+            continue
+        for value in list(vars(module).values()):
+            if (
+                isinstance(value, Dispatcher)
+                and value.py_func.__module__ == name
+                and value.targetoptions.get("inline", "never") == "never"
+                and not value.targetoptions.get("parallel")
+            ):
+                functions.append(value)
+    missing = uncached(dict.fromkeys(functions))
+    if not missing:
+        return None
+    seconds = COMPILE_SECONDS * len(missing)
+    return (
+        f"compiling {len(missing)} kernels (numba, first run only: later runs load them from its cache); "
+        f"about {_duration(seconds)} on an idle core, longer on a busy machine"
+    )
+
+
+def _duration(seconds: float) -> str:
+    return f"{seconds / 60:.0f} min" if seconds >= 90 else f"{seconds:.0f} s"
+
+
+def _to_stderr(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
 
 
 class _Zero:

@@ -43,6 +43,10 @@ class Progress:
         Write anything at all.
     stream
         Where to write (default ``sys.stderr``).
+    start
+        When the run started (``time.perf_counter()``; default now): the
+        elapsed time counts from it, so that it includes what came before the
+        jobs (the probes, and on a first run the kernels' compilation).
     """
 
     def __init__(
@@ -51,19 +55,20 @@ class Progress:
         workers: int,
         enabled: bool = True,
         stream: TextIO | None = None,
+        start: float | None = None,
     ) -> None:
         self.expected = dict(expected)
         self.workers = max(1, workers)
         self.enabled = enabled
         self.stream = stream
-        self.start = time.perf_counter()
+        self.start = time.perf_counter() if start is None else start
         self._remaining: dict[str, float] = {}
         for (policy, _), cost in self.expected.items():
             self._remaining[policy] = self._remaining.get(policy, 0.0) + cost
         self._done_expected = dict.fromkeys(self._remaining, 0.0)
         self._done_actual = dict.fromkeys(self._remaining, 0.0)
         self._total = sum(self.expected.values())
-        self._last_status = self.start
+        self._last_status = time.perf_counter()
 
     def write(self, message: str) -> None:
         """One line, if enabled."""
@@ -89,9 +94,12 @@ class Progress:
 
     def started(self, scored: int, episodes: int, cached: int) -> None:
         """The opening line: what will be scored, what comes from the cache, the first estimate."""
+        elapsed = self.elapsed()
+        so_far = f"{elapsed:.0f} s so far, " if elapsed >= 1.0 else ""
         self.write(
             f"scoring {scored} policies ({episodes} episodes), {cached} cached; "
-            f"expected about {self.seconds_left():.0f} s with {self.workers} worker(s)"
+            f"{so_far}expected about {self.seconds_left():.0f} s {'more ' if so_far else ''}"
+            f"with {self.workers} worker(s)"
         )
 
     def job_done(self, job: tuple[str, int], seconds: float) -> None:

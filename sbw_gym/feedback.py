@@ -144,7 +144,8 @@ class CompiledLoop:
         returns the steps taken. Its law reads the simulator's float32
         observations in place (each value it reads as float64, as from the
         float64 copy the function gets), not a copy of them. It
-        inlines the simulator's step, so its cache must be keyed on
+        calls the simulator's compiled step (as a module global, not through its
+        closure), whose code numba links into it, so its cache must be keyed on
         :func:`~sbw_gym.kernels.held_step_fingerprint` (see :mod:`baselines.lqr`).
     """
 

@@ -1,26 +1,41 @@
 """The compiled step kernels: one call runs a whole control step for every row.
 
 Both environments step these kernels through :class:`sbw_gym.simulator.Simulator`:
-the vector env with N rows, the single env as the batch of one. The compiled
-:func:`advance` kernel runs the whole control step for every row (delay line,
-plant, sensor, reward, metrics and the next observation), so one step costs
-one call into compiled code. :func:`advance_held`, :func:`advance_once` and
-:func:`advance_feedback` run a hold (several steps under the same actions, or
-under a linear law's) in one call, and :func:`observe` writes one row's
-observation after its reset. Each takes the state buffers of
-:mod:`sbw_gym.state` and finds the named arrays in them with
-:func:`sbw_gym.state.views`. :func:`take_actions` and :func:`conclude` take
-a step's actions in and its outcomes out, one pass each.
+the vector env with N rows, the single env as the batch of one. The control
+step itself (delay line, plant, sensor, reward, metrics and the next
+observation, for every row) is compiled once, as :func:`_advance_rows`, and
+every kernel calls it: :func:`advance` for one step, :func:`advance_parallel`
+on numba's threads, :func:`held_step` (alias :func:`advance_once`) for one
+step of a hold, :func:`advance_held` and :func:`advance_feedback` for a hold
+(several steps under the same actions, or under a linear law's) in one call;
+:func:`observe` writes one row's observation after its reset. Each takes the
+state buffers of :mod:`sbw_gym.state` and finds the named arrays in them with
+:func:`sbw_gym.state.views`. :func:`take_actions` and :func:`conclude` take a
+step's actions in and its outcomes out, one pass each.
+
+Calling the one compiled step rather than inlining it into each kernel (and
+into the controllers' holds, :mod:`baselines.lqr`) cuts a first run's
+compilation about fourfold: a cold quick leaderboard took 430 s of CPU with
+the step inlined into seven kernels, 97 s with it called. Numba's own passes
+over each inlined copy were the cost; LLVM still optimizes the step's code
+linked into each caller, which is cheap. The results are the same bit for
+bit (nothing here lets numba or LLVM reassociate or fuse floating point
+operations, so where the code lands does not change the arithmetic).
 
 The kernels run without numba's reference counting (``_nrt=False``): they
 allocate nothing, and the counting would otherwise cost an atomic increment
-and decrement for every array handed to an inlined helper, in every row,
-which is more than the rest of a row's work.
+and decrement for every array handed to a helper, in every row, which is
+more than the rest of a row's work.
 
 Numba's on-disk cache checks only the file of the kernel itself, not those of
-the helpers it inlines; so the kernels are built by :func:`_compile_kernels`
-under a hash of the source of every module they inline from
-(:func:`_source_fingerprint`), and editing any of them recompiles.
+the helpers it inlines or calls; so the kernels are built by
+:func:`_compile_step` and :func:`_compile_kernels` under a hash of the source
+of every module they inline from (:func:`_source_fingerprint`), and editing
+any of them recompiles. A kernel reaches another as a module global, never
+through its closure: numba pickles closure values into the cache key, and a
+compiled function pickles with an identity new in every process, so a kernel
+that closed over another would never be found in the cache again.
+:func:`uncached` tells, without compiling, which kernels a run will have to compile.
 """
 
 from __future__ import annotations
@@ -30,9 +45,11 @@ import hashlib
 import inspect
 import math
 import sys
+from collections.abc import Iterable
 
 import numpy as np
 from numba import njit, prange
+from numba.core.dispatcher import Dispatcher
 
 from sbw_gym import delay as _delay_module
 from sbw_gym import feedback as _feedback_module
@@ -82,9 +99,13 @@ __all__ = [
     "advance_held",
     "advance_once",
     "advance_parallel",
+    "cached",
+    "conclude",
     "held_step",
     "held_step_fingerprint",
     "observe",
+    "take_actions",
+    "uncached",
 ]
 
 #: The modules whose compiled helpers the kernels inline, hashed into their cache key.
@@ -126,6 +147,37 @@ def _hash_sources(modules: tuple) -> int:
     return int.from_bytes(digest.digest()[:7], "little")
 
 
+def cached(function: object) -> bool:
+    """Whether calling the compiled ``function`` compiles nothing: it is compiled, or in numba's on-disk cache.
+
+    Read from numba's cache index (its key: this CPU, the function's code and
+    closure values, its file's time stamp), without compiling; any signature
+    counts. False for anything else, or when the index cannot be read.
+    """
+    if not isinstance(function, Dispatcher):
+        return False
+    if function.signatures:
+        return True
+    try:  # numba's own index, read the way its cache reads it (no public interface says this much)
+        cache = function._cache
+        _, magic, code = cache._index_key(None, function.targetctx.codegen())
+        index = cache._cache_file._load_index()
+    except Exception:
+        return False
+    return any(isinstance(key, tuple) and key[1:] == (magic, code) for key in index)
+
+
+def uncached(functions: Iterable[object] | None = None) -> tuple[str, ...]:
+    """The names of the compiled ``functions`` (default: this module's kernels) a first call would compile.
+
+    See :func:`cached`; anything else in ``functions`` is not compiled by numba and is left out.
+    """
+    functions = _KERNELS if functions is None else tuple(functions)
+    return tuple(
+        f.py_func.__qualname__.rsplit(".", 1)[-1] for f in functions if isinstance(f, Dispatcher) and not cached(f)
+    )
+
+
 @njit(cache=True, inline="always", _nrt=False)
 def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period):
     """Row ``i``'s observation at step ``k``, from its measured angle ``y`` now and ``previous``.
@@ -151,104 +203,6 @@ def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _advance(fa, ia, hist, obs):
-    """One control step for every row: actions in [-1, 1] in; rewards, metrics, observations out.
-
-    Inlined into the step kernels, so that none calls another: a kernel
-    that calls another compiled kernel is not found in numba's cache again.
-    """
-    _advance_rows(fa, ia, hist, obs, 0, ia[ROWS])
-
-
-@njit(cache=True, inline="always", _nrt=False)
-def _advance_rows(fa, ia, hist, obs, first, stop):
-    """:func:`_advance` for the rows ``first`` to ``stop - 1``: rows share nothing, so any split steps the same."""
-    p, plant, actions, out, x, queue, ref, noise, plants, ix, delays = views(fa, ia)
-    history = ia[HISTORY_LENGTH]
-    preview = ia[PREVIEW]
-    with_delay = ia[WITH_DELAY] != 0
-    substeps = ia[SUBSTEPS]
-    jitter = delays.shape[0] > 1
-    noisy = noise.shape[0] > 1
-    randomized = plants.shape[0] > 0
-    max_current = p[MAX_CURRENT]
-    gain = p[FILTER_GAIN]
-    period = p[PERIOD]
-    seconds = p[SUBSTEP_SECONDS]
-    error_weight = p[ERROR_WEIGHT]
-    effort_weight = p[EFFORT_WEIGHT]
-    # Each row's state is read into locals once and written back once.
-    for i in range(first, stop):
-        k = ix[i, STEP]
-        head = ix[i, QUEUE]
-        length = ix[i, QUEUE + 1]
-        pos = ix[i, HISTORY] - 1
-        delta = out[DELTA, i]
-        rate = x[i, RATE]
-        applied = out[APPLIED, i]
-        previous = x[i, MEASURED]
-        a = min(1.0, max(-1.0, actions[i]))
-        current = a * max_current
-        if pos < 0:
-            pos += history
-        hist[i, pos] = a
-        hist[i, pos + history] = a
-        start = k * substeps
-        lag = delays[k, i] if jitter else delays[0, i]
-        length = push_command(queue, i, head, length, current, start + lag)
-        arrival = next_arrival(queue, i, head, length, _NEVER)
-        c = plants[i] if randomized else plant
-        anchor = delta
-        t = x[i, TANH]
-        if anchor != x[i, TANH_ANGLE]:
-            t = math.tanh(anchor)
-            x[i, TANH_ANGLE] = anchor
-            x[i, TANH] = t
-        remainder, slope = aligning_remainder(anchor, t, c)
-        # The period in spans of constant applied current, split where a command arrives.
-        s = 0
-        while s < substeps:
-            if start + s >= arrival:
-                head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
-                arrival = next_arrival(queue, i, head, length, _NEVER)
-            # (arrival times are whole physics steps held as floats in the queue)
-            end = substeps if arrival - start >= substeps else int(arrival - start)
-            delta, rate = plant_segment(delta, rate, applied, end - s, anchor, remainder, slope, c)
-            s = end
-        k += 1
-        # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
-        if start + substeps >= arrival:
-            head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
-        raw = delta + (noise[k, i] if noisy else 0.0)
-        measured = previous + gain * (raw - previous) if gain > 0.0 else raw
-        r = ref[k, i]
-        error = abs(r - delta)
-        x[i, SUM_ABS] += error
-        x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
-        x[i, SUM_SQ] += error * error
-        x[i, SUM_CURRENT_SQ] += current * current
-        if abs(a) >= 1.0:
-            x[i, SATURATED] += 1.0
-        base_delay = x[i, BASE_DELAY]
-        x[i, PREVIOUS] = previous
-        x[i, MEASURED] = measured
-        x[i, RATE] = rate
-        out[DELTA, i] = delta
-        out[APPLIED, i] = applied
-        out[COMMAND_DELAY, i] = lag * seconds
-        out[REFERENCE, i] = r
-        out[REWARD, i] = -error_weight * error - effort_weight * a * a
-        out[ELAPSED, i] = k
-        ix[i, STEP] = k
-        ix[i, QUEUE] = head
-        ix[i, QUEUE + 1] = length
-        ix[i, HISTORY] = pos
-        _write_observation(
-            i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
-        )
-
-
-@njit(cache=True, inline="always", _nrt=False)
 def _collect(out, ix, rewards, max_angle, episode_steps):
     """After a step of a hold: add each row's reward to ``rewards``; whether a row's episode ended."""
     ended = False
@@ -268,20 +222,130 @@ def _record(trace, step, out):
                 trace[step, r, i] = out[r, i]
 
 
-@njit(cache=True, inline="always", _nrt=False)
-def held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
-    """One control step of a hold under the actions in the buffer; whether a row ended in it.
+def _compile_step(fingerprint: int) -> tuple:
+    """The control step itself, compiled once and called by every kernel; and :func:`held_step` on it.
 
-    Its outcome goes to ``trace[step]`` (unless ``trace`` has no steps), its
-    rewards are added to ``rewards``.
-
-    The body of :func:`advance_once`, to inline into a controller's own hold
-    kernel (keyed on :func:`held_step_fingerprint`).
+    Both close over ``fingerprint`` only (numba keys its cache on closure
+    values); the kernels reach them as module globals, never as closure
+    variables: a dispatcher in a closure is pickled into the caller's cache
+    key with an identity new in every process, so the caller would never
+    be found in the cache again.
     """
-    _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
-    _advance(fa, ia, hist, obs)
-    _record(trace, step, out)
-    return _collect(out, ix, rewards, max_angle, episode_steps)
+
+    @njit(cache=True, _nrt=False)
+    def advance_rows(fa, ia, hist, obs, first, stop):
+        """One control step for the rows ``first`` to ``stop - 1``: actions in [-1, 1] in; rewards, observations out.
+
+        Rows share nothing, so any split of them steps the same.
+        """
+        if fingerprint < 0:
+            return
+        p, plant, actions, out, x, queue, ref, noise, plants, ix, delays = views(fa, ia)
+        history = ia[HISTORY_LENGTH]
+        preview = ia[PREVIEW]
+        with_delay = ia[WITH_DELAY] != 0
+        substeps = ia[SUBSTEPS]
+        jitter = delays.shape[0] > 1
+        noisy = noise.shape[0] > 1
+        randomized = plants.shape[0] > 0
+        max_current = p[MAX_CURRENT]
+        gain = p[FILTER_GAIN]
+        period = p[PERIOD]
+        seconds = p[SUBSTEP_SECONDS]
+        error_weight = p[ERROR_WEIGHT]
+        effort_weight = p[EFFORT_WEIGHT]
+        # Each row's state is read into locals once and written back once.
+        for i in range(first, stop):
+            k = ix[i, STEP]
+            head = ix[i, QUEUE]
+            length = ix[i, QUEUE + 1]
+            pos = ix[i, HISTORY] - 1
+            delta = out[DELTA, i]
+            rate = x[i, RATE]
+            applied = out[APPLIED, i]
+            previous = x[i, MEASURED]
+            a = min(1.0, max(-1.0, actions[i]))
+            current = a * max_current
+            if pos < 0:
+                pos += history
+            hist[i, pos] = a
+            hist[i, pos + history] = a
+            start = k * substeps
+            lag = delays[k, i] if jitter else delays[0, i]
+            length = push_command(queue, i, head, length, current, start + lag)
+            arrival = next_arrival(queue, i, head, length, _NEVER)
+            c = plants[i] if randomized else plant
+            anchor = delta
+            t = x[i, TANH]
+            if anchor != x[i, TANH_ANGLE]:
+                t = math.tanh(anchor)
+                x[i, TANH_ANGLE] = anchor
+                x[i, TANH] = t
+            remainder, slope = aligning_remainder(anchor, t, c)
+            # The period in spans of constant applied current, split where a command arrives.
+            s = 0
+            while s < substeps:
+                if start + s >= arrival:
+                    head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
+                    arrival = next_arrival(queue, i, head, length, _NEVER)
+                # (arrival times are whole physics steps held as floats in the queue)
+                end = substeps if arrival - start >= substeps else int(arrival - start)
+                delta, rate = plant_segment(delta, rate, applied, end - s, anchor, remainder, slope, c)
+                s = end
+            k += 1
+            # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
+            if start + substeps >= arrival:
+                head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
+            raw = delta + (noise[k, i] if noisy else 0.0)
+            measured = previous + gain * (raw - previous) if gain > 0.0 else raw
+            r = ref[k, i]
+            error = abs(r - delta)
+            x[i, SUM_ABS] += error
+            x[i, MAX_ABS] = max(x[i, MAX_ABS], error)
+            x[i, SUM_SQ] += error * error
+            x[i, SUM_CURRENT_SQ] += current * current
+            if abs(a) >= 1.0:
+                x[i, SATURATED] += 1.0
+            base_delay = x[i, BASE_DELAY]
+            x[i, PREVIOUS] = previous
+            x[i, MEASURED] = measured
+            x[i, RATE] = rate
+            out[DELTA, i] = delta
+            out[APPLIED, i] = applied
+            out[COMMAND_DELAY, i] = lag * seconds
+            out[REFERENCE, i] = r
+            out[REWARD, i] = -error_weight * error - effort_weight * a * a
+            out[ELAPSED, i] = k
+            ix[i, STEP] = k
+            ix[i, QUEUE] = head
+            ix[i, QUEUE + 1] = length
+            ix[i, HISTORY] = pos
+            _write_observation(
+                i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
+            )
+
+    @njit(cache=True, _nrt=False)
+    def held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
+        """One control step of a hold under the actions in the buffer; whether a row ended in it.
+
+        Its outcome goes to ``trace[step]`` (unless ``trace`` has no steps), its
+        rewards are added to ``rewards``. Also what a controller's own hold
+        kernel calls at each step (that kernel keyed on :func:`held_step_fingerprint`).
+        """
+        if fingerprint < 0:
+            return False
+        _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
+        # np.int64(0), not 0: a literal would compile the step once more, for the literal's own type
+        _advance_rows(fa, ia, hist, obs, np.int64(0), ia[ROWS])
+        _record(trace, step, out)
+        return _collect(out, ix, rewards, max_angle, episode_steps)
+
+    return advance_rows, held_step
+
+
+_advance_rows, held_step = _compile_step(_source_fingerprint())
+#: One control step of a hold (:func:`held_step`), the kernel the simulator calls between a compiled controller's.
+advance_once = held_step
 
 
 def _compile_kernels(fingerprint: int) -> tuple:
@@ -305,10 +369,10 @@ def _compile_kernels(fingerprint: int) -> tuple:
 
     @njit(cache=True, _nrt=False)
     def advance(fa, ia, hist, obs):
-        """One control step for every row (:func:`_advance`)."""
+        """One control step for every row."""
         if fingerprint < 0:
             return
-        _advance(fa, ia, hist, obs)
+        _advance_rows(fa, ia, hist, obs, np.int64(0), ia[ROWS])
 
     @njit(cache=True, parallel=True, _nrt=False)
     def advance_parallel(fa, ia, hist, obs, blocks):
@@ -331,23 +395,10 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """
         if fingerprint < 0:
             return 0
-        _, _, _, out, _, _, _, _, _, ix, _ = views(fa, ia)
         for step in range(repeats):
-            _advance(fa, ia, hist, obs)
-            _record(trace, step, out)
-            if _collect(out, ix, rewards, max_angle, episode_steps):
+            if held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
                 return step + 1
         return repeats
-
-    @njit(cache=True, _nrt=False)
-    def advance_once(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
-        """One control step (:func:`_advance`), its rewards added to ``rewards``; whether a row ended in it.
-
-        The outcome goes to ``trace[step]``, unless ``trace`` has no steps.
-        """
-        if fingerprint < 0:
-            return False
-        return held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step)
 
     @njit(cache=True, _nrt=False)
     def advance_feedback(
@@ -363,7 +414,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
             return 0
         A, B, C, D, limit, ri, yi = law
         z, commands, scratch = loop
-        _, _, actions, out, _, _, _, _, _, ix, _ = views(fa, ia)
+        actions = views(fa, ia)[2]
         for step in range(repeats):
             for i in range(actions.shape[0]):
                 r = np.float64(obs[i, ri])
@@ -373,9 +424,7 @@ def _compile_kernels(fingerprint: int) -> tuple:
                 a = min(1.0, max(-1.0, u / limit + offsets[i]))
                 actions[i] = a
                 sent[step, i] = a
-            _advance(fa, ia, hist, obs)
-            _record(trace, step, out)
-            if _collect(out, ix, rewards, max_angle, episode_steps):
+            if held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
                 return step + 1
         return repeats
 
@@ -414,9 +463,12 @@ def _compile_kernels(fingerprint: int) -> tuple:
             ended |= beyond or late
         return ended
 
-    return advance, advance_parallel, observe, advance_held, advance_once, advance_feedback, take_actions, conclude
+    return advance, advance_parallel, observe, advance_held, advance_feedback, take_actions, conclude
 
 
-(
-    advance, advance_parallel, observe, advance_held, advance_once, advance_feedback, take_actions, conclude
-) = _compile_kernels(_source_fingerprint())  # fmt: skip
+advance, advance_parallel, observe, advance_held, advance_feedback, take_actions, conclude = _compile_kernels(
+    _source_fingerprint()
+)
+#: Every kernel a run may call (the step they share first).
+_KERNELS = (_advance_rows, held_step, advance, advance_parallel, observe, advance_held, advance_feedback, take_actions,
+            conclude)  # fmt: skip

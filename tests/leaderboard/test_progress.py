@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import io
+import time
 
 import pytest
 
@@ -44,3 +45,16 @@ def test_disabled_progress_writes_nothing():
     progress.started(1, 1, 0)
     progress.policy_done("a", 1, 0.5)
     assert stream.getvalue() == ""
+
+
+def test_the_elapsed_time_counts_from_the_runs_start_and_the_first_line_says_so():
+    # a run that compiled its kernels before the jobs: the time so far is in the first line and every status
+    stream = io.StringIO()
+    progress = Progress({("a", 0): 4.0}, workers=1, stream=stream, start=time.perf_counter() - 120.0)
+    progress.started(scored=1, episodes=3, cached=0)
+    assert progress.elapsed() >= 120.0
+    progress.job_done(("a", 0), 4.0)  # no status line for a job right after the opening one
+    progress.policy_done("a", 3, 4.0)
+    first, last = stream.getvalue().splitlines()
+    assert first == "scoring 1 policies (3 episodes), 0 cached; 120 s so far, expected about 4 s more with 1 worker(s)"
+    assert last.startswith("a: 3 episodes in 4.0 s, scored  [100% done, 120 s elapsed, about 0 s left]")
