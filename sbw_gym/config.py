@@ -2,12 +2,59 @@
 
 The single and the vector environment take the same keyword arguments; both
 turn them into a :class:`EnvConfig` here, so every bad input gets the same
-clear error whichever env it is given to.
+clear error whichever env it is given to. Numbers may be Python's or numpy's
+scalars (``np.float32``, ``np.int64``, ``np.bool_`` for a flag); bools are not
+numbers here.
+
+What can be simulated
+---------------------
+Beyond each argument's own range, the env refuses, at construction, what its
+numerics cannot carry, so that no accepted configuration can hang, overflow or
+leave its observation space later (each bound is tested at its edge):
+
+- the plant's reach per span, ``rho * physics_step * m`` with
+  ``rho = sqrt(stiffness/mass) + damping/mass`` and m the tabulated span
+  length, at most :data:`sbw_gym.plant.MAX_REACH` (700): beyond it the
+  discretization's series loop overflows and never ends (the paper's plant,
+  rho = 52.2 1/s, takes physics steps up to 13.4 s; at a mass of 1e-5 kg,
+  rho = 3.0e7 1/s, up to 23.5 us);
+- the angle one control period can reach from ``max_angle``:
+  ``max_angle + control_period * max_rate + 10 * sensor_noise_std <= pi``, the
+  observation's bound on the angle, which must hold on the terminating step
+  too (``max_rate`` is :func:`sbw_gym.plant.max_rate`, a proven bound on the
+  wheel's speed under ``max_current``; ten standard deviations of the
+  Gaussian sensor noise are exceeded with probability 1.5e-23 per sample).
+  The paper's plant at the 1 ms period and ``max_angle=1`` takes up to
+  58,000 A; at 60 A, ``max_angle`` up to 3.075 rad (3.065 with the bench's
+  1 mrad of noise);
+- sums over an episode that stay float64: ``max_current**2 * episode_steps``
+  (the effort metric) and ``(2 pi error_weight + effort_weight) *
+  episode_steps`` (the return) at most half of 1.8e308;
+- physics steps per control period (``substeps``, ``control_period /
+  physics_step``) at most :data:`MAX_SUBSTEPS` (65,536): a period's work grows
+  with them, even integrated exactly (a span covers at most 64), and beyond
+  that a control step would take milliseconds, an episode minutes;
+- physics steps per episode, ``(episode_steps + history_length + 2) *
+  substeps``, at most 2**53, the integers float64 holds exactly (the delay
+  line keeps arrival steps as floats);
+- ``control_period >= 2 pi / 3.4e38 s`` (1.85e-38 s): the observation's
+  ``angle_rate`` bound, ``2 pi / control_period``, must be a float32;
+- the longest delay (``delay`` plus ``delay_jitter``) within the command
+  history, ``history_length * control_period``;
+- with ``randomize_params``, each of these for every corner of the factor
+  box (each bound is monotone in each factor, so the corners are the
+  extremes), so that ``reset`` can never draw a plant it cannot simulate.
 """
 
 from __future__ import annotations
 
+import difflib
+import inspect
+import itertools
 import math
+import numbers
+import sys
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,6 +63,7 @@ from sbw_gym.delay import DelayModel
 from sbw_gym.nominal import NominalModel
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
+from sbw_gym.plant import MAX_REACH, PlantCoefficients, max_rate, plant_reach, plant_rho, table_length
 from sbw_gym.references import RandomReference, Reference, make_reference
 
 __all__ = [
@@ -26,8 +74,14 @@ __all__ = [
     "DEFAULT_HISTORY_LENGTH",
     "DEFAULT_MAX_CURRENT",
     "FRICTION_LAWS",
+    "MAX_PHYSICS_STEPS",
+    "MAX_SUBSTEPS",
+    "MIN_CONTROL_PERIOD",
+    "NOISE_SIGMAS",
     "RANDOMIZABLE_PARAMS",
     "EnvConfig",
+    "UnknownArgumentError",
+    "check_argument_names",
     "delay_steps",
     "history_steps",
     "non_negative",
@@ -54,6 +108,41 @@ DEFAULT_EPISODE_STEPS = round(DEFAULT_EPISODE_DURATION / DEFAULT_CONTROL_PERIOD)
 DEFAULT_HISTORY_LENGTH = 200
 
 
+# The numerics' limits (the module docstring derives each).
+MAX_PHYSICS_STEPS = 2**53
+"""Physics steps an episode may span: arrival steps are floats in the delay line, exact up to 2**53."""
+MAX_SUBSTEPS = 2**16
+"""Physics steps per control period: a period costs work in proportion (a span of at most 64 at a time)."""
+MIN_CONTROL_PERIOD = 2 * math.pi / float(np.finfo(np.float32).max)
+"""The shortest control period (s): the ``angle_rate`` bound 2 pi / control_period must be a float32."""
+NOISE_SIGMAS = 10.0
+"""Standard deviations of sensor noise kept between the angle a step can reach and pi."""
+_SUM_LIMIT = sys.float_info.max / 2
+
+
+class UnknownArgumentError(TypeError):
+    """An argument the env does not take; the message names it and the closest accepted name.
+
+    A ``TypeError``, as Python's own for an unexpected keyword argument, so
+    callers that catch that keep working.
+    """
+
+
+def check_argument_names(arguments: Iterable[str], also: Iterable[str] = ()) -> None:
+    """Raise :class:`UnknownArgumentError` for a name that is neither an env argument nor in ``also``.
+
+    The env arguments are those of :meth:`EnvConfig.from_kwargs`; ``also``
+    adds an env's own (``render_mode``, ``num_envs``, ...).
+    """
+    accepted = [name for name in inspect.signature(EnvConfig.from_kwargs).parameters if name != "cls"]
+    accepted += list(also)
+    for name in arguments:
+        if name not in accepted:
+            close = difflib.get_close_matches(name, accepted, n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
+            raise UnknownArgumentError(f"unknown env argument {name!r}; {hint}accepted: {', '.join(sorted(accepted))}")
+
+
 def history_steps(delay: float, control_period: float) -> int:
     """Past commands (>= 1) an observation needs so that a command sent ``delay`` s ago is still in it."""
     return max(1, math.ceil(delay / control_period - 1e-9))
@@ -64,9 +153,14 @@ def delay_steps(delay: float, control_period: float) -> int:
     return round(delay / control_period)
 
 
+def _is_real(value: object) -> bool:
+    """Whether ``value`` is a real number (Python's or numpy's), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def positive(name: str, value: object) -> float:
     """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and > 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    if not _is_real(value):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     value = float(value)
     if not math.isfinite(value) or value <= 0:
@@ -76,7 +170,7 @@ def positive(name: str, value: object) -> float:
 
 def non_negative(name: str, value: object) -> float:
     """``value`` as a float, or a ``ValueError`` naming ``name`` unless it is finite and >= 0."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    if not _is_real(value):
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     value = float(value)
     if not math.isfinite(value) or value < 0:
@@ -101,6 +195,20 @@ def _friction(value: object) -> str:
         f"friction must be one of {', '.join(repr(law) for law in FRICTION_LAWS)} "
         f"(or True / False for 'stick-slip' / 'none'), got {value!r}"
     )
+
+
+def _integer(name: str, value: object, minimum: int) -> int:
+    """``value`` as an int (numpy's integers too, not bools), or a ``ValueError`` unless it is >= ``minimum``."""
+    if not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_)) or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _flag(name: str, value: object) -> bool:
+    """``value`` as a bool (``np.bool_`` too), or a ``TypeError``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def _max_angle(value: object) -> float:
@@ -138,8 +246,18 @@ def _randomization(value: object) -> tuple[tuple[str, float, float], ...]:
     return tuple(ranges)
 
 
+def _max_current(plant: SteerByWireParams, rate: float) -> float:
+    """The largest current (A) at which :func:`sbw_gym.plant.max_rate` is at most ``rate`` (0 if none is)."""
+    force = max(rate * plant.damping / plant.mass, rate * rate / (4.0 * math.pi))
+    return max(
+        0.0, (force - (plant.stiffness * math.pi + plant.friction_force) / plant.mass) * plant.mass / plant.input_gain
+    )
+
+
 def _whole_ratio(numerator: float, denominator: float) -> int | None:
     ratio = numerator / denominator
+    if not ratio <= MAX_PHYSICS_STEPS:
+        return None
     whole = round(ratio)
     return whole if whole >= 1 and abs(ratio - whole) <= 1e-9 * max(1.0, ratio) else None
 
@@ -192,14 +310,30 @@ class EnvConfig:
         nominal = resolved if nominal_params is None else get_params(nominal_params, "nominal_params")
         delay_model = DelayModel.from_arguments(delay, delay_jitter)
         control_period = positive("control_period", control_period)
+        if control_period < MIN_CONTROL_PERIOD:
+            raise ValueError(
+                f"control_period must be >= {MIN_CONTROL_PERIOD:.6g} s (2 pi / control_period, the angle_rate "
+                f"observation's bound, must be a float32), got {control_period!r}"
+            )
         physics_step = positive("physics_step", physics_step)
+        if not control_period / physics_step <= MAX_SUBSTEPS * (1 + 1e-9):
+            raise ValueError(
+                f"physics_step must be >= control_period / {MAX_SUBSTEPS} = {control_period / MAX_SUBSTEPS:.6g} s "
+                f"(a control period takes work in proportion to its physics steps), got {physics_step!r}"
+            )
         substeps = _whole_ratio(control_period, physics_step)
         if substeps is None:
             raise ValueError(
                 f"physics_step must divide control_period a whole number of times, "
                 f"got physics_step={physics_step!r}, control_period={control_period!r}"
             )
-        episode_steps = _whole_ratio(positive("episode_duration", episode_duration), control_period)
+        episode_duration = positive("episode_duration", episode_duration)
+        if not episode_duration / physics_step <= MAX_PHYSICS_STEPS:
+            raise ValueError(
+                f"episode_duration must be at most 2**53 physics steps, {MAX_PHYSICS_STEPS * physics_step:.6g} s "
+                f"at physics_step={physics_step!r} s, got {episode_duration!r}"
+            )
+        episode_steps = _whole_ratio(episode_duration, control_period)
         if episode_steps is None:
             raise ValueError(
                 f"episode_duration must be a whole number (>= 1) of control periods, "
@@ -209,20 +343,25 @@ class EnvConfig:
             raise ValueError(f"aligning must be 'tanh' or 'linear', got {aligning!r}")
         if history_length is None:
             history_length = DEFAULT_HISTORY_LENGTH
-        if not isinstance(history_length, int) or isinstance(history_length, bool) or history_length < 1:
-            raise ValueError(f"history_length must be an integer >= 1, got {history_length!r}")
-        needed = history_steps(delay_model.max_delay, control_period)
-        if needed > history_length:
+        history_length = _integer("history_length", history_length, 1)
+        # ceil(ratio - 1e-9) <= history_length, as history_steps, without overflowing for an enormous delay.
+        ratio = delay_model.max_delay / control_period
+        if not ratio - 1e-9 <= history_length:
+            needed = f"pass history_length >= {history_steps(delay_model.max_delay, control_period)}" if (
+                ratio <= MAX_PHYSICS_STEPS) else "a delay that long cannot be held"  # fmt: skip
             raise ValueError(
                 f"delay: the longest delay ({delay_model.max_delay:g} s, base plus jitter) must fit in the "
                 f"observation's history_length={history_length} commands of {control_period:g} s "
-                f"(at most {history_length * control_period:g} s); pass history_length >= {needed}"
+                f"(at most {history_length * control_period:g} s); {needed}"
             )
-        if not isinstance(preview_steps, int) or isinstance(preview_steps, bool) or preview_steps < 0:
-            raise ValueError(f"preview_steps must be an integer >= 0, got {preview_steps!r}")
-        if not isinstance(observe_delay, bool):
-            raise TypeError(f"observe_delay must be True or False, got {observe_delay!r}")
-        return cls(
+        if (episode_steps + history_length + 2) * substeps > MAX_PHYSICS_STEPS:
+            raise ValueError(
+                f"episode_duration, history_length, physics_step: an episode must span at most 2**53 physics steps "
+                f"((episode_steps + history_length + 2) * substeps), got ({episode_steps} + {history_length} + 2) "
+                f"* {substeps}"
+            )
+        preview_steps = _integer("preview_steps", preview_steps, 0)
+        config = cls(
             params=resolved,
             nominal_params=nominal,
             delay=delay_model,
@@ -235,11 +374,93 @@ class EnvConfig:
             max_angle=_max_angle(max_angle),
             friction=_friction(friction),
             aligning=aligning,
-            layout=ObservationLayout(history_length, preview_steps, observe_delay),
+            layout=ObservationLayout(history_length, preview_steps, _flag("observe_delay", observe_delay)),
             error_weight=non_negative("error_weight", error_weight),
             effort_weight=non_negative("effort_weight", effort_weight),
             randomize_params=_randomization(randomize_params),
         )
+        config._check_simulable()
+        return config
+
+    def extreme_plants(self) -> list[tuple[dict[str, float], SteerByWireParams]]:
+        """``params`` at every corner of the ``randomize_params`` box (just ``params`` without one), with the factors.
+
+        Every bound the env checks is monotone in each factor, so these are
+        the plants that decide whether every drawn plant can be simulated.
+        """
+        if not self.randomize_params:
+            return [({}, self.params)]
+        names = [name for name, _, _ in self.randomize_params]
+        plants = []
+        for corner in itertools.product(*((low, high) for _, low, high in self.randomize_params)):
+            factors = dict(zip(names, corner, strict=True))
+            try:
+                plants.append((factors, self.params.scaled(**factors)))
+            except ValueError as error:
+                raise ValueError(f"randomize_params: the factors {factors} give no valid plant: {error}") from None
+        return plants
+
+    def _check_simulable(self) -> None:
+        """Refuse what the numerics cannot carry (the module docstring derives each bound)."""
+        plants = self.extreme_plants()
+        randomized = bool(self.randomize_params)
+        where = " (the randomize_params corner {factors})" if randomized else ""
+        h = self.physics_step
+        length = table_length(self.params, h, self.substeps)
+        for factors, plant in plants:
+            reach = plant_reach(plant, h, length)
+            if not reach <= MAX_REACH:
+                accepted = MAX_REACH / (plant_rho(plant) * length)
+                raise ValueError(
+                    f"params, physics_step{', randomize_params' if randomized else ''}: the plant's reach per span, "
+                    f"rho*physics_step*m = {reach:.9g} with rho = sqrt(stiffness/mass) + damping/mass = "
+                    f"{plant_rho(plant):.6g} 1/s{where.format(factors=factors)} and m = {length}, must be at most "
+                    f"{MAX_REACH:g} (its discretization would overflow); this plant takes physics_step <= "
+                    f"{accepted:.6g} s"
+                )
+        # The angle a control period can reach from max_angle, with the sensor's noise, within pi.
+        noise = NOISE_SIGMAS * self.params.sensor_noise_std
+        rates = [max_rate(plant, self.max_current) for _, plant in plants]
+        worst = int(np.argmax(rates))
+        reach = self.max_angle + self.control_period * rates[worst] + noise
+        if not reach <= math.pi:
+            room = (math.pi - self.max_angle - noise) / self.control_period
+            currents = [_max_current(plant, room) for _, plant in plants]
+            current = min(currents) if room > 0 else 0.0
+            angle = math.pi - noise - self.control_period * rates[worst]
+            options = []
+            if current > 0:
+                options.append(f"max_current <= {current:.6g} A at this max_angle")
+            if angle > 0:
+                options.append(f"max_angle <= {angle:.6g} rad at this max_current")
+            options = " or ".join(options) or "a shorter control_period or a smaller sensor_noise_std"
+            raise ValueError(
+                f"max_current, max_angle: the angle one control period can reach from max_angle, max_angle + "
+                f"control_period * max_rate + {NOISE_SIGMAS:g} sensor_noise_std = {self.max_angle:g} + "
+                f"{self.control_period:g} * {rates[worst]:.6g} + {noise:g} = {reach:.6g} rad"
+                f"{where.format(factors=plants[worst][0])}, must stay within the observation's pi rad; "
+                f"accepted: {options}"
+            )
+        steps = self.episode_steps
+        if not self.max_current * self.max_current * steps <= _SUM_LIMIT:
+            raise ValueError(
+                f"max_current must be <= sqrt(1.8e308 / 2 / episode_steps) = {math.sqrt(_SUM_LIMIT / steps):.6g} A "
+                f"(the episode's sum of squared currents must stay finite), got {self.max_current!r}"
+            )
+        per_step = 2 * math.pi * self.error_weight + self.effort_weight
+        if not per_step * steps <= _SUM_LIMIT:
+            raise ValueError(
+                f"error_weight, effort_weight: an episode's return, up to (2 pi error_weight + effort_weight) * "
+                f"episode_steps = {per_step * steps:.6g}, must be at most 1.8e308 / 2; accepted: error_weight <= "
+                f"{max(0.0, (_SUM_LIMIT / steps - self.effort_weight) / (2 * math.pi)):.6g} at this effort_weight"
+            )
+        if randomized:
+            # Each corner's coefficients, as reset will compute them: refused now if they would overflow then.
+            for factors, plant in plants:
+                try:
+                    PlantCoefficients.discretize(plant, h, self.friction, self.aligning, length)
+                except ValueError as error:
+                    raise ValueError(f"randomize_params: the corner {factors}: {error}") from None
 
     @property
     def delay_steps_max(self) -> int:

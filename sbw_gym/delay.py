@@ -26,12 +26,18 @@ popped at most once: O(1) amortized per step, whatever the jitter.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 __all__ = ["DelayModel", "next_arrival", "pop_arrived", "push_command"]
+
+
+def _is_real(value: object) -> bool:
+    """Whether ``value`` is a real number (numpy's included), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -44,18 +50,31 @@ class DelayModel:
 
     @classmethod
     def from_arguments(cls, delay: object, jitter: object = 0.0) -> DelayModel:
-        """Validate the env's ``delay`` and ``delay_jitter`` arguments."""
-        if isinstance(delay, (int, float)) and not isinstance(delay, bool):
+        """Validate the env's ``delay`` and ``delay_jitter`` arguments.
+
+        Any real number is taken (numpy's scalars too, not bools). The base
+        delay and the jitter must be finite, and so must the longest delay,
+        ``high + jitter``; the env then requires it to fit in the observation's
+        command history (:mod:`sbw_gym.config`).
+        """
+        if _is_real(delay):
             low = high = float(delay)
         elif isinstance(delay, (tuple, list)) and len(delay) == 2:
+            if not all(_is_real(d) for d in delay):
+                raise TypeError(f"delay must be a number of seconds or a (low, high) range of numbers, got {delay!r}")
             low, high = (float(d) for d in delay)
         else:
             raise TypeError(f"delay must be a number of seconds or a (low, high) range, got {delay!r}")
         if not (math.isfinite(low) and math.isfinite(high) and 0.0 <= low <= high):
             raise ValueError(f"delay must satisfy 0 <= low <= high (s), finite, got {delay!r}")
-        if not isinstance(jitter, (int, float)) or not math.isfinite(jitter) or jitter < 0:
+        if not _is_real(jitter) or not math.isfinite(jitter) or jitter < 0:
             raise ValueError(f"delay_jitter must be a finite number >= 0 s, got {jitter!r}")
-        return cls(low, high, float(jitter))
+        jitter = float(jitter)
+        if not math.isfinite(high + jitter):
+            raise ValueError(
+                f"delay, delay_jitter: the longest delay, high + jitter = {high!r} + {jitter!r} s, must be finite"
+            )
+        return cls(low, high, jitter)
 
     @property
     def max_delay(self) -> float:

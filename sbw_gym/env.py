@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sbw_gym.config import EnvConfig
+from sbw_gym.config import EnvConfig, check_argument_names
 from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import Simulator
 from sbw_gym.state import STEP
@@ -147,25 +147,34 @@ class SteerByWireEnv(gym.Env):
 
     | Parameter | Type | Default | Description |
     |---|---|---|---|
-    | `params` | str or SteerByWireParams | `"sim"` | plant preset (`"sim"`, `"bench"`) or parameters |
+    | `params` | str or SteerByWireParams | `"sim"` | plant preset (`"sim"`, `"bench"`) or parameters; with `physics_step`, the plant's reach per span, rho * physics_step * m (rho = sqrt(stiffness/mass) + damping/mass), at most 700 (13.4 s steps for the paper's plant) |
     | `nominal_params` | str, SteerByWireParams or None | `None` | parameters reported to controllers (default: `params`); differ to model a mismatched plant |
-    | `delay` | float or (float, float) | `0.09` | delay (s), or a range drawn uniformly per episode |
-    | `delay_jitter` | float | `0.0` | per-command uniform jitter (s) around the base delay |
+    | `delay` | float or (float, float) | `0.09` | delay (s, >= 0), or a (low, high) range drawn uniformly per episode; with the jitter, at most `history_length * control_period` |
+    | `delay_jitter` | float | `0.0` | per-command uniform jitter (s, >= 0) around the base delay |
     | `reference` | str, reference, callable or array | `"paper-ramp"` | preset name (`sbw_gym.references.PRESET_REFERENCES`), object with `sample(t)`, `RandomReference`, callable `t -> rad`, or samples at the control period |
-    | `control_period` | float | `1e-3` | sample time T (s), as the paper's 1 kHz bench |
-    | `physics_step` | float | `1e-4` | resolution (s) of the delay (a command arrives on this grid) and the integration step of `friction="coulomb"`; the other laws are integrated exactly between arrivals; must divide `control_period` |
-    | `episode_duration` | float | `5.0` | episode length (s) |
-    | `max_current` | float | `60.0` | current (A) at action 1; an assumption, the paper gives none |
-    | `max_angle` | float | `1.0` | safety limit (rad) beyond which the episode terminates |
+    | `control_period` | float | `1e-3` | sample time T (s), as the paper's 1 kHz bench; at least 1.85e-38 s (2 pi / T, the `angle_rate` bound, a float32) |
+    | `physics_step` | float | `1e-4` | resolution (s) of the delay (a command arrives on this grid) and the integration step of `friction="coulomb"`; the other laws are integrated exactly between arrivals; must divide `control_period`, at most 65,536 times |
+    | `episode_duration` | float | `5.0` | episode length (s), a whole number of control periods; (steps + `history_length` + 2) * physics steps per period at most 2**53 |
+    | `max_current` | float | `60.0` | current (A) at action 1; an assumption, the paper gives none; > 0 and at most what keeps the angle within pi on the terminating step (see `max_angle`; 58,000 A for the paper's plant at 1 ms and `max_angle=1`) and `max_current**2 * episode_steps` under 9e307 |
+    | `max_angle` | float | `1.0` | safety limit (rad) beyond which the episode terminates; in (0, pi - T * max_rate - 10 sensor_noise_std], where T * max_rate (`sbw_gym.plant.max_rate`) bounds how far one period carries the angle, so that the angle observed on the terminating step stays within pi (3.075 rad at the defaults) |
     | `friction` | str or bool | `"stick-slip"` | `"stick-slip"` (stiction, the Filippov solution), `"coulomb"` (the paper's eq. 2 with sign(0) = 0 at each physics step: no stiction, creeps inside the band at a speed proportional to `physics_step`) or `"none"`; `True` / `False` mean `"stick-slip"` / `"none"` |
     | `aligning` | str | `"tanh"` | `"tanh"` aligning torque or `"linear"` (tanh(d) = d, the design model) |
-    | `history_length` | int or None | `None` | past commands in the observation (default 200, shared by every id); must cover the longest delay |
-    | `preview_steps` | int | `0` | future reference samples in the observation |
+    | `history_length` | int or None | `None` | past commands in the observation (default 200, shared by every id), >= 1; must cover the longest delay |
+    | `preview_steps` | int | `0` | future reference samples in the observation, >= 0 |
     | `observe_delay` | bool | `False` | append the episode's base delay to the observation |
-    | `error_weight` | float | `10.0` | reward per rad of absolute error |
-    | `effort_weight` | float | `0.0` | reward penalty per squared action |
-    | `randomize_params` | dict or None | `None` | `{name: (low, high)}`: per episode, multiply each named plant parameter (`sbw_gym.config.RANDOMIZABLE_PARAMS`) of `params` by a factor drawn uniformly from [low, high]; the nominal model stays `nominal_params` |
+    | `error_weight` | float | `10.0` | reward per rad of absolute error, >= 0; `(2 pi error_weight + effort_weight) * episode_steps` under 9e307 |
+    | `effort_weight` | float | `0.0` | reward penalty per squared action, >= 0 |
+    | `randomize_params` | dict or None | `None` | `{name: (low, high)}`: per episode, multiply each named plant parameter (`sbw_gym.config.RANDOMIZABLE_PARAMS`) of `params` by a factor (> 0) drawn uniformly from [low, high]; the nominal model stays `nominal_params`; every corner of the box must meet the bounds of `params` and `max_angle` |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"` |
+
+    Numbers may be Python's or numpy's scalars (``np.float32``, ``np.int64``,
+    ``np.bool_`` for ``observe_delay``). The bounds beyond each argument's own
+    range are what the numerics can carry, derived in :mod:`sbw_gym.config`:
+    a configuration outside them is refused at construction (``ValueError``
+    naming the arguments and the accepted range), so none accepted can hang,
+    overflow or leave the observation space. A misspelt argument raises
+    :class:`sbw_gym.config.UnknownArgumentError` (a ``TypeError``) naming the
+    closest accepted name.
 
     ``reset(options=...)`` accepts ``{"delay": s, "reference": ...}`` to fix
     this episode's base delay or reference.
@@ -190,6 +199,7 @@ class SteerByWireEnv(gym.Env):
     def __init__(self, render_mode: str | None = None, **kwargs: Any) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
+        check_argument_names(kwargs, also=("render_mode",))
         self.config = EnvConfig.from_kwargs(**kwargs)
         self.render_mode = render_mode
         self._sim = Simulator(self.config, 1)

@@ -11,9 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 
 __all__ = ["PRESETS", "SteerByWireParams", "get_params", "parameter_table"]
+
+
+def _is_real(value: object) -> bool:
+    """Whether ``value`` is a real number (numpy's included), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def _param(default: float, unit: str, doc: str) -> float:
@@ -29,6 +35,11 @@ class SteerByWireParams:
 
         Mr*delta'' + Br*delta' + (K0*rho_f/Ls)*tanh(delta)
             + (K0*xi_f/Ls)*sign(delta') = K0*Keq*i(t - tau)
+
+    Every field takes a real number (numpy's scalars too, stored as a
+    float; not a bool), finite, and so must be the equation's coefficients
+    per unit mass. Which plants the env can simulate also depends on its
+    physics step (:mod:`sbw_gym.config` derives the bound).
 
     Examples
     --------
@@ -54,13 +65,26 @@ class SteerByWireParams:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not _is_real(value) or not math.isfinite(value):
                 raise ValueError(f"{f.name} must be a finite number, got {value!r}")
             positive = not f.name.startswith(("sensor_", "friction", "aligning"))
             if positive and value <= 0:
                 raise ValueError(f"{f.name} must be > 0, got {value!r}")
             if not positive and value < 0:
                 raise ValueError(f"{f.name} must be >= 0, got {value!r}")
+            # numpy scalars (np.float32, np.int64) as Python floats, so that arithmetic stays float64.
+            object.__setattr__(self, f.name, float(value))
+        # The equation's coefficients per unit mass (and rho, their speed) must be floats too.
+        derived = {
+            "stiffness/mass": self.stiffness / self.mass,
+            "damping/mass": self.damping / self.mass,
+            "input_gain/mass": self.input_gain / self.mass,
+            "friction_force/mass": self.friction_force / self.mass,
+        }
+        derived["rho"] = math.sqrt(derived["stiffness/mass"]) + derived["damping/mass"]
+        for name, value in derived.items():
+            if not math.isfinite(value):
+                raise ValueError(f"SteerByWireParams: {name} overflows (got {value!r}) for {self!r}")
 
     @property
     def input_gain(self) -> float:

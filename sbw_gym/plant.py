@@ -65,6 +65,15 @@ would make it stick, which is the stick-slip law.
 The fixed-step scheme (:func:`plant_substep`) also serves a plant whose
 table would span too much (``rho h > 0.5``, a physics step over 10 ms for
 the paper's plant).
+
+What can be simulated. The discretization counts its series terms until the
+next, (rho h m)^n / n!, is negligible; the largest of them, near n = rho h m,
+is about e^(rho h m) / sqrt(2 pi rho h m), and float64 ends at e^709.8, so a
+reach ``rho h m`` beyond :data:`MAX_REACH` would overflow that loop and never
+end (the paper's plant at mass 1e-5 kg). :func:`plant_reach` is that reach;
+the env refuses a plant and physics step beyond it (:mod:`sbw_gym.config`).
+:func:`max_rate` bounds the wheel's speed under a current limit, from which
+the env bounds how far one control period can carry the angle.
 """
 
 from __future__ import annotations
@@ -78,9 +87,13 @@ from numba import njit
 from sbw_gym.params import SteerByWireParams
 
 __all__ = [
+    "MAX_REACH",
     "PlantCoefficients",
     "aligning_remainder",
     "coefficient_count",
+    "max_rate",
+    "plant_reach",
+    "plant_rho",
     "plant_segment",
     "plant_substep",
     "table_length",
@@ -109,6 +122,35 @@ SPAN = 0.25
 # make the next one, (rho L)^n / n!, negligible (``SERIES_TOLERANCE``) for the
 # plant's longest span L: 10 for the paper's plant, 19 at 2 SPAN.
 SERIES_TOLERANCE = 1e-18
+# The largest reach rho h m a discretization accepts: its series loop's largest term, about
+# e^R / sqrt(2 pi R), stays finite (under 1.8e308 = e^709.8) with a margin of e^9.
+MAX_REACH = 700.0
+
+
+def plant_rho(params: SteerByWireParams) -> float:
+    """The plant's speed rho = sqrt(k) + a (1/s), with k = stiffness / mass and a = damping / mass."""
+    return math.sqrt(params.stiffness / params.mass) + params.damping / params.mass
+
+
+def plant_reach(params: SteerByWireParams, physics_step: float, length: int = 1) -> float:
+    """The reach rho h m of a span of ``length`` physics steps of ``physics_step`` s (at most :data:`MAX_REACH`)."""
+    return plant_rho(params) * physics_step * length
+
+
+def max_rate(params: SteerByWireParams, max_current: float) -> float:
+    """A bound (rad/s) on the wheel's speed from rest while its angle stays within +-pi rad.
+
+    With the angle within +-pi, every force but damping is at most
+    ``F = b max_current + k pi + f`` per unit mass (the spring, tanh or
+    linear, linearized about an angle within the limit, at most ``k pi``;
+    the friction counted as if it could push, as the ``"coulomb"`` law's
+    held sign does for part of a step). Then ``|rate| <= F / a`` (damping
+    ``a`` balances it), and, since the energy gained between two instants of
+    rest is at most ``F`` times the distance covered (at most 2 pi),
+    ``|rate| <= sqrt(4 pi F)``; the bound is the smaller.
+    """
+    force = (params.input_gain * max_current + params.stiffness * math.pi + params.friction_force) / params.mass
+    return min(force / (params.damping / params.mass), math.sqrt(4.0 * math.pi * force))
 
 
 def table_length(params: SteerByWireParams, physics_step: float, substeps: int) -> int:
@@ -217,6 +259,13 @@ class PlantCoefficients:
             Span lengths to tabulate (:func:`table_length`), the same for
             every plant a simulator steps.
         """
+        reach = plant_reach(params, physics_step, length)
+        if not reach <= MAX_REACH:
+            raise ValueError(
+                f"params, physics_step: the plant's reach rho*h*m = {reach:.6g} (rho = sqrt(stiffness/mass) + "
+                f"damping/mass = {plant_rho(params):.6g} 1/s, h = {physics_step!r} s, m = {length}) must be at most "
+                f"{MAX_REACH:g}: its discretization would overflow"
+            )
         a = params.damping / params.mass
         k = params.stiffness / params.mass
         b = params.input_gain / params.mass
@@ -235,7 +284,13 @@ class PlantCoefficients:
             b, k, k if aligning == "tanh" else 0.0, f, physics_step,
             1.0 if friction == "stick-slip" else 0.0, a, 1.0 if exact else 0.0, float(length), float(terms),
         ]  # fmt: skip
-        return cls(np.concatenate([head, table.reshape(-1)]))
+        vector = np.concatenate([head, table.reshape(-1)])
+        if not np.isfinite(vector).all():
+            raise ValueError(
+                f"params, physics_step: the plant's discretization at physics_step={physics_step!r} s overflows "
+                f"(rho = sqrt(stiffness/mass) + damping/mass = {plant_rho(params):.6g} 1/s)"
+            )
+        return cls(vector)
 
 
 @njit(cache=True, inline="always")

@@ -1,7 +1,9 @@
 """N steer-by-wire plants stepped as arrays: the batched environment.
 
 Reached with ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")``.
-It takes the single env's keyword arguments (:class:`sbw_gym.env.SteerByWireEnv`)
+It takes the single env's keyword arguments (:class:`sbw_gym.env.SteerByWireEnv`),
+validated by the same code (a misspelt one raises
+:class:`sbw_gym.config.UnknownArgumentError` with the closest accepted name),
 and steps the same compiled kernel (:mod:`sbw_gym.kernels`), so sub-env i
 seeded with ``seed + i`` follows exactly the trajectory of a single env seeded
 with ``seed + i``.
@@ -22,6 +24,7 @@ added to a linear base controller's commands (:mod:`sbw_gym.feedback`), and
 
 from __future__ import annotations
 
+import numbers
 from typing import Any
 
 import numpy as np
@@ -29,7 +32,7 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from sbw_gym.config import EnvConfig
+from sbw_gym.config import EnvConfig, check_argument_names
 from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
@@ -50,13 +53,21 @@ class SteerByWireVectorEnv(VectorEnv):
     def __init__(
         self, num_envs: int = 1, max_episode_steps: int | None = None, render_mode: str | None = None, **kwargs: Any
     ) -> None:
-        if not isinstance(num_envs, int) or isinstance(num_envs, bool) or num_envs < 1:
+        if not isinstance(num_envs, numbers.Integral) or isinstance(num_envs, (bool, np.bool_)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        num_envs = int(num_envs)
         if render_mode is not None:
             raise ValueError("the vector env does not render; render a single SteerByWireEnv instead")
+        check_argument_names(kwargs, also=("num_envs", "max_episode_steps", "render_mode"))
         self.config = EnvConfig.from_kwargs(**kwargs)
-        if max_episode_steps is not None and (not isinstance(max_episode_steps, int) or max_episode_steps < 1):
-            raise ValueError(f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}")
+        if max_episode_steps is not None:
+            if (
+                not isinstance(max_episode_steps, numbers.Integral)
+                or isinstance(max_episode_steps, (bool, np.bool_))
+                or max_episode_steps < 1
+            ):
+                raise ValueError(f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}")
+            max_episode_steps = int(max_episode_steps)
         # The registered time limit, as gym.make's TimeLimit applies it to a single env.
         self.episode_steps = min(self.config.episode_steps, max_episode_steps or self.config.episode_steps)
         self.num_envs = num_envs
