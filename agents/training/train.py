@@ -56,6 +56,7 @@ __all__ = [
     "build_env",
     "package_versions",
     "record_shipped",
+    "run_name",
     "seed_training_env",
     "train",
 ]
@@ -139,6 +140,8 @@ class TrainConfig:
     time_limit_minutes: float | None = None
     progress_bar: bool = True
     device: str = "cpu"
+    threads: int = 1
+    """torch's intra-op threads (``torch.set_num_threads``): one measured fastest on a 2-core machine."""
     command: str = ""
     """The command line recorded in the metadata (how to make the model again)."""
 
@@ -153,7 +156,7 @@ class TrainResult:
 
 def train(config: TrainConfig) -> TrainResult:
     """Train, save the model folder and record its check episode; see the module docstring."""
-    torch.set_num_threads(1)
+    torch.set_num_threads(config.threads)
     hp = load_hyperparams(config.algo, config.env_id, config.hyperparams)
     wrapper = hp.wrapper
     features = HistoryFeatures(
@@ -167,11 +170,9 @@ def train(config: TrainConfig) -> TrainResult:
     decisions = config.decisions or hp.n_timesteps
     rollout = int(hp.algo_kwargs.get("n_steps", 1)) * n_envs if config.algo in ("ppo", "recurrentppo") else 1
     decisions = -(-decisions // rollout) * rollout  # whole rollouts: the progress bar ends at its total
-    kind = "residual" if base else "plain"
-    name = config.name or (config.out.name if config.out else f"{config.algo}-{kind}-s{config.seed}")
+    name = run_name(config, hp)
     log_dir = config.log_dir or Path("runs") / name
     out = config.out or log_dir / "model"
-    log_dir.mkdir(parents=True, exist_ok=True)
 
     agent = {
         "design": _design_block(features),
@@ -196,6 +197,7 @@ def train(config: TrainConfig) -> TrainResult:
         **algorithm_kwargs(hp),
     )
     seed_training_env(model, config.seed)
+    log_dir.mkdir(parents=True, exist_ok=True)  # only once the model is built: a bad setting leaves no folder
     model.set_logger(configure(str(log_dir), ["csv", "tensorboard", "log"]))
 
     env_kwargs = {**gym.spec(config.env_id).kwargs, **hp.env_kwargs}
@@ -225,9 +227,9 @@ def train(config: TrainConfig) -> TrainResult:
     callbacks = [validation, checkpoints]
     if config.time_limit_minutes:
         callbacks.append(_wall_clock_limit(60.0 * config.time_limit_minutes))
-    started = time.time()
+    started, cpu_started = time.time(), time.process_time()
     model.learn(decisions, callback=CallbackList(callbacks), progress_bar=config.progress_bar)
-    wall_time = time.time() - started
+    wall_time, cpu_time = time.time() - started, time.process_time() - cpu_started
 
     final = validation.score()
     validation.history.append((model.num_timesteps, final))
@@ -256,6 +258,8 @@ def train(config: TrainConfig) -> TrainResult:
         "timesteps_requested": int(decisions),
         "n_envs": n_envs,
         "wall_time_s": round(wall_time, 1),
+        "cpu_time_s": round(cpu_time, 1),
+        "threads": config.threads,
         "kept": config.keep,
         "versions": package_versions(),
         "hyperparams": {
@@ -286,6 +290,19 @@ def record_shipped(out: Path, meta: dict[str, Any], env_kwargs: dict, seeds: tup
     meta["check"] = {"seed": CHECK_SEED, "env_id": meta["env_id"], "metrics": result.metrics._asdict()}
     meta["validation"]["shipped"] = summarize(evaluate(shipped, seeds=seeds, env_kwargs=env_kwargs))
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
+
+
+def run_name(config: TrainConfig, hp: Any | None = None) -> str:
+    """The run's name: ``config.name``, the ``out`` folder's name, or ``<algo>-<plain|residual>-s<seed>``.
+
+    ``hp`` is the run's :class:`~agents.training.hyperparams.Hyperparams` (read here if not given):
+    its ``env_wrapper`` may name a residual base.
+    """
+    if config.name or config.out:
+        return config.name or config.out.name
+    hp = hp or load_hyperparams(config.algo, config.env_id, config.hyperparams)
+    kind = "residual" if config.base or hp.wrapper.get("residual") else "plain"
+    return f"{config.algo}-{kind}-s{config.seed}"
 
 
 def _base_name(base: str | None) -> str | None:
