@@ -16,11 +16,18 @@ arguments of one wrapper, :func:`sbw_gym.wrappers.wrap`, in the zoo's
 
 ``sbw-train`` reads the same arguments (:attr:`Hyperparams.wrapper`) and applies
 them to its batched training env.
+
+:func:`load_hyperparams` checks the whole entry before anything is built: a
+YAML syntax error names the file and line, a key the algorithm does not take
+names the closest one it does, and a value of the wrong kind names the key and
+what it takes (:class:`HyperparamsError`, a ``ValueError``).
 """
 
 from __future__ import annotations
 
 import ast
+import difflib
+import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,7 +40,10 @@ __all__ = [
     "HYPERPARAMS_DIR",
     "WRAPPER",
     "Hyperparams",
+    "HyperparamsError",
+    "accepted_keys",
     "algorithm_kwargs",
+    "check_algorithm_kwargs",
     "linear_schedule",
     "load_hyperparams",
     "parse_expression",
@@ -45,6 +55,17 @@ ALGOS = ("ppo", "sac", "td3", "tqc", "recurrentppo")
 WRAPPER = "sbw_gym.wrappers.wrap"
 """The one ``env_wrapper`` entry a YAML may name: the agents' wrapper stack."""
 _WRAPPER_KEYS = ("decision_period", "history", "residual", "residual_scale")
+_ENTRY_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper")
+"""The zoo's keys of an entry that are not the algorithm's keyword arguments."""
+_NOT_HYPERPARAMS = ("self", "policy", "env", "policy_kwargs", "verbose", "seed", "device", "tensorboard_log")
+_NOISE_KEYS = ("noise_type", "noise_std")
+"""The zoo's action-noise keys (off-policy algorithms), made an ``action_noise`` by :func:`algorithm_kwargs`."""
+_NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
+_SCHEDULED = ("learning_rate", "clip_range")
+
+
+class HyperparamsError(ValueError):
+    """A hyperparameter file that cannot be used, with the file, the key and what is accepted."""
 
 
 def wrapper_arguments(value: object, argument: str = "env_wrapper") -> dict[str, Any]:
@@ -109,38 +130,163 @@ class Hyperparams:
 
 
 def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> Hyperparams:
-    """Read ``env_id``'s entry from ``path`` (default ``agents/training/hyperparams/<algo>.yml``)."""
+    """Read and check ``env_id``'s entry from ``path`` (default ``agents/training/hyperparams/<algo>.yml``).
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no file ``path``.
+    HyperparamsError
+        If the file is not YAML (with its line), has no entry ``env_id``, or the entry has a key
+        ``algo`` does not take (with the closest one it does) or a value of the wrong kind.
+    """
     if algo not in ALGOS:
         raise ValueError(f"algo must be one of {ALGOS}, got {algo!r}")
     path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
     if not path.is_file():
         raise FileNotFoundError(f"no hyperparameter file {path}")
-    table = yaml.safe_load(path.read_text()) or {}
+    table = _read_yaml(path)
     if env_id not in table:
-        raise ValueError(f"env_id {env_id!r} has no entry in {path}; it has {sorted(table)}")
+        raise HyperparamsError(f"env_id {env_id!r} has no entry in {path}; it has {sorted(table)}")
+    if not isinstance(table[env_id], dict):
+        raise HyperparamsError(f"{path}: the entry {env_id!r} must be a mapping of settings, got {table[env_id]!r}")
     entry = dict(table[env_id])
+    where = f"{path}: {env_id}"
     if "agent_kwargs" in entry:
-        raise ValueError(
+        raise HyperparamsError(
             f"{path}: agent_kwargs is not a zoo key; give the decision period, history and residual base "
             f"as env_wrapper: [{{{WRAPPER}: {{decision_period: 10, history: 150}}}}]"
         )
-    normalize = parse_expression(entry.pop("normalize", False), "normalize")
+    normalize = _parsed(entry.pop("normalize", False), f"{where}: normalize")
     if normalize is True:
         normalize = {"norm_obs": True, "norm_reward": True}
     elif normalize is False:
         normalize = None
+    elif not isinstance(normalize, dict):
+        raise HyperparamsError(f"{where}: normalize must be true, false or a dict of VecNormalize's, got {normalize!r}")
+    policy_kwargs = _parsed(entry.pop("policy_kwargs", {}), f"{where}: policy_kwargs") or {}
+    if not isinstance(policy_kwargs, dict):
+        raise HyperparamsError(f"{where}: policy_kwargs must be a dict, got {policy_kwargs!r}")
+    env_kwargs = entry.pop("env_kwargs", None) or {}
+    if not isinstance(env_kwargs, dict):
+        raise HyperparamsError(f"{where}: env_kwargs must be a mapping of the env's arguments, got {env_kwargs!r}")
+    try:
+        wrapper = wrapper_arguments(entry.pop("env_wrapper", WRAPPER), f"{path}: env_wrapper")
+    except ValueError as error:
+        raise HyperparamsError(str(error)) from None
+    n_timesteps = _whole(entry.pop("n_timesteps", None), f"{where}: n_timesteps", required=True)
+    n_envs = _whole(entry.pop("n_envs", 1), f"{where}: n_envs")
+    policy = entry.pop("policy", "MlpPolicy")
+    if not isinstance(policy, str):
+        raise HyperparamsError(f"{where}: policy must be an SB3 policy name such as 'MlpPolicy', got {policy!r}")
+    check_algorithm_kwargs(algo, entry, where)
     return Hyperparams(
         algo=algo,
         env_id=env_id,
-        n_timesteps=int(float(entry.pop("n_timesteps"))),
-        policy=str(entry.pop("policy", "MlpPolicy")),
-        n_envs=int(entry.pop("n_envs", 1)),
+        n_timesteps=n_timesteps,
+        policy=policy,
+        n_envs=n_envs,
         normalize=normalize,
-        policy_kwargs=parse_expression(entry.pop("policy_kwargs", {}), "policy_kwargs") or {},
-        env_kwargs=dict(entry.pop("env_kwargs", None) or {}),
-        wrapper=wrapper_arguments(entry.pop("env_wrapper", WRAPPER), f"{path}: env_wrapper"),
+        policy_kwargs=policy_kwargs,
+        env_kwargs=dict(env_kwargs),
+        wrapper=wrapper,
         algo_kwargs=entry,
     )
+
+
+def _read_yaml(path: Path) -> dict:
+    """The mapping in the YAML file ``path``; a syntax error names the file and its line."""
+    try:
+        with path.open() as stream:  # a stream, so that YAML's marks name the file
+            table = yaml.safe_load(stream)
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None) or getattr(error, "context_mark", None)
+        problem = getattr(error, "problem", None) or str(error).splitlines()[0]
+        line = f", line {mark.line + 1} column {mark.column + 1}" if mark is not None else ""
+        raise HyperparamsError(f"{path}{line}: not valid YAML: {problem}") from None
+    if table is None:
+        return {}
+    if not isinstance(table, dict):
+        raise HyperparamsError(f"{path}: must map env ids to settings, got {type(table).__name__}")
+    return table
+
+
+def _parsed(text: object, argument: str) -> Any:
+    """:func:`parse_expression` with its errors (and Python syntax errors) as :class:`HyperparamsError`."""
+    try:
+        return parse_expression(text, argument)
+    except SyntaxError:
+        raise HyperparamsError(f"{argument} must be a literal or dict(...) expression, got {text!r}") from None
+    except ValueError as error:
+        raise HyperparamsError(str(error)) from None
+
+
+def _whole(value: object, argument: str, required: bool = False) -> int:
+    """A positive whole number as the zoo writes one (``!!float 6e5`` included)."""
+    if value is None and required:
+        raise HyperparamsError(f"{argument} is required (the training length in decisions)")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value) or value < 1:
+        raise HyperparamsError(f"{argument} must be a positive whole number, got {value!r}{_float_hint(value)}")
+    return int(value)
+
+
+def _float_hint(value: object) -> str:
+    """A hint for numbers YAML reads as strings (``3e-4`` without a dot)."""
+    try:
+        float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return ""
+    return f" (a string to YAML; write !!float {value})" if isinstance(value, str) else ""
+
+
+def accepted_keys(algo: str) -> dict[str, Any]:
+    """The hyperparameters ``algo`` takes in a YAML entry, each with its default (the zoo's noise keys included)."""
+    from agents.algorithms import algorithm_class
+
+    parameters = inspect.signature(algorithm_class(algo).__init__).parameters
+    keys = {k: p.default for k, p in parameters.items() if k not in _NOT_HYPERPARAMS and not k.startswith("_")}
+    if "action_noise" in keys:
+        keys.update({"noise_type": None, "noise_std": 0.1})
+    return keys
+
+
+def check_algorithm_kwargs(algo: str, kwargs: dict[str, Any], where: str) -> None:
+    """Raise :class:`HyperparamsError` for a key ``algo`` does not take, or a value not of its default's kind.
+
+    A number's default takes a number (a whole one for a whole default), a flag's a boolean,
+    ``learning_rate`` and ``clip_range`` also the zoo's ``lin_<number>``; a key whose default is
+    ``None`` or an object is passed on unchecked.
+    """
+    accepted = accepted_keys(algo)
+    for key, value in kwargs.items():
+        if key not in accepted:
+            close = difflib.get_close_matches(str(key), [*accepted, *_ENTRY_KEYS], n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else f"; it takes {', '.join(sorted(accepted))}"
+            raise HyperparamsError(f"{where}: {algo} takes no hyperparameter {key!r}{hint}")
+        default = accepted[key]
+        if key == "noise_type":
+            if value not in _NOISE_TYPES:
+                raise HyperparamsError(f"{where}: noise_type must be one of {_NOISE_TYPES}, got {value!r}")
+            continue
+        if key in _SCHEDULED and isinstance(value, str):
+            _schedule(f"{where}: {key}", value)
+            continue
+        if isinstance(default, bool):
+            ok, kind = isinstance(value, bool), "true or false"
+        elif isinstance(default, int):
+            ok, kind = isinstance(value, int) and not isinstance(value, bool), "a whole number"
+            if key == "train_freq" and isinstance(value, (list, tuple)):
+                ok = len(value) == 2 and isinstance(value[0], int) and value[1] in ("step", "episode")
+                kind = "a whole number or [n, 'step' | 'episode']"
+        elif isinstance(default, float):
+            ok, kind = isinstance(value, (int, float)) and not isinstance(value, bool), "a number"
+        elif isinstance(default, str):  # SAC's and TQC's ent_coef and target_entropy: "auto", "auto_0.1" or a number
+            ok = isinstance(value, str) or (isinstance(value, (int, float)) and not isinstance(value, bool))
+            kind = f"a number or a string such as {default!r}"
+        else:
+            continue
+        if not ok:
+            raise HyperparamsError(f"{where}: {key} must be {kind}, got {value!r}{_float_hint(value)}")
 
 
 def linear_schedule(initial: float) -> Any:
