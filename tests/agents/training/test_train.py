@@ -105,8 +105,8 @@ def test_residual_training_smoke(tmp_path):
     assert meta["validation"]["shipped"]["mean_abs_error"] < 3 * meta["validation"]["imc_mean_abs_error"]
 
 
-def test_unknown_env_id_in_the_yaml_is_named(tmp_path):
-    with pytest.raises(ValueError, match="has no entry in"):
+def test_unknown_env_id_in_the_yaml_is_named(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exit_:
         main(
             [
                 "--algo",
@@ -119,6 +119,8 @@ def test_unknown_env_id_in_the_yaml_is_named(tmp_path):
                 str(tmp_path / "m"),
             ]
         )
+    assert exit_.value.code == 2 and "has no entry in" in capsys.readouterr().err
+    assert not (tmp_path / "m").exists()
 
 
 def test_training_episodes_start_from_seeds_apart_from_the_evaluation_seeds():
