@@ -17,12 +17,14 @@ the training seeds of one command (each seed's mean and max errors averaged),
 with the targets checked on that mean and the count of seeds that meet them
 alone, and below the table how precise that mean's ratio to the LQR is: its
 spread over the episodes (a bootstrap) and over the seeds (the standard error
-of their mean).
+of their mean). A model may be a glob pattern of model folders, so the runs of
+``sbw-train --seeds`` go in as one group: ``--seeds 'ppo=runs/ppo-plain-s*/model'``.
 """
 
 from __future__ import annotations
 
 import argparse
+import glob
 import multiprocessing
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -140,16 +142,34 @@ def _all_errors(tasks: list[tuple[str, str]], seeds: list[int], jobs: int) -> di
         return dict(zip(tasks, pool.map(_errors, ids, names, [seeds] * len(tasks)), strict=True))
 
 
+def _expanded(models: list[str]) -> list[str]:
+    """``models`` with each glob pattern (``runs/ppo-plain-s*/model``) replaced by the folders it matches, sorted.
+
+    A pattern that matches nothing raises ``ValueError`` naming it.
+    """
+    out = []
+    for model in models:
+        if not glob.has_magic(model):
+            out.append(model)
+            continue
+        found = sorted(glob.glob(model))
+        if not found:
+            raise ValueError(f"{model!r} matches no model folder")
+        out.extend(found)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print (and optionally write) the table."""
     parser = argparse.ArgumentParser(prog="python -m research.per_scenario", description=__doc__.split("\n\n")[0])
-    parser.add_argument("models", nargs="*", help="model folders or shipped model names")
+    parser.add_argument("models", nargs="*", help="model folders (or glob patterns of them) or shipped model names")
     parser.add_argument(
         "--seeds",
         action="append",
         default=[],
         metavar="NAME=MODEL,MODEL,...",
-        help="the training seeds of one command, scored as their mean (repeatable)",
+        help="the training seeds of one command, scored as their mean (repeatable); a MODEL may be a glob pattern "
+        "such as 'runs/ppo-plain-s*/model'",
     )
     parser.add_argument("--episodes", type=int, default=50, help=f"held-out episodes per id (1-{MAX_EPISODES})")
     parser.add_argument("--jobs", type=int, default=1, help="processes that score the policies (default 1)")
@@ -160,12 +180,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.jobs < 1:
         parser.error(f"--jobs must be a whole number of processes >= 1, got {args.jobs}")
     groups = {}
-    for entry in args.seeds:
-        name, _, members = entry.partition("=")
-        if not name or not members:
-            parser.error(f"--seeds must be NAME=MODEL,MODEL,..., got {entry!r}")
-        groups[name] = members.split(",")
-    models = list(dict.fromkeys(args.models + [m for members in groups.values() for m in members]))
+    try:
+        for entry in args.seeds:
+            name, _, members = entry.partition("=")
+            if not name or not members:
+                parser.error(f"--seeds must be NAME=MODEL,MODEL,..., got {entry!r}")
+            groups[name] = _expanded(members.split(","))
+        models = list(dict.fromkeys(_expanded(args.models) + [m for members in groups.values() for m in members]))
+    except ValueError as error:
+        parser.error(str(error))
     if not models:
         parser.error("name at least one model (or --seeds)")
     seeds = list(range(HELD_OUT_SEED, HELD_OUT_SEED + args.episodes))

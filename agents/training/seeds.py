@@ -99,8 +99,12 @@ class RunOutcome:
     """Seconds from the task's start to its end on its node (set-up, training, validation)."""
 
 
-def _train_task(config: Any) -> dict[str, Any]:
-    """Train ``config`` in a scratch folder on this node; its run folder comes back as a tar archive."""
+def _train_task(config: Any, hyperparams: str | None) -> dict[str, Any]:
+    """Train ``config`` in a scratch folder on this node; its run folder comes back as a tar archive.
+
+    ``hyperparams`` is the text of the config's YAML file, read where the command was started
+    (a node of a cluster need not have the file).
+    """
     import numba
     import ray
     import torch
@@ -113,6 +117,10 @@ def _train_task(config: Any) -> dict[str, Any]:
     torch.set_num_threads(threads)
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     with tempfile.TemporaryDirectory(prefix="sbw-train-") as scratch:
+        if hyperparams is not None:
+            path = Path(scratch) / Path(config.hyperparams).name
+            path.write_text(hyperparams)
+            config = replace(config, hyperparams=path)
         log_dir = Path(scratch) / config.name
         result = train(replace(config, log_dir=log_dir, out=None, threads=threads, progress_bar=False))
         buffer = io.BytesIO()
@@ -211,7 +219,10 @@ def train_runs(
         )
         task = ray.remote(num_cpus=threads)(_train_task)
         started = time.time()
-        pending = {task.remote(config): config for config in configs}
+        pending = {
+            task.remote(config, Path(config.hyperparams).read_text() if config.hyperparams else None): config
+            for config in configs
+        }
         outcomes: dict[str, RunOutcome] = {}
         while pending:
             (done,), _ = ray.wait(list(pending), num_returns=1)

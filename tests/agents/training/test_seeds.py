@@ -80,3 +80,22 @@ def test_a_failing_run_is_reported_and_the_other_finishes(tmp_path, monkeypatch)
     assert outcomes[1].error is None and (outcomes[1].run_dir / "model" / "model.zip").is_file()
     assert any(line.startswith("bad: failed") and "no_such_module" in line for line in lines)
     assert [p.name for p in (tmp_path / "runs").iterdir()] == ["good"]
+
+
+def test_per_scenario_takes_the_seeds_runs_as_one_glob(tmp_path, monkeypatch, capsys):
+    from research.per_scenario import _expanded
+    from research.per_scenario import main as per_scenario
+
+    monkeypatch.chdir(tmp_path)
+    for seed in (1, 0, 10):
+        (tmp_path / "runs" / f"ppo-plain-s{seed}" / "model").mkdir(parents=True)
+    (tmp_path / "runs" / "sac-plain-s0" / "model").mkdir(parents=True)
+    assert _expanded(["runs/ppo-plain-s*/model", "ppo-residual-all"]) == [
+        "runs/ppo-plain-s0/model",
+        "runs/ppo-plain-s1/model",
+        "runs/ppo-plain-s10/model",
+        "ppo-residual-all",
+    ]
+    with pytest.raises(SystemExit) as exit_:
+        per_scenario(["--seeds", "td3=runs/td3-plain-s*/model"])
+    assert exit_.value.code == 2 and "'runs/td3-plain-s*/model' matches no model folder" in capsys.readouterr().err
