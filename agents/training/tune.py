@@ -3,18 +3,26 @@
 ::
 
     sbw-tune --algo sac --trials 20 [--decisions 50000] [--storage sqlite:///runs/tune.db] [--study NAME]
+    sbw-tune --algo ppo --trials 40 --workers 4 --storage postgresql://USER@HOST:5432/DB
 
 Each trial trains from the YAML defaults with a sampled subset of settings
 and scores the final network on the validation episodes (mean absolute
 tracking error, the objective to minimize). The default storage is a local
 SQLite file, so nothing has to be started; ``--storage URL`` takes any
-database URL Optuna accepts, so many machines can run trials of one study
-as Optuna workers.
+database URL Optuna accepts (SQLAlchemy's form; PostgreSQL's through
+psycopg2), so several workers share one study: ``--workers N`` starts N
+processes here, and ``sbw-tune`` started on other machines with the same
+``--storage`` and ``--study`` adds its own. Each worker asks the study for its
+next trial's settings, so the sampler learns from every worker's results.
+Each trial trains with one torch thread (as ``sbw-train --threads 1``).
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing
+import os
+import socket
 import sys
 from pathlib import Path
 from typing import Any
@@ -23,7 +31,7 @@ from agents.training.hyperparams import ALGOS
 from sbw_gym.cli import HelpFormatter
 from sbw_gym.features import DEFAULT_HISTORY
 
-__all__ = ["DEFAULT_STORAGE", "main", "objective", "sample_params"]
+__all__ = ["DEFAULT_STORAGE", "main", "objective", "sample_params", "shares"]
 
 DEFAULT_STORAGE = "sqlite:///runs/sbw-tune.db"
 
@@ -97,7 +105,20 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--algo", required=True, choices=ALGOS, help="the algorithm to tune")
     parser.add_argument("--env", default="sbw_gym/SteerByWireRandom-v1", help="the training env id")
-    parser.add_argument("--trials", type=int, required=True, help="trials this worker runs")
+    parser.add_argument(
+        "--trials",
+        type=int,
+        required=True,
+        help="trials this command adds to the study, split over its --workers (a study shared with other "
+        "sbw-tune commands gets theirs too)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="processes that run the trials at once here, each with one torch thread and sharing the study "
+        "through --storage",
+    )
     parser.add_argument(
         "--decisions",
         "--timesteps",
@@ -108,32 +129,106 @@ def _parser() -> argparse.ArgumentParser:
         help="training decisions per trial",
     )
     parser.add_argument("--eval-episodes", type=int, default=20, help="validation episodes that score a trial")
-    parser.add_argument("--storage", default=DEFAULT_STORAGE, help="Optuna storage URL")
+    parser.add_argument(
+        "--storage",
+        default=DEFAULT_STORAGE,
+        help="Optuna storage URL, e.g. sqlite:///FILE or postgresql://USER:PASSWORD@HOST:PORT/DATABASE; every "
+        "worker that names the same URL and --study works on the same study",
+    )
     parser.add_argument("--study", help="study name (default: sbw-<algo>)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sampler and of each trial's training")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of each trial's training, and of the sampler (worker i of --workers samples with seed + i)",
+    )
     return parser
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Console entry point of ``sbw-tune``."""
+def shares(trials: int, workers: int) -> list[int]:
+    """The trials each of ``workers`` runs so that they add up to ``trials`` (the first ones take the remainder).
+
+    >>> shares(5, 2)
+    [3, 2]
+    """
+    return [trials // workers + (i < trials % workers) for i in range(workers)]
+
+
+def _study(args: argparse.Namespace, sampler_seed: int) -> Any:
+    """The study of ``args`` (created if it does not exist), sampling with ``sampler_seed``."""
     import optuna
 
-    args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
-    if args.trials < 1:
-        raise ValueError(f"--trials must be >= 1, got {args.trials}")
-    if args.storage.startswith("sqlite:///"):
-        Path(args.storage.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
-    study = optuna.create_study(
+    return optuna.create_study(
         study_name=args.study or f"sbw-{args.algo}",
         storage=args.storage,
         load_if_exists=True,
         direction="minimize",
-        sampler=optuna.samplers.TPESampler(seed=args.seed),
+        sampler=optuna.samplers.TPESampler(seed=sampler_seed),
     )
-    study.optimize(
-        lambda trial: objective(trial, args.algo, args.env, args.timesteps, args.eval_episodes, args.seed),
-        n_trials=args.trials,
-    )
+
+
+def _work(args: argparse.Namespace, trials: int, worker: int) -> None:
+    """Worker ``worker``: run ``trials`` trials of the shared study."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = _study(args, args.seed + worker)
+    name = f"{socket.gethostname()}:{os.getpid()}"
+
+    def run(trial: Any) -> float:
+        trial.set_user_attr("worker", name)  # which worker ran it (the shared study shows each one's share)
+        return objective(trial, args.algo, args.env, args.timesteps, args.eval_episodes, args.seed)
+
+    study.optimize(run, n_trials=trials)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console entry point of ``sbw-tune``."""
+    parser = _parser()
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.trials < 1:
+        parser.error(f"--trials must be a whole number >= 1, got {args.trials}")
+    if not 1 <= args.workers <= args.trials:
+        parser.error(f"--workers must be from 1 to --trials ({args.trials}), got {args.workers}")
+    if args.timesteps < 1:
+        parser.error(f"--decisions must be a whole number >= 1, got {args.timesteps}")
+    if not 1 <= args.eval_episodes <= 50:
+        parser.error(f"--eval-episodes must be from 1 to 50 (the validation set), got {args.eval_episodes}")
+    try:
+        from agents.training.hyperparams import load_hyperparams
+
+        load_hyperparams(args.algo, args.env)
+    except (ValueError, FileNotFoundError) as error:
+        parser.error(str(error))
+    created = None
+    if args.storage.startswith("sqlite:///"):
+        folder = Path(args.storage.removeprefix("sqlite:///")).parent
+        if not folder.exists():
+            created = folder
+            folder.mkdir(parents=True)
+    try:
+        study = _study(args, args.seed)  # created once here, so the workers only load it
+    except Exception as error:  # a URL that does not parse, a server that does not answer, a missing driver
+        if created is not None:
+            created.rmdir()
+        lines = str(error).strip().splitlines() or [""]
+        parser.error(f"--storage {args.storage!r}: cannot open the study: {type(error).__name__}: {lines[0]}")
+    if args.workers == 1:
+        _work(args, args.trials, 0)
+    else:
+        context = multiprocessing.get_context("spawn")
+        workers = [
+            context.Process(target=_work, args=(args, share, i), name=f"sbw-tune-{i}")
+            for i, share in enumerate(shares(args.trials, args.workers))
+        ]
+        for worker in workers:
+            worker.start()
+        for worker in workers:
+            worker.join()
+        failed = [w.name for w in workers if w.exitcode != 0]
+        if failed:
+            print(f"sbw-tune: workers {', '.join(failed)} failed (their errors are above)", file=sys.stderr)
+            return 1
     best = study.best_trial
     print(f"study {study.study_name}: {len(study.trials)} trials; best mean |e| {best.value:.5f} rad, {best.params}")
     return 0
