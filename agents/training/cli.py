@@ -30,10 +30,10 @@ from sbw_gym.cli import HelpFormatter
 __all__ = ["THREADS_NOTE", "check", "config_from", "main"]
 
 THREADS_NOTE = (
-    "one torch thread per training process measured fastest on a 2-core machine: a 24000-decision PPO run "
-    "trained at {one} decisions/s with 1 thread against {default} at torch's default of 2"
+    "measured fastest on a 2-core machine, where a 16000-decision PPO run of the shipped ppo.yml trained at "
+    "503 decisions/s with 1 thread against 53 at torch's default of 2 threads (2353 against 182 per CPU-second)"
 )
-"""What ``--threads``' help says of its default (measured with ``benchmarks``-style short runs; see the docs)."""
+"""What ``--threads``' help says of its default (docs/scaling-out.md gives the commands)."""
 
 _MAX_EVAL_EPISODES = 50  # agents.training.validation.VALIDATION_SEEDS
 
@@ -154,7 +154,7 @@ def _parser() -> argparse.ArgumentParser:
         type=_whole(1),
         default=1,
         help="torch threads of the training process; with --seeds, the CPUs each seed's Ray task reserves (its "
-        "torch threads are the CPUs Ray assigns it). Default 1: " + THREADS_NOTE.format(one="~2400", default="~400"),
+        "torch threads are the CPUs Ray assigns it). Default 1: " + THREADS_NOTE,
     )
     parser.add_argument(
         "--device",
@@ -312,7 +312,8 @@ def main(argv: list[str] | None = None) -> int:
     meta = result.metadata
     shipped = meta["validation"]["shipped"]
     print(
-        f"saved {meta['name']} to {result.out}: {meta['timesteps']} decisions in {meta['wall_time_s']:.0f} s; "
+        f"saved {meta['name']} to {result.out}: {meta['timesteps']} decisions in {meta['wall_time_s']:.0f} s "
+        f"on {meta['threads']} torch thread(s) (--threads); "
         f"validation mean |e| {shipped['mean_abs_error']:.5f} rad"
     )
     return 0
