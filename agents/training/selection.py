@@ -3,6 +3,7 @@
 ::
 
     python -m agents.training.selection RUN_DIR [RUN_DIR ...] [--every 250000] [--episodes 50] [--out FILE]
+    python -m agents.training.selection runs/ppo-plain-s*    # the runs of sbw-train --seeds, each on its own
 
 A PPO run's error swings from one checkpoint to the next, and its final
 network is one draw of that swing: on the random-all runs the worst
