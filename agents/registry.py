@@ -22,7 +22,6 @@ from __future__ import annotations
 import functools
 import json
 import pickle
-import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -37,6 +36,7 @@ __all__ = [
     "MODELS_DIR",
     "ModelFileError",
     "acting_settings",
+    "agent_policy",
     "available",
     "design_features",
     "factory",
@@ -131,8 +131,8 @@ def _normalization(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
             float(stats.clip_obs),
             float(stats.epsilon),
         )
-    except Exception as error:
-        raise ModelFileError(f"model file {path} is corrupt: {error}") from error
+    except Exception as error:  # an empty file (EOFError), garbage (UnpicklingError), another object
+        raise ModelFileError(f"model file {path} is corrupt: {type(error).__name__}: {error}") from error
 
 
 def load_network(algo: str, path: Path) -> Any:
@@ -159,8 +159,8 @@ def _load_network(algo: str, path: Path, size: int, mtime_ns: int) -> Any:
 
     try:
         model = algorithm_class(algo).load(path, device="cpu")
-    except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.UnpicklingError) as error:
-        raise ModelFileError(f"model file {path} is corrupt: {error}") from error
+    except Exception as error:  # a truncated file fails SB3's own checks (AssertionError "No data found", ...)
+        raise ModelFileError(f"model file {path} is corrupt: {type(error).__name__}: {error}") from error
     return model.policy
 
 
@@ -201,8 +201,14 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     name
         A name from :func:`available` (or the path of a model folder).
     env
-        The env it will be scored on; a residual agent builds its base controller
-        from this env's nominal model. Default: the env it was trained on.
+        The env it will act in. Required for a residual agent, whose base
+        controller is designed from this env's nominal model: a base designed
+        for another env (the one it was trained on, say) corrects the wrong
+        plant and scores worse without a sign of it (``ppo-residual-all`` on
+        ``SteerByWireBench-v1``: 11.1 mrad with the training env's base, 3.1
+        with the bench's). A policy sees only observations, so it cannot find
+        its env by itself; the caller, who makes the env, passes it. A plain
+        agent does not need it.
     models_dir
         Where to look for ``name`` (default: the shipped models).
 
@@ -210,28 +216,42 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     ------
     ModelFileError
         When a model file is missing or corrupt (the message names the file).
+    ValueError
+        When ``name`` is a residual agent and ``env`` is None.
     """
     folder = _model_dir(name, models_dir)
     meta = read_metadata(name, models_dir)
+    return agent_policy(meta, folder / "model.zip", folder / "vecnormalize.pkl", env, folder.name)
+
+
+def agent_policy(
+    meta: dict[str, Any], model: Path, normalization: Path | None, env: object | None, name: str
+) -> AgentPolicy:
+    """The policy that metadata ``meta`` (its ``algo`` and ``agent`` block) describes, for ``env``.
+
+    ``model`` is the network's ``.zip``; ``normalization`` the ``vecnormalize.pkl``
+    read when ``agent.normalize_obs`` is set. See :func:`load` for ``env``.
+    """
     agent = meta["agent"]
     features = design_features(agent["design"])
-    network, normalize = _network(folder, meta)
     base = None
     if agent.get("base"):
-        from agents.residual import base_controller, design_env
-
         if env is None:
-            env = design_env(meta["env_id"], meta.get("env_kwargs"))
+            raise ValueError(
+                f"env: {name!r} is a residual agent on {agent['base']!r}, a base controller designed for the env "
+                f"it acts on; pass that env (agents.load({name!r}, env)), got env=None"
+            )
+        from agents.residual import base_controller
+
         base = base_controller(env, agent["base"])
+    network = load_network(meta["algo"], model)
+    normalize = None
+    if agent.get("normalize_obs"):
+        if normalization is None:
+            raise ModelFileError(f"model file {model} was trained on normalized observations: no vecnormalize.pkl")
+        normalize = _normalization(normalization)
     scale = float(agent.get("residual_scale") or 0.0)
-    return AgentPolicy(network, features, normalize, env, base, scale, folder.name)
-
-
-def _network(folder: Path, meta: dict[str, Any]) -> tuple[object, tuple[np.ndarray, np.ndarray, float, float] | None]:
-    """The network of the single model in ``folder`` (``meta`` its metadata) and its observation statistics."""
-    network = load_network(meta["algo"], folder / "model.zip")
-    normalize = _normalization(folder / "vecnormalize.pkl") if meta["agent"].get("normalize_obs") else None
-    return network, normalize
+    return AgentPolicy(network, features, normalize, env, base, scale, name)
 
 
 def make(env: object, name: str) -> AgentPolicy:

@@ -7,20 +7,25 @@ from its ``entry_point``):
 - ``"package.module:factory"``: ``factory(env)`` returns a fresh
   ``PolicyPredictor`` designed for ``env`` (reading only
   ``sbw_gym.nominal_model(env)``);
-- ``"agent:<name>"``: the shipped SB3 model ``agents.load(<name>)``.
+- ``"agent:<name>"``: the shipped SB3 model ``agents.load(<name>, env)``;
+- ``"saved:<absolute path>"``: a user's saved model, ``agents.saved.load_saved(path, env)``
+  (an SB3 ``.zip``, an ``sbw-train`` model folder or an rl-baselines3-zoo run folder).
 
 :func:`registered_policies` lists the shipped ones: every entry of
-``baselines.POLICIES`` under its own name and every model of
-``agents.available()`` as ``sb3-<name>``. Users add theirs on the command line
-(``--policy [NAME=]module:factory``, :func:`parse_policy_argument`).
+``baselines.POLICIES`` and every model of ``agents.available()``, each under
+its own name (the name ``agents.load`` takes). Users add theirs on the command
+line (``--policy [NAME=]module:factory`` or ``--policy [NAME=]PATH``,
+:func:`parse_policy_argument`).
 """
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import inspect
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +35,8 @@ from sbw_gym.evaluation import PolicyPredictor, policy_actions
 
 __all__ = [
     "AGENT_PREFIX",
+    "RETIRED_PREFIX",
+    "SAVED_PREFIX",
     "PolicyError",
     "build_policy",
     "check_policy",
@@ -38,9 +45,13 @@ __all__ = [
     "parse_policy_argument",
     "registered_policies",
     "scenario_env_kwargs",
+    "unknown_policy_message",
 ]
 
 AGENT_PREFIX = "agent:"
+SAVED_PREFIX = "saved:"
+RETIRED_PREFIX = "sb3-"
+"""The prefix the shipped agents' leaderboard names once carried (``sb3-ppo-plain`` is ``ppo-plain``)."""
 _ENTRY = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
 _NAME = re.compile(r"^[\w.+-]+$")
 
@@ -65,12 +76,33 @@ def registered_policies() -> dict[str, str]:
     available = getattr(agents, "available", None)
     if callable(available):
         for name in available():
-            policies[f"sb3-{name}"] = f"{AGENT_PREFIX}{name}"
+            policies.setdefault(name, f"{AGENT_PREFIX}{name}")
     return policies
 
 
+def unknown_policy_message(name: str, shipped: Sequence[str]) -> str:
+    """Why ``name`` is not a shipped policy, with the name it may have meant (a retired ``sb3-`` name's new one).
+
+    >>> unknown_policy_message("sb3-ppo-plain", ["lqr", "ppo-plain"])
+    "unknown policy 'sb3-ppo-plain': the shipped agents go by their own names now, use 'ppo-plain'"
+    >>> unknown_policy_message("lqq", ["lqr", "ppo-plain"])
+    "unknown policy 'lqq' (did you mean 'lqr'?); shipped policies are ['lqr', 'ppo-plain']"
+    """
+    renamed = name.removeprefix(RETIRED_PREFIX)
+    if name.startswith(RETIRED_PREFIX) and renamed in shipped:
+        return f"unknown policy {name!r}: the shipped agents go by their own names now, use {renamed!r}"
+    close = difflib.get_close_matches(name, list(shipped), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return f"unknown policy {name!r}{hint}; shipped policies are {sorted(shipped)}"
+
+
 def parse_policy_argument(text: str) -> tuple[str, str]:
-    """``"[NAME=]module:factory"`` -> (name, entry); the name defaults to the entry.
+    """``"[NAME=]module:factory"`` or ``"[NAME=]PATH"`` -> (name, entry).
+
+    A ``module:factory`` entry is kept as it is, its name defaulting to the entry.
+    Anything else is the path of a saved model (an SB3 ``.zip``, an ``sbw-train``
+    model folder or a zoo run folder): it must exist, its entry is
+    ``"saved:<absolute path>"`` and its name defaults to the file's stem.
 
     >>> parse_policy_argument("mine=my_pkg.controllers:make")
     ('mine', 'my_pkg.controllers:make')
@@ -80,11 +112,21 @@ def parse_policy_argument(text: str) -> tuple[str, str]:
     name, sep, entry = text.partition("=")
     if not sep:
         name, entry = text, text
-    if not _ENTRY.match(entry) and not entry.startswith(AGENT_PREFIX):
-        raise ValueError(f"--policy must look like [NAME=]package.module:factory, got {text!r}")
-    if not _NAME.match(name.replace(":", "")):
-        raise ValueError(f"--policy name must be letters, digits and . _ + - (or the entry itself), got {name!r}")
-    return name, entry
+    if _ENTRY.match(entry) or entry.startswith((AGENT_PREFIX, SAVED_PREFIX)):
+        if not _NAME.match(name.replace(":", "")):
+            raise ValueError(f"--policy name must be letters, digits and . _ + - (or the entry itself), got {name!r}")
+        return name, entry
+    path = Path(entry).expanduser()
+    if not entry or not path.exists():
+        raise ValueError(
+            f"--policy must be [NAME=]package.module:factory or [NAME=]PATH of a saved model "
+            f"(.zip, sbw-train folder, zoo run folder); no file or folder {entry!r}"
+        )
+    if not sep:
+        name = path.resolve().stem
+    if not _NAME.match(name):
+        raise ValueError(f"--policy name must be letters, digits and . _ + -, got {name!r}; give one as NAME=PATH")
+    return name, f"{SAVED_PREFIX}{path.resolve()}"
 
 
 def _agent_factory(model: str) -> Callable[[object], PolicyPredictor]:
@@ -103,10 +145,24 @@ def _agent_factory(model: str) -> Callable[[object], PolicyPredictor]:
     return factory
 
 
+def _saved_factory(path: str) -> Callable[[object], PolicyPredictor]:
+    try:
+        from agents.saved import load_saved
+    except ImportError as error:
+        raise PolicyError(f"cannot import the agents package for the saved model {path}: {error}") from error
+
+    def factory(env: object) -> PolicyPredictor:
+        return load_saved(path, env)
+
+    return factory
+
+
 def load_factory(entry: str) -> Callable[[object], PolicyPredictor]:
     """Import the factory an entry names; :class:`PolicyError` saying why if it cannot."""
     if entry.startswith(AGENT_PREFIX):
         return _agent_factory(entry[len(AGENT_PREFIX) :])
+    if entry.startswith(SAVED_PREFIX):
+        return _saved_factory(entry[len(SAVED_PREFIX) :])
     try:
         target = load(entry)
     except ValueError as error:

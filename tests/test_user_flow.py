@@ -1,4 +1,4 @@
-"""The benchmark's central flow, end to end: train through gym.make, score with ``sbw-leaderboard --policy``."""
+"""The benchmark's central flow, end to end: train through gym.make, score the file with ``--policy NAME=PATH``."""
 
 from __future__ import annotations
 
@@ -16,21 +16,24 @@ SBW_LEADERBOARD = Path(sys.executable).with_name("sbw-leaderboard")
 
 @pytest.mark.slow
 def test_plain_ppo_trained_through_gym_make_is_scored_by_the_leaderboard(tmp_path):
-    """examples/mine.py (PPO on wrap(gym.make(id))) for one rollout, then the quick suite with --policy."""
-    env = {**os.environ, "SBW_MINE_MODEL": str(tmp_path / "mine.zip")}
+    """examples/mine.py (PPO on wrap(gym.make(id))) for one rollout, then the quick suite, --policy mine=mine.zip."""
+    model = tmp_path / "mine.zip"
+    env = {**os.environ, "SBW_MINE_MODEL": str(model)}
     trained = subprocess.run(
         [sys.executable, "examples/mine.py", "2000"], cwd=ROOT, env=env, capture_output=True, text=True, timeout=600
     )
     assert trained.returncode == 0, trained.stderr[-2000:]
+    assert "/ 2,000 decisions" in trained.stdout and f"wrote {model}" in trained.stdout  # it shows its progress
     out = tmp_path / "board"
-    command = [str(SBW_LEADERBOARD), "--quick", "--only", "imc-allpole", "--policy", "mine=examples.mine:factory"]
+    command = [str(SBW_LEADERBOARD), "--quick", "--only", "imc-allpole", "--policy", "mine=mine.zip"]
     scored = subprocess.run(
         [*command, "--out", str(out), "--no-plots", "--no-progress"],
-        cwd=ROOT, env=env, capture_output=True, text=True, timeout=600,
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert scored.returncode == 0, scored.stderr[-2000:]
     document = json.loads((out / "results.json").read_text())
     assert not document["failures"]
+    assert document["policies"]["mine"] == f"saved:{model}"
     assert {e["policy"] for e in document["episodes"]} == {"mine", "imc-allpole"}
     table = (out / "leaderboard.md").read_text()
     assert any(

@@ -17,6 +17,7 @@ import json
 import gymnasium as gym
 
 import agents
+from agents.residual import design_env
 from sbw_gym.cli import HelpFormatter
 from sbw_gym.evaluation import evaluate
 from sbw_gym.files import write_text_atomic
@@ -29,7 +30,8 @@ def record(name: str) -> tuple[dict, dict]:
     meta = agents.read_metadata(name)
     check = meta["check"]
     env_kwargs = {**gym.spec(check["env_id"]).kwargs, **meta.get("env_kwargs", {})}
-    result = evaluate(agents.load(name), seeds=(check["seed"],), env_kwargs=env_kwargs)[0]
+    env = design_env(check["env_id"], meta.get("env_kwargs"))  # a residual agent's base is designed for it
+    result = evaluate(agents.load(name, env), seeds=(check["seed"],), env_kwargs=env_kwargs)[0]
     old, new = dict(check["metrics"]), result.metrics._asdict()
     meta["check"] = {**check, "metrics": new}
     write_text_atomic(agents.MODELS_DIR / name / "metadata.json", json.dumps(meta, indent=2) + "\n")

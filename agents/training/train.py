@@ -281,7 +281,7 @@ def record_shipped(out: Path, meta: dict[str, Any], env_kwargs: dict, seeds: tup
     Adds the check episode (seed :data:`CHECK_SEED` of the training env, which the tests replay) and the
     validation summary on ``seeds``. ``out`` must hold ``model.zip`` and a ``metadata.json`` that loads.
     """
-    shipped = load(str(out), env=None)
+    shipped = load(str(out), env=design_env(meta["env_id"], meta.get("env_kwargs")))
     result = evaluate(shipped, seeds=(CHECK_SEED,), env_kwargs=env_kwargs)[0]
     meta["check"] = {"seed": CHECK_SEED, "env_id": meta["env_id"], "metrics": result.metrics._asdict()}
     meta["validation"]["shipped"] = summarize(evaluate(shipped, seeds=seeds, env_kwargs=env_kwargs))

@@ -72,9 +72,9 @@ def test_bad_observation_shape_is_refused():
 @pytest.mark.parametrize("name", ["ppo-plain", "sac-residual"])
 def test_deterministic_actions_are_sb3_predict_bit_for_bit(name):
     from agents.policy import deterministic_actions
-    from agents.registry import load
+    from agents.registry import MODELS_DIR, load_network, read_metadata
 
-    network = load(name).network
+    network = load_network(read_metadata(name)["algo"], MODELS_DIR / name / "model.zip")
     features = np.random.default_rng(0).normal(size=(64, network.observation_space.shape[0])).astype(np.float32)
     features[:8] *= 100.0  # far outside the training data: the clipping / squashing matters
     expected, _ = network.predict(features, deterministic=True)
@@ -83,9 +83,9 @@ def test_deterministic_actions_are_sb3_predict_bit_for_bit(name):
 
 def test_recurrent_actions_are_sb3_predict_bit_for_bit():
     from agents.policy import recurrent_actions
-    from agents.registry import load
+    from agents.registry import MODELS_DIR, load_network
 
-    network = load("ppo-lstm-residual-all").network
+    network = load_network("recurrentppo", MODELS_DIR / "ppo-lstm-residual-all" / "model.zip")
     rng = np.random.default_rng(0)
     features = rng.normal(size=(16, network.observation_space.shape[0])).astype(np.float32)
     features[:4] *= 100.0  # far outside the training data: the clipping matters

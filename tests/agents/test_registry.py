@@ -125,3 +125,47 @@ def test_a_network_loaded_to_act_is_sb3_s_loaded_model_bit_for_bit(name):
         np.testing.assert_array_equal(
             deterministic_actions(light, features), full.predict(features, deterministic=True)[0]
         )
+
+
+@pytest.mark.parametrize("filename", ["model.zip", "vecnormalize.pkl"])
+@pytest.mark.parametrize("damage", ["truncated", "empty", "garbage"])
+def test_a_damaged_shipped_model_file_is_a_model_file_error_naming_it(tmp_path, filename, damage):
+    """A shipped model folder copied and one file damaged: truncated (half its bytes), emptied or overwritten."""
+    broken = tmp_path / "ppo-plain"
+    shutil.copytree(agents.MODELS_DIR / "ppo-plain", broken)
+    data = (broken / filename).read_bytes()
+    (broken / filename).write_bytes(
+        {"truncated": data[: len(data) // 2], "empty": b"", "garbage": b"\x80\x04junk"}[damage]
+    )
+    with pytest.raises(ModelFileError, match=f"model file {broken / filename} is corrupt"):
+        agents.load(str(broken))
+
+
+def test_a_residual_agent_without_its_env_is_refused_naming_the_argument():
+    with pytest.raises(ValueError, match=r"env: 'ppo-residual-all' is a residual agent on .*pass that env"):
+        agents.load("ppo-residual-all")
+
+
+def test_a_residual_agent_corrects_the_base_designed_for_the_bench_env_it_acts_on():
+    """On SteerByWireBench-v1 the base is the one the baselines build for the bench, not for the training env."""
+    import gymnasium as gym
+
+    from agents.residual import design_env
+    from sbw_gym.entry_points import load
+    from sbw_gym.evaluation import evaluate
+
+    meta = agents.read_metadata("ppo-residual-all")
+    bench = gym.make_vec("sbw_gym/SteerByWireBench-v1", num_envs=1, vectorization_mode="vector_entry_point")
+    policy = agents.load("ppo-residual-all", bench)
+    expected = load(meta["agent"]["base"])(bench)
+    trained_on = load(meta["agent"]["base"])(design_env(meta["env_id"], meta["env_kwargs"]))
+    assert type(policy.base) is type(expected)
+    assert policy.base.design == expected.design != trained_on.design
+    obs, _ = bench.reset(seed=0)
+    np.testing.assert_array_equal(policy.base.predict(obs)[0], expected.predict(obs)[0])
+    # the bench's base scores better than the training env's (3.1 against 11.1 mrad over the bench episode)
+    wrong = agents.registry.AgentPolicy(policy.network, policy.features, policy.statistics, bench, trained_on,
+                                        policy.residual_scale, "wrong base")  # fmt: skip
+    (right,) = evaluate(policy, env=bench, seeds=(0,))
+    (worse,) = evaluate(wrong, env=bench, seeds=(0,))
+    assert right.metrics.mean_abs_error < 0.5 * worse.metrics.mean_abs_error

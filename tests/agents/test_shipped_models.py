@@ -6,6 +6,7 @@ import gymnasium as gym
 import pytest
 
 import agents
+from agents.residual import design_env
 from sbw_gym.evaluation import evaluate
 
 
@@ -14,7 +15,8 @@ def test_shipped_model_replays_its_check_episode(name):
     meta = agents.read_metadata(name)
     check = meta["check"]
     env_kwargs = {**gym.spec(check["env_id"]).kwargs, **meta.get("env_kwargs", {})}
-    result = evaluate(agents.load(name), seeds=(check["seed"],), env_kwargs=env_kwargs)[0]
+    env = design_env(check["env_id"], meta.get("env_kwargs"))  # a residual agent's base is designed for it
+    result = evaluate(agents.load(name, env), seeds=(check["seed"],), env_kwargs=env_kwargs)[0]
     assert result.metrics._asdict() == pytest.approx(check["metrics"], rel=1e-6)
 
 

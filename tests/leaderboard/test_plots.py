@@ -72,7 +72,7 @@ SWEEP = Suite(
     ),
 )
 CLASSICAL = [f"imc-{k}" for k in range(12)]
-AGENTS = [f"sb3-ppo-{k}" for k in range(12)]
+AGENTS = [f"ppo-{k}" for k in range(12)]
 # the agents hold the first six places, so the best classical baseline (7th) is highlighted as its family's best
 ORDER = [*AGENTS[:6], *(p for pair in zip(CLASSICAL[:6], AGENTS[6:], strict=True) for p in pair), *CLASSICAL[6:]]
 HIGHLIGHTED = [*ORDER[:5], CLASSICAL[0]]
@@ -84,7 +84,7 @@ def crowd(tmp_path_factory):
         SWEEP, {"prop": f"{P}:proportional"}, tmp_path_factory.mktemp("crowd"), progress=False
     ).document
     policies = {p: f"baselines.factories:{p.replace('-', '_')}" for p in CLASSICAL}
-    policies |= {p: f"agent:{p.removeprefix('sb3-')}" for p in AGENTS}
+    policies |= {p: f"agent:{p}" for p in AGENTS}
     episodes = []
     for place, policy in enumerate(ORDER):
         for e in document["episodes"]:

@@ -30,7 +30,8 @@ def test_every_baseline_and_agent_is_registered_under_a_stable_name(monkeypatch)
     policies = registered_policies()
     for name, entry in baselines.POLICIES.items():
         assert policies[name] == entry
-    assert policies["sb3-ppo-plain"] == "agent:ppo-plain"
+    assert policies["ppo-plain"] == "agent:ppo-plain"
+    assert not any(name.startswith("sb3-") for name in policies)
     assert list(policies)[: len(baselines.POLICIES)] == list(baselines.POLICIES)
 
 

@@ -101,6 +101,7 @@ def test_a_tiny_run_is_selected_by_its_worst_scenario_and_its_check_replays(tmp_
     """Each checkpoint rescored here on its own; the selected one is the least worst ratio, and ships like a model."""
     pytest.importorskip("baselines")
     import agents
+    from agents.residual import design_env
     from agents.training.cli import main as train
     from agents.training.train import CHECK_SEED
     from baselines import make_policy
@@ -145,7 +146,7 @@ def test_a_tiny_run_is_selected_by_its_worst_scenario_and_its_check_replays(tmp_
     chosen = logs / "checkpoints" / f"model_{selection['timesteps']}_steps.zip"
     assert (out / "model.zip").read_bytes() == chosen.read_bytes()
     check = evaluate(
-        agents.load(str(out)), seeds=(CHECK_SEED,),
+        agents.load(str(out), design_env(meta["env_id"], meta["env_kwargs"])), seeds=(CHECK_SEED,),
         env_kwargs={"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2},
     )[0]  # fmt: skip
     assert check.metrics._asdict() == pytest.approx(meta["check"]["metrics"], rel=1e-9)

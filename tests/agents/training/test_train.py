@@ -5,6 +5,7 @@ import json
 import pytest
 
 import agents
+from agents.residual import design_env
 from agents.training.cli import config_from, main
 from agents.training.train import CHECK_SEED, TrainConfig, train
 
@@ -63,7 +64,7 @@ def test_training_smoke_writes_a_loadable_model_whose_check_replays(tmp_path, al
     assert (tmp_path / "logs" / "best" / "model.zip").is_file()
     from sbw_gym.evaluation import evaluate
 
-    policy = agents.load(str(out))
+    policy = agents.load(str(out), design_env(meta["env_id"], meta["env_kwargs"]))
     result = evaluate(
         policy, seeds=(CHECK_SEED,), env_kwargs={"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2}
     )[0]
