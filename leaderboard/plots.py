@@ -13,7 +13,13 @@
   policies on each named reference (:meth:`leaderboard.suite.Suite.tracking_scenarios`:
   the paper ramp on the sim plant at 90 ms, the bench references on the bench),
   first seed, as the run recorded it (re-simulated when resumed), each policy
-  in the colour and marker it has in ``delay.png``.
+  in the colour and marker it has in ``delay.png``, the dashed reference on top.
+
+A curve equal to an earlier one (:func:`identical_curves`) would hide it: it
+is drawn dashed, its dashes interleaved with those of the other copies so that
+every colour shows, and its label says which policy it equals ("= lqr"). An
+interval's lower end at or below the log axis's floor is cut there and marked
+with a "v". Every figure is written atomically (:func:`sbw_gym.files.atomic_path`).
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from leaderboard.policies import AGENT_PREFIX
 from leaderboard.suite import Scenario, Suite
 from leaderboard.trajectories import record_trajectories
 from sbw_gym.evaluation import Trajectory
+from sbw_gym.files import atomic_path
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -43,6 +50,7 @@ __all__ = [
     "draw_delay_figure",
     "draw_tracking_figure",
     "highlighted_policies",
+    "identical_curves",
     "policy_family",
     "policy_styles",
     "tracking_figures",
@@ -78,6 +86,53 @@ HIGHLIGHT = 5
 _MAX_HIGHLIGHT = len(_STYLES) - (len(FAMILIES) - 1)
 _OTHERS_COLOR = "0.62"
 _LABEL_POINTS = 7.0
+
+
+IDENTICAL_RTOL = 1e-3
+"""Curves closer than this, relative to their largest magnitude, count as one: less than a pixel apart in these
+figures (about 400 pixels span each axis), so that one would hide the other. The policies that agree on a scenario
+agree far closer (``lqr-delay-estimate`` and ``lqr-delay-oracle`` on the bench: tracking errors within 8e-7 rad)."""
+
+
+def identical_curves(curves: Mapping[str, np.ndarray], rtol: float = IDENTICAL_RTOL) -> dict[str, str]:
+    """Policy -> the first policy before it in ``curves`` whose curve equals its own within ``rtol``.
+
+    Within ``rtol`` means every point within ``rtol`` times the larger curve's
+    largest magnitude (a curve's scale, so that points near zero do not count
+    float noise as a difference). Curves of different shapes never match; NaNs
+    match NaNs (a missing point in both).
+
+    >>> identical_curves({"lqr": np.array([1.0, 2.0]), "oracle": np.array([1.0, 2.0 + 1e-6]), "pid": np.ones(2)})
+    {'oracle': 'lqr'}
+    """
+    same: dict[str, str] = {}
+    names = list(curves)
+    for i, name in enumerate(names):
+        values = np.asarray(curves[name], dtype=float)
+        for earlier in names[:i]:
+            other = np.asarray(curves[earlier], dtype=float)
+            if other.shape != values.shape or not np.array_equal(np.isnan(values), np.isnan(other)):
+                continue
+            finite = ~np.isnan(values)
+            scale = max(np.max(np.abs(values[finite]), initial=0.0), np.max(np.abs(other[finite]), initial=0.0))
+            if np.all(np.abs(values[finite] - other[finite]) <= rtol * scale):
+                same[name] = same.get(earlier, earlier)
+                break
+    return same
+
+
+def _copy_dashes(same: Mapping[str, str], policy: str, order: Sequence[str]) -> tuple[float, tuple[float, float]]:
+    """The dash pattern of ``policy``, the j-th of m copies of one curve: its dashes fill the j-th gap of m+1."""
+    original = same[policy]
+    copies = [p for p in order if same.get(p) == original]
+    j, m = copies.index(policy) + 1, len(copies)
+    return (4.0 * (j - 1), (4.0, 4.0 * m))
+
+
+def _save(figure: Figure, path: str | os.PathLike) -> None:
+    """``figure`` as a PNG at ``path``, written atomically (an interrupted write leaves the previous file whole)."""
+    with atomic_path(path) as temporary:
+        figure.savefig(temporary, dpi=110, format="png")
 
 
 def _pyplot():
@@ -231,6 +286,14 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
         seeds = max(len(v) for (r, _, _), v in values.items() if r == reference)
         step = float(np.min(np.diff(delays_ms)))
         column_means: list[float] = []
+        bars: list[tuple[Any, np.ndarray, np.ndarray, np.ndarray, np.ndarray, str]] = []
+        series = {
+            p: np.array([mean_interval(values[(reference, p, d)]).mean if values[(reference, p, d)] else np.nan
+                         for d in delays])
+            for p in order
+            if any(values[(reference, p, d)] for d in delays)
+        }  # fmt: skip
+        same = identical_curves(series)
         for row, family in enumerate(rows):
             axis = axes[row][column]
             members = [p for p in order if families[p] == family]
@@ -245,24 +308,25 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
                 mean = np.array([i.mean for _, i in points]) * 1e3
                 column_means.extend(mean)
                 place = order.index(policy) + 1
+                label = f"{place} {policy}" + (f" (= {same[policy]})" if policy in same else "")
+                dashes = {"linestyle": _copy_dashes(same, policy, order)} if policy in same else {}
                 if policy not in styles:
-                    axis.plot(x, mean, "-", lw=0.9, color=_OTHERS_COLOR, zorder=1, gid=policy)
-                    labels.append((axis, x[-1], mean[-1], f"{place} {policy}", _OTHERS_COLOR))
+                    axis.plot(x, mean, "-", lw=0.9, color=_OTHERS_COLOR, zorder=1, gid=policy, **dashes)
+                    labels.append((axis, x[-1], mean[-1], label, _OTHERS_COLOR))
                     continue
                 style = styles[policy]
                 if seeds > 1:
                     # dodge the highlighted policies in delay so that their interval bars do not hide each other
                     x = x + 0.5 * step * (bright.index(policy) - (len(bright) - 1) / 2) / len(bright)
-                axis.plot(x, mean, "-", lw=1.8, color=style.color, marker=style.marker, ms=5, zorder=3, gid=policy)
+                # a copy's markers larger and hollow, around those of the curve it equals
+                copy = {"ms": 8, "mfc": "none", "mew": 1.3} if policy in same else {"ms": 5}
+                axis.plot(x, mean, lw=1.8, color=style.color, marker=style.marker, zorder=3, gid=policy,
+                          **{"linestyle": "-", **dashes}, **copy)  # fmt: skip
                 low = np.array([i.low for _, i in points]) * 1e3
                 high = np.array([i.high for _, i in points]) * 1e3
                 if np.all(np.isfinite(low)):
-                    # a lower end at or below zero cannot be drawn on the log axis: the bar runs off the bottom
-                    below = mean - np.maximum(low, 1e-6 * mean)
-                    axis.errorbar(
-                        x, mean, yerr=[below, high - mean], fmt="none", ecolor=style.color, elinewidth=1.0, capsize=2.5
-                    )
-                labels.append((axis, x[-1], mean[-1], f"{place} {policy}", style.color))
+                    bars.append((axis, x, mean, low, high, style.color))
+                labels.append((axis, x[-1], mean[-1], label, style.color))
             axis.set_yscale("log")
             axis.yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
             axis.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
@@ -280,8 +344,21 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
         axes[0][column].set_xlim(delays_ms[0] - 0.3 * step, delays_ms[-1] + 0.6 * span)
         positive = [m for m in column_means if m > 0]
         if positive:
-            bottom, top = min(positive) / 1.5, max(positive) * 1.5
+            # the axis holds every mean and interval, except lower ends far below the smallest mean (at or below
+            # zero, say): those are cut at the floor, a tenth of the smallest mean, and marked there
+            lows = [v for *_, low, _, _ in bars for v in low if v > 0]
+            highs = [v for *_, high, _ in bars for v in high]
+            floor = min(positive) / 10
+            bottom = max(min([*positive, *lows]) / 1.3, floor)
+            top = max([*positive, *highs]) * 1.3
             axes[0][column].set_ylim(bottom, top)
+            for axis, x, mean, low, high, color in bars:
+                cut = low < bottom
+                shown = np.where(cut, bottom, low)
+                axis.errorbar(x, mean, yerr=[mean - shown, high - mean], fmt="none", ecolor=color, elinewidth=1.0,
+                              capsize=2.5, zorder=2)  # fmt: skip
+                if cut.any():
+                    axis.plot(x[cut], np.full(cut.sum(), bottom), "v", color=color, ms=5, clip_on=False, zorder=2)
     handles = [
         plt.Line2D([], [], color=s.color, marker=s.marker, lw=1.8, ms=5, label=f"{order.index(p) + 1}  {p}")
         for p, s in styles.items()
@@ -334,7 +411,7 @@ def delay_figure(
     figure = draw_delay_figure(document, order, highlight)
     if figure is None:
         return False
-    figure.savefig(path, dpi=110)
+    _save(figure, path)
     _pyplot().close(figure)
     return True
 
@@ -364,14 +441,21 @@ def draw_tracking_figure(scenario: Scenario, seed: int, curves: Mapping[str, Tra
         2, 1, figsize=(8, 6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}, layout="constrained"
     )
     first = next(iter(curves.values()))
-    angle_axis.plot(first.time, first.reference, "--", color="0.45", lw=2.0, label="reference r", zorder=0)
+    # the reference on top of the curves, which follow it closely enough to hide it: dark dashes on a white halo
+    angle_axis.plot(first.time, first.reference, color="white", lw=3.0, alpha=0.85, zorder=9)
+    angle_axis.plot(first.time, first.reference, color="0.1", lw=1.2, dashes=(5, 3), label="reference r", zorder=10)
+    # judged on the errors, the smaller curves: within a pixel there, within one in the angle panel too
+    same = identical_curves({p: np.asarray(t.reference) - np.asarray(t.angle) for p, t in curves.items()})
     for place, (policy, trajectory) in enumerate(curves.items(), start=1):
         style = styles[policy]
         samples = len(trajectory.time)
         # markers thinned out and staggered between policies, so that they mark the lines without hiding them
         every = ((place - 1) * max(samples // 60, 1), max(samples // 12, 1))
         line = {"color": style.color, "marker": style.marker, "ms": 5, "markevery": every, "gid": policy}
-        angle_axis.plot(trajectory.time, trajectory.angle, lw=1.2, label=f"{place}  {policy}", **line)
+        if policy in same:
+            line["linestyle"] = _copy_dashes(same, policy, list(curves))
+        label = f"{place}  {policy}" + (f" (= {same[policy]})" if policy in same else "")
+        angle_axis.plot(trajectory.time, trajectory.angle, lw=1.2, label=label, **line)
         error_axis.plot(trajectory.time, (trajectory.reference - trajectory.angle) * 1e3, lw=1.0, **line)
     angle_axis.set_ylabel("front-wheel angle δ (rad)")
     angle_axis.set_title(
@@ -422,7 +506,7 @@ def tracking_figures(
             continue
         figure = draw_tracking_figure(scenario, seed, curves)
         path = out / f"tracking-{scenario.reference}.png"
-        figure.savefig(path, dpi=110)
+        _save(figure, path)
         plt.close(figure)
         written.append(path)
     return written, warnings

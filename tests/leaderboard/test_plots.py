@@ -168,11 +168,87 @@ def test_the_tracking_figure_draws_the_top_policies_as_the_delay_figure_does(cro
     drawn, expected = _drawn_styles(tracking), _drawn_styles(delay)
     assert drawn == {p: expected[p] for p in ORDER[:3]}
     legend = tracking.axes[0].get_legend()
-    assert [t.get_text() for t in legend.get_texts()] == ["reference r"] + [
-        f"{i}  {p}" for i, p in enumerate(ORDER[:3], 1)
+    # the three curves are one: the second and third say so, and are drawn in dashes that interleave
+    assert [t.get_text() for t in legend.get_texts()] == ["reference r", f"1  {ORDER[0]}"] + [
+        f"{i}  {p} (= {ORDER[0]})" for i, p in enumerate(ORDER[1:3], 2)
     ]
+    lines = {line.get_gid(): line for line in tracking.axes[0].get_lines() if line.get_gid()}
+    assert lines[ORDER[0]].get_linestyle() == "-"
+    offsets = [lines[p]._unscaled_dash_pattern for p in ORDER[1:3]]
+    assert offsets[0][1] == offsets[1][1] == (4.0, 8.0) and offsets[0][0] != offsets[1][0]
+    # the reference is drawn on top of every curve
+    reference = next(line for line in tracking.axes[0].get_lines() if line.get_label() == "reference r")
+    assert reference.get_zorder() > max(line.get_zorder() for line in lines.values())
     tracking.clear()
     delay.clear()
+
+
+def test_identical_curves_are_matched_to_the_first_within_the_tolerance():
+    import numpy as np
+
+    from leaderboard.plots import IDENTICAL_RTOL, identical_curves
+
+    base = np.array([0.0, 1.0, -2.0])
+    near, far = base + 0.5 * IDENTICAL_RTOL * 2.0, base + 2.0 * IDENTICAL_RTOL * 2.0
+    assert identical_curves({"a": base, "b": near, "c": far, "d": base.copy()}) == {"b": "a", "d": "a"}
+    # a copy of a copy names the first; other shapes and NaNs in other places never match
+    assert identical_curves({"a": base, "b": base, "c": base}) == {"b": "a", "c": "a"}
+    assert identical_curves({"a": base, "b": base[:2], "c": np.array([np.nan, 1.0, -2.0])}) == {}
+    assert identical_curves({"a": np.array([np.nan, 1.0]), "b": np.array([np.nan, 1.0])}) == {"b": "a"}
+
+
+def test_a_policy_identical_to_an_earlier_one_is_labelled_and_dashed_in_the_delay_figure(run):
+    document, _ = run
+    copy = [{**e, "policy": "copy"} for e in document["episodes"] if e["policy"] == "prop"]
+    document = {**document, "episodes": document["episodes"] + copy,
+                "policies": {**document["policies"], "copy": document["policies"]["prop"]}}  # fmt: skip
+    figure = draw_delay_figure(document, ["prop", "zero", "copy"])
+    texts = {t.get_text().strip() for axis in figure.axes for t in axis.texts}
+    assert {"1 prop", "2 zero", "3 copy (= prop)"} <= texts
+    lines = {line.get_gid(): line for axis in figure.axes for line in axis.get_lines() if line.get_gid()}
+    assert lines["prop"].get_linestyle() == "-" and lines["copy"].get_linestyle() == "--"
+    figure.clear()
+
+
+def test_every_interval_bar_lies_inside_the_log_axis(crowd):
+    """The crowd's lowest policies have intervals reaching below zero: cut at the axis floor, marked there."""
+    import numpy as np
+
+    document, _ = crowd
+    figure = draw_delay_figure(document, ORDER)
+    bars = 0
+    for axis in figure.axes:
+        bottom, top = axis.get_ylim()
+        for collection in axis.collections:
+            for segment in collection.get_segments():
+                y = np.asarray(segment)[:, 1]
+                assert np.all((y >= bottom * (1 - 1e-9)) & (y <= top * (1 + 1e-9))), (axis.get_title(), y)
+                bars += 1
+    assert bars > 0
+    cut = [line for axis in figure.axes for line in axis.get_lines() if line.get_marker() == "v" and not line.get_gid()]
+    assert cut  # the ends cut at the floor are marked there
+    figure.clear()
+
+
+def test_an_interrupted_figure_write_leaves_the_previous_file_whole(run, tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    document, trajectories = run
+    write_figures(document, tmp_path, ["prop", "zero"], trajectories=trajectories)
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert set(before) == {"delay.png", "tracking-paper-ramp.png"}
+
+    def interrupted(self, path, **kwargs):
+        with open(path, "wb") as handle:
+            handle.write(PNG)  # a start, then the write dies
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Figure, "savefig", interrupted)
+    for draw in (lambda: delay_figure(document, tmp_path / "delay.png", ["prop", "zero"]),
+                 lambda: tracking_figures(document, tmp_path, ["prop"], trajectories)):  # fmt: skip
+        with pytest.raises(KeyboardInterrupt):
+            draw()
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before  # whole, and no temporary left
 
 
 def test_the_families_and_the_highlights():
