@@ -274,6 +274,8 @@ def _checked(policy: object, env: object, model: Path) -> object:
     if space is None:
         return policy
     features = getattr(policy, "features", None)
+    if env is None and isinstance(policy, RawPolicy):
+        return policy  # nothing to check against: the caller's env decides
     if isinstance(policy, RawPolicy):
         expected = _env_space(env, "observation").shape
         what = "the env's raw observations"
@@ -291,6 +293,8 @@ def _checked(policy: object, env: object, model: Path) -> object:
             f"{tuple(expected)}{hint}"
         )
     action = getattr(network, "action_space", None)
+    if env is None:
+        return policy
     env_action = _env_space(env, "action")
     if action is None or tuple(getattr(action, "shape", ())) != tuple(env_action.shape):
         raise ValueError(
