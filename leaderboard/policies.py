@@ -119,8 +119,8 @@ def parse_policy_argument(text: str) -> tuple[str, str]:
     path = Path(entry).expanduser()
     if not entry or not path.exists():
         raise ValueError(
-            f"--policy must be [NAME=]package.module:factory or [NAME=]PATH of a saved model "
-            f"(.zip, sbw-train folder, zoo run folder); no file or folder {entry!r}"
+            f"--policy must look like [NAME=]package.module:factory, got {text!r}; nor is {entry!r} the path of a "
+            "saved model ([NAME=]PATH: a .zip, an sbw-train folder or a zoo run folder): no such file or folder"
         )
     if not sep:
         name = path.resolve().stem

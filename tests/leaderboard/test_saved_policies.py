@@ -26,7 +26,7 @@ def test_a_path_becomes_a_saved_entry_with_its_absolute_path(tmp_path, monkeypat
     assert parse_policy_argument("mine.zip") == ("mine", f"{SAVED_PREFIX}{tmp_path / 'mine.zip'}")
     assert parse_policy_argument("zoo=run") == ("zoo", f"{SAVED_PREFIX}{tmp_path / 'run'}")
     assert parse_policy_argument(f"x={tmp_path}/run/") == ("x", f"{SAVED_PREFIX}{tmp_path / 'run'}")
-    with pytest.raises(ValueError, match=r"--policy must be .*PATH of a saved model.*no file or folder 'gone.zip'"):
+    with pytest.raises(ValueError, match=r"--policy must .*nor is 'gone.zip' the path of a saved model.*no such file"):
         parse_policy_argument("mine=gone.zip")
     with pytest.raises(ValueError, match="--policy name must be"):
         parse_policy_argument("bad name=mine.zip")
