@@ -16,7 +16,8 @@ A policy's episodes on a suite are kept under a key of these parts:
 - the policy's files (:func:`policy_fingerprint`), which see what the probe's
   short episodes might miss: for ``"agent:<name>"`` every file of the model's
   folder and the source files of the ``agents`` and ``baselines`` packages; for
-  ``"saved:<path>"`` the model file (or every file of the run folder); for
+  ``"saved:<path>"`` the model file and what its loader reads beside it (or
+  every file of the run folder); for
   ``"package.module:factory"`` the source files of the factory's top-level
   package (or its module's file) and the entry string;
 - the package version (``sbw_gym.__version__``) and the results schema version.
@@ -175,7 +176,12 @@ def policy_fingerprint(entry: str, models_dir: str | os.PathLike | None = None) 
     elif entry.startswith(SAVED_PREFIX):
         path = Path(entry[len(SAVED_PREFIX) :])
         if path.is_file():
-            parts.append(files_fingerprint([path], path.parent))
+            # what the loader reads beside a .zip: an sbw-train folder's metadata and normalization, a zoo run's
+            # <env>/ folder (its config, args and normalization)
+            beside = [path.with_name(n) for n in ("metadata.json", "vecnormalize.pkl") if path.with_name(n).is_file()]
+            zoo = path.with_suffix("")
+            beside += [p for p in zoo.rglob("*") if p.is_file()] if zoo.is_dir() else []
+            parts.append(files_fingerprint([path, *beside], path.parent))
         elif path.is_dir():
             parts.append(files_fingerprint([p for p in path.rglob("*") if p.is_file()], path))
         else:

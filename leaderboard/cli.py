@@ -2,7 +2,7 @@
 
 Usage::
 
-    sbw-leaderboard [--quick] [--jobs N] [--out DIR] [--policy [NAME=]module:factory ...]
+    sbw-leaderboard [--quick] [--jobs N] [--out DIR] [--policy [NAME=]module:factory|PATH ...]
                     [--only NAME ...] [--no-cache] [--cache DIR] [--timeout S] [--no-plots] [--no-html]
                     [--no-progress]
     sbw-leaderboard html [--out DIR]
@@ -55,7 +55,7 @@ from pathlib import Path
 
 from leaderboard.cache import CacheError, ResultCache, default_folder
 from leaderboard.html import INDEX_NAME, POLICY_DIR, write_html
-from leaderboard.policies import parse_policy_argument, registered_policies
+from leaderboard.policies import parse_policy_argument, registered_policies, unknown_policy_message
 from leaderboard.results import SCHEMA, atomic_write_text, episodes_csv, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import DEFAULT_SUITE, QUICK_SUITE, Suite
@@ -103,8 +103,9 @@ def _run_parser() -> argparse.ArgumentParser:
         "--policy",
         action="append",
         default=[],
-        metavar="[NAME=]module:factory",
-        help="add a policy: factory(env) returns a PolicyPredictor (repeatable)",
+        metavar="[NAME=]module:factory|PATH",
+        help="add a policy: a module:factory whose factory(env) returns a PolicyPredictor, or the PATH of a saved "
+        "model (an SB3/sb3-contrib .zip, an sbw-train model folder or an rl-baselines3-zoo run folder) (repeatable)",
     )
     parser.add_argument(
         "--only",
@@ -138,9 +139,9 @@ def _run_parser() -> argparse.ArgumentParser:
 
 def _policies(args: argparse.Namespace, parser: argparse.ArgumentParser) -> dict[str, str]:
     shipped = registered_policies()
-    unknown = sorted(set(args.only) - set(shipped))
-    if unknown:
-        parser.error(f"--only: unknown policy {unknown}; shipped policies are {sorted(shipped)}")
+    for name in args.only:
+        if name not in shipped:
+            parser.error(f"--only: {unknown_policy_message(name, sorted(shipped))}")
     policies = {name: entry for name, entry in shipped.items() if not args.only or name in args.only}
     for text in args.policy:
         try:

@@ -37,7 +37,9 @@ __all__ = [
     "Probe",
     "compile_notice",
     "probe_entry",
+    "probe_scenario",
     "probe_policies",
+    "uncompiled",
 ]
 
 #: Control steps of a policy's short and long timed probes, and of the untimed run before them.
@@ -80,14 +82,26 @@ def probe_policies(
     notice = compile_notice(policies)
     if notice is not None:
         (notify or _to_stderr)(notice)
-    scenario = _probe_scenario(suite)
+    scenario = probe_scenario(suite)
     env = SteerByWireVectorEnv(num_envs=1, max_episode_steps=PROBE_STEPS[0], **scenario.env_kwargs())
     evaluate(_Zero(), env=env, seeds=(0,))
     return {name: probe_entry(entry, scenario) for name, entry in policies.items()}
 
 
 def compile_notice(policies: Mapping[str, str]) -> str | None:
-    """What a first run compiles and about how long it takes, or None if numba's cache holds it all.
+    """What a first run compiles and about how long it takes, or None if numba's cache holds it all."""
+    missing = uncompiled(policies)
+    if not missing:
+        return None
+    seconds = COMPILE_SECONDS * len(missing)
+    return (
+        f"compiling {len(missing)} kernels (numba, first run only: later runs load them from its cache); "
+        f"about {_duration(seconds)} on an idle core, longer on a busy machine"
+    )
+
+
+def uncompiled(policies: Mapping[str, str]) -> tuple[str, ...]:
+    """The kernels a run of ``policies`` would compile: none once numba's cache holds them all.
 
     Counts the compiled functions of the simulator, the baselines, the agents
     and the policies' own modules that are neither compiled in this process
@@ -116,14 +130,7 @@ def compile_notice(policies: Mapping[str, str]) -> str | None:
                 and not value.targetoptions.get("parallel")
             ):
                 functions.append(value)
-    missing = uncached(dict.fromkeys(functions))
-    if not missing:
-        return None
-    seconds = COMPILE_SECONDS * len(missing)
-    return (
-        f"compiling {len(missing)} kernels (numba, first run only: later runs load them from its cache); "
-        f"about {_duration(seconds)} on an idle core, longer on a busy machine"
-    )
+    return uncached(dict.fromkeys(functions))
 
 
 def _duration(seconds: float) -> str:
@@ -139,7 +146,7 @@ class _Zero:
         return np.zeros((len(observation), 1)), None
 
 
-def _probe_scenario(suite: Suite) -> Scenario:
+def probe_scenario(suite: Suite) -> Scenario:
     """The scenario the probes run on: the first whose batch is nearest the suite's mean batch.
 
     A stepped policy's cost per step grows with its batch; probed on a

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -51,7 +52,15 @@ from leaderboard.about import describe
 from leaderboard.behaviour import assess_entry
 from leaderboard.cache import ResultCache, default_folder, policy_fingerprint
 from leaderboard.jobs import Job, JobOutcome, clear_designs, episode_steps, plan_jobs, run_job
-from leaderboard.probes import Probe, probe_entry, probe_policies
+from leaderboard.probes import (
+    COMPILE_SECONDS,
+    Probe,
+    compile_notice,
+    probe_entry,
+    probe_policies,
+    probe_scenario,
+    uncompiled,
+)
 from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Suite
@@ -62,6 +71,9 @@ __all__ = ["RESULTS_NAME", "PolicyPlan", "RunSummary", "plan_policies", "results
 
 RESULTS_NAME = "results.json"
 RUN_RECORD_NAME = "last-run.json"
+#: On a first run the time limit of a task grows by this many times the kernels' expected compilation (measured:
+#: up to 8 times :data:`leaderboard.probes.COMPILE_SECONDS` per kernel on a busy 2-core machine).
+COMPILE_ALLOWANCE = 10
 
 
 @dataclass(frozen=True)
@@ -251,7 +263,9 @@ def run_suite(
         Run the policies' code in worker processes, each task within ``timeout`` (see
         :mod:`leaderboard.workers`); default: when ``jobs > 1``. False runs everything in this process.
     timeout
-        A task's time limit (s) in worker processes, None for none.
+        A task's time limit (s) in worker processes, None for none; on a first run (kernels to compile,
+        :func:`leaderboard.probes.uncompiled`) it grows by :data:`COMPILE_ALLOWANCE` times their expected
+        compilation, which the run says as it starts.
     """
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
@@ -264,6 +278,12 @@ def run_suite(
     clear_designs()  # designed anew by each run: its code may have changed since the last
     store = ResultCache(cache if cache is not None else default_folder())
     isolate = jobs > 1 if isolate is None else isolate
+    missing = uncompiled(policies)
+    if missing:
+        if progress:
+            print(compile_notice(policies), file=sys.stderr, flush=True)
+        if timeout is not None:  # a first run's tasks compile kernels: a limit for the policy, not for numba
+            timeout += COMPILE_ALLOWANCE * COMPILE_SECONDS * len(missing)
     workers = Workers(jobs, list(policies.values()), max(len(policies), 1) * len(suite.scenarios), isolate, timeout)
     try:
         plans = plan_policies(suite, policies, store, use_cache, workers)
@@ -275,19 +295,13 @@ def run_suite(
 def _probes(suite: Suite, to_score: Mapping[str, str], workers: Workers) -> dict[str, Probe]:
     """The timing probe of each policy to score, as tasks (in this process: after a warm-up run)."""
     if not workers.isolate:
-        return probe_policies(suite, to_score)
+        return probe_policies(suite, to_score, notify=lambda message: None)  # run_suite gave the notice
     names = list(to_score)
-    scenario = _probe_scenario(suite)
+    scenario = probe_scenario(suite)
     found = {}
     for index, result in workers.run(probe_entry, [(to_score[name], scenario) for name in names]):
         found[names[index]] = Probe(result.reason) if isinstance(result, TaskFailure) else result
     return found
-
-
-def _probe_scenario(suite: Suite):
-    from leaderboard.probes import _probe_scenario as scenario_of
-
-    return scenario_of(suite)
 
 
 def _score(
@@ -312,7 +326,7 @@ def _score(
     planned = plan_jobs(suite, runnable, unbatched)
     steps = {s.name: episode_steps(s) for s in suite.scenarios}
     expected = {(j.policy, j.index): probes[j.policy].expected(steps[j.scenario.name]) for j in planned}
-    report = Progress(expected, min(workers.size, max(1, len(planned))), enabled=progress)
+    report = Progress(expected, min(workers.size, max(1, len(planned))), enabled=progress, start=start)
     warnings = tuple(f"cache record {p.problem}; {p.name!r} is scored again" for p in plans.values() if p.problem)
     for warning in warnings:
         report.write(f"warning: {warning}")

@@ -85,7 +85,13 @@ def test_usage_errors(tmp_path, capsys):
     assert "--policy must look like [NAME=]package.module:factory, got 'not a spec'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main(["--only", "no-such-baseline", "--out", str(tmp_path)])
-    assert "--only: unknown policy ['no-such-baseline']" in capsys.readouterr().err
+    assert "--only: unknown policy 'no-such-baseline'" in capsys.readouterr().err
+
+
+def test_only_with_a_retired_agent_name_points_to_its_own_name(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["--only", "sb3-ppo-plain", "--out", str(tmp_path)])
+    assert "use 'ppo-plain'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main(["--jobs", "0", "--out", str(tmp_path)])
     assert "--jobs must be >= 1" in capsys.readouterr().err
