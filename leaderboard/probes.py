@@ -37,8 +37,8 @@ __all__ = [
     "Probe",
     "compile_notice",
     "probe_entry",
-    "probe_scenario",
     "probe_policies",
+    "probe_scenario",
     "uncompiled",
 ]
 
