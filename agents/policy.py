@@ -51,7 +51,17 @@ def float64_copy(network: object) -> object:
 
     if not isinstance(network.observation_space, spaces.Box):
         raise ValueError(f"a float64 copy needs a Box observation space, got {network.observation_space}")
-    exact = copy.deepcopy(network).to(torch.float64)
+    # A network that has run keeps its last action distribution, whose tensors (results of a forward pass) cannot
+    # be deep-copied; it is set aside for the copy.
+    dist = getattr(network, "action_dist", None)
+    last = getattr(dist, "distribution", None)
+    if last is not None:
+        dist.distribution = None
+    try:
+        exact = copy.deepcopy(network).to(torch.float64)
+    finally:
+        if last is not None:
+            dist.distribution = last
     exact.set_training_mode(False)
     for module in exact.modules():
         if isinstance(module, BaseModel) and not isinstance(module, ActorCriticPolicy):

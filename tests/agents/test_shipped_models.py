@@ -17,6 +17,10 @@ def test_shipped_model_replays_its_check_episode(name):
     env_kwargs = {**gym.spec(check["env_id"]).kwargs, **meta.get("env_kwargs", {})}
     env = design_env(check["env_id"], meta.get("env_kwargs"))  # a residual agent's base is designed for it
     result = evaluate(agents.load(name, env), seeds=(check["seed"],), env_kwargs=env_kwargs)[0]
+    # The tolerance, from the spread measured across instruction sets (research/cpu/spread.txt): since agents act in
+    # float64 and the LQRs' designs are rounded to float32, the stand-ins for other CPUs give the same bits; before,
+    # they moved these metrics by up to 1.9e-5 (relative). 1e-6 is 19 times finer than that spread, so its return
+    # fails here, and a billion times coarser than the float64-sized differences (1e-15) left where nothing grows them.
     assert result.metrics._asdict() == pytest.approx(check["metrics"], rel=1e-6)
 
 

@@ -140,11 +140,10 @@ def test_intervals_show_their_run_counts_and_privileged_rows_are_marked():
     document = synthetic_document()
     index = _parse(leaderboard_pages(document)[INDEX_NAME])
     a = index.rows[0]["cells"]
-    # the random-delay group of "a": three seeds, errors 2.0, 2.2, 2.4 mrad: mean 2.2, t(0.975, 2) * 0.2 / sqrt(3)
+    # the random-delay group of "a": three seeds, errors 2.0, 2.2, 2.4 mrad: mean 2.2, and no interval (a scenario
+    # needs leaderboard.intervals.MIN_RUNS = 4 episodes for one)
     assert abs(float(a[4]["data-value"]) - 2.2) < 1e-12
-    assert a[4]["text"].startswith("2.20") and "n=3" in a[4]["text"]
-    half = 4.302652729911275 * 0.2 / 3**0.5
-    assert f"{2.2 - half:.2f}–{2.2 + half:.2f}" in a[4]["text"]
+    assert a[4]["text"].startswith("2.20") and "n=3" in a[4]["text"] and "–" not in a[4]["text"]
     assert "n=2" in a[3]["text"]  # the paper group: two deterministic scenarios, one episode each
     d = index.rows[3]["cells"]
     assert "n=2" in d[4]["text"]  # d ran two of the three random-delay seeds

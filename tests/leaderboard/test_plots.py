@@ -67,7 +67,7 @@ SWEEP = Suite(
     "t1",
     tuple(
         Scenario(f"{group}/{reference}/{ms}ms", group, "sim", reference, ms / 1e3, seeds=seeds, episode_duration=0.2)
-        for group, reference, seeds in (("paper", "paper-ramp", (0,)), ("delay-sweep", "random", (0, 1)))
+        for group, reference, seeds in (("paper", "paper-ramp", (0,)), ("delay-sweep", "random", (0, 1, 2, 3)))
         for ms in (30, 90)
     ),
 )
@@ -211,7 +211,7 @@ def test_a_policy_identical_to_an_earlier_one_is_labelled_and_dashed_in_the_dela
 
 
 def test_every_interval_bar_lies_inside_the_log_axis(crowd):
-    """The crowd's lowest policies have intervals reaching below zero: cut at the axis floor, marked there."""
+    """Every bar stays inside the log axis; one whose lower end would fall below the floor is cut and marked there."""
     import numpy as np
 
     document, _ = crowd
@@ -225,8 +225,13 @@ def test_every_interval_bar_lies_inside_the_log_axis(crowd):
                 assert np.all((y >= bottom * (1 - 1e-9)) & (y <= top * (1 + 1e-9))), (axis.get_title(), y)
                 bars += 1
     assert bars > 0
-    cut = [line for axis in figure.axes for line in axis.get_lines() if line.get_marker() == "v" and not line.get_gid()]
-    assert cut  # the ends cut at the floor are marked there
+    # a bootstrap interval of positive errors never reaches zero, so whether any end is cut depends on the data;
+    # each one cut is marked at the floor
+    for axis in figure.axes:
+        bottom = axis.get_ylim()[0]
+        marks = [line for line in axis.get_lines() if line.get_marker() == "v" and not line.get_gid()]
+        lows = [np.asarray(seg)[:, 1].min() for c in axis.collections for seg in c.get_segments()]
+        assert bool(marks) == any(low <= bottom * (1 + 1e-9) for low in lows), axis.get_title()
     figure.clear()
 
 

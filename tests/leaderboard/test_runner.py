@@ -6,6 +6,7 @@ import sys
 import pytest
 
 from leaderboard import cache
+from leaderboard.precision import stored
 from leaderboard.results import deterministic_content, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import Scenario, Suite
@@ -29,7 +30,7 @@ def test_runs_every_episode_and_matches_a_direct_evaluation(tmp_path, suite, goo
     env = SteerByWireVectorEnv(num_envs=3, **scenario.env_kwargs())
     direct = evaluate(proportional(env), env=env, seeds=(0, 1, 2))
     ours = [e for e in document["episodes"] if e["policy"] == "prop" and e["scenario"] == scenario.name]
-    assert [e["metrics"]["mean_abs_error"] for e in ours] == [r.metrics.mean_abs_error for r in direct]
+    assert [e["metrics"]["mean_abs_error"] for e in ours] == [stored(r.metrics.mean_abs_error) for r in direct]
     assert [e["delay"] for e in ours] == [round(r.delay, 9) for r in direct]
     assert len({e["delay"] for e in ours}) == 3  # a delay drawn per episode
 
@@ -217,7 +218,7 @@ def test_held_and_stepped_scoring_give_the_same_episodes(tmp_path):
         env = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs())
         alone = evaluate(Stepped(env), env=env, seeds=(seed,))[0]
         assert episode["seed"] == seed and episode["metrics"] == {
-            k: (int(v) if k == "steps" else float(v)) for k, v in alone.metrics._asdict().items()
+            k: (int(v) if k == "steps" else stored(v)) for k, v in alone.metrics._asdict().items()
         }
 
 
