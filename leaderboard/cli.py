@@ -90,7 +90,8 @@ def _run_parser() -> argparse.ArgumentParser:
         type=int,
         default=DEFAULT_JOBS,
         metavar="N",
-        help="worker processes (default: 2, or 1 on a single CPU); results do not depend on it",
+        help="worker processes (default: 2, or 1 on a single CPU), each running torch on one thread, which measured "
+        "fastest for these small networks; results do not depend on it",
     )
     parser.add_argument(
         "--out",

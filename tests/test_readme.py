@@ -30,9 +30,7 @@ def test_python_examples_run_and_print_what_the_readme_says(capsys):
             expected = [line[2:] for line in block.split("# prints:\n")[1].strip().splitlines()]
             assert printed.strip().splitlines() == expected
             checked += 1
-        else:
-            assert "mean_abs_error" in printed  # the baseline example printed its metrics
-    assert checked == 2
+    assert checked == 3  # every example says what it prints
 
 
 def test_baseline_tunings_in_the_readme_are_the_presets():
