@@ -121,8 +121,8 @@ def lqr_gentle_delay_estimate_ahead(env: object) -> Controller:
 
     Its observer and prediction horizon take the candidate lag 20 ms longer
     than the estimate's choice. ``lqr-gentle``'s error falls as its lag grows
-    past the true delay (``research/experiments/jitter-lag.txt``). Of 0, 10,
-    20 and 30 ms (``research/experiments/lag-bias.txt``) 30 ms lowers the mean
+    past the true delay (``research/delay_estimate/jitter-lag.txt``). Of 0, 10,
+    20 and 30 ms (``research/delay_estimate/lag-bias.txt``) 30 ms lowers the mean
     error a little further than 20 but raises the max error under jitter over
     the unbiased estimate's (90.5 against 87.8 mrad), where 20 ms lowers it.
     """

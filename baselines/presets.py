@@ -82,7 +82,7 @@ _LQR_TUNING = {"q_angle": 2.616e8, "q_rate": 10.0, "process_noise": 1.86e-4}
 # episodes (90 +- 30 ms) the tuned LQR's mean max error is 103 mrad against 84 without the jitter, at a
 # ramp's start (a bang at the current limit, whose commands the jitter reorders) and after it; with a
 # tenth of the weight it is 84 either way, and its mean error 7.3 mrad against 7.8
-# (research/experiments/lqr-gentle.md, by research/experiments/lqr_gentle.py). The weight is the one of
+# (research/lqr_gentle/lqr-gentle.md, by research/lqr_gentle/lqr_gentle.py). The weight is the one of
 # five (2.6e8, 1e8, 5e7, 2.6e7, 1e7) with the least mean error on training episodes of
 # SteerByWireRandomAll-v1 (seeds 0-63, every randomized condition); the bench keeps its own tuning.
 _LQR_GENTLE_TUNING = {**_LQR_TUNING, "q_angle": 2.6e7}

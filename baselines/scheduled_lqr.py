@@ -70,7 +70,7 @@ class DelayScheduledLQR(PredictorLQR):
     lag_spacing
         Seconds between candidate lags, rounded to control periods, one at least
         (default 5 ms: 27 observers over 20-150 ms, where 1 ms takes 131 and
-        scores alike, ``research/experiments/lag-spacing.txt``; the estimate's
+        scores alike, ``research/delay_estimate/lag-spacing.txt``; the estimate's
         schedule only).
     **kwargs
         The predictor LQR's tuning and design inputs (see :class:`~baselines.lqr.PredictorLQR`);

@@ -22,7 +22,7 @@ sbw_gym/SteerByWireRandom-v1: &random
     - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
 
 # The randomized plant (domain randomization): the same settings, only the id differs.
-# Tried against them on held-out episodes (research/experiments/): gamma 0.99, an annealed
+# Tried against them on held-out episodes (research/archive/ppo_residual_robust/): gamma 0.99, an annealed
 # learning rate (lin_3e-4, 6M decisions), the error-integral (annealed and constant rate), fine-error
 # and errors designs, an action-rate penalty, a correction bound of 0.1 or 0.4, 128x128 networks, training
 # delays of 5-165 ms, less exploration noise (log_std_init -2 or -3, from scratch or refining trained
@@ -34,9 +34,9 @@ sbw_gym/SteerByWireRandomPlant-v1:
 # Every randomized condition at once (delay, plant, per-command jitter): delays up to 150 + 30 ms, so the
 # features summarize the whole 200-command history. ppo-residual-all's settings: a residual on lqr-gentle
 # scheduled on the online delay estimate, policy and value networks of 128 x 128, 8M decisions with the
-# learning rate annealed to 0 (as research/experiments/ppo_all_wide.yml, which trained it), its network then
+# learning rate annealed to 0 (as research/every_condition/ppo_all_wide.yml, which trained it), its network then
 # picked among the run's checkpoints by python -m agents.training.selection. Tried against them on held-out
-# episodes (research/experiments/): lqr-gentle alone or the tuned LQR as the base, the base run 20 ms past the
+# episodes (research/every_condition/): lqr-gentle alone or the tuned LQR as the base, the base run 20 ms past the
 # estimate, 4M decisions at a constant rate, 64 x 64 networks (the previous ppo-residual-all), log_std_init -2
 # with those; none did better.
 sbw_gym/SteerByWireRandomAll-v1:
