@@ -48,6 +48,7 @@ def test_a_trained_agent_scores_through_policy_as_in_its_training_evaluation(tmp
     import gymnasium as gym
 
     from agents.training.train import CHECK_SEED, TrainConfig, train
+    from leaderboard.precision import stored
     from leaderboard.runner import run_suite
     from leaderboard.suite import Scenario, Suite
 
@@ -74,4 +75,5 @@ def test_a_trained_agent_scores_through_policy_as_in_its_training_evaluation(tmp
     policies = {"mine": "tests.leaderboard.policies:trained_agent"}
     document = run_suite(Suite("one", "t1", (scenario,)), policies, tmp_path / "board", progress=False).document
     (episode,) = document["episodes"]
-    assert episode["metrics"] == pytest.approx(meta["check"]["metrics"], rel=1e-12)
+    # the leaderboard stores 9 significant digits (leaderboard/precision.py); the check episode keeps them all
+    assert episode["metrics"] == {k: v if k == "steps" else stored(v) for k, v in meta["check"]["metrics"].items()}

@@ -196,7 +196,8 @@ def train_runs(
     started_here = not ray.is_initialized()
     if started_here:
         ray.init(
-            address=address,
+            # "local": a new instance of this command's own, never one a stale ray start left on the machine
+            address=address or "local",
             include_dashboard=False,
             log_to_driver=False,
             logging_level="warning",
