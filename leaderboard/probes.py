@@ -88,9 +88,12 @@ def probe_policies(
     return {name: probe_entry(entry, scenario) for name, entry in policies.items()}
 
 
-def compile_notice(policies: Mapping[str, str]) -> str | None:
-    """What a first run compiles and about how long it takes, or None if numba's cache holds it all."""
-    missing = uncompiled(policies)
+def compile_notice(policies: Mapping[str, str], missing: Sequence[str] | None = None) -> str | None:
+    """What a first run compiles and about how long it takes, or None if numba's cache holds it all.
+
+    ``missing`` is :func:`uncompiled` of ``policies`` where the caller has it already.
+    """
+    missing = uncompiled(policies) if missing is None else missing
     if not missing:
         return None
     seconds = COMPILE_SECONDS * len(missing)

@@ -281,7 +281,7 @@ def run_suite(
     missing = uncompiled(policies)
     if missing:
         if progress:
-            print(compile_notice(policies), file=sys.stderr, flush=True)
+            print(compile_notice(policies, missing), file=sys.stderr, flush=True)
         if timeout is not None:  # a first run's tasks compile kernels: a limit for the policy, not for numba
             timeout += COMPILE_ALLOWANCE * COMPILE_SECONDS * len(missing)
     workers = Workers(jobs, list(policies.values()), max(len(policies), 1) * len(suite.scenarios), isolate, timeout)
