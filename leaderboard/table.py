@@ -55,12 +55,14 @@ def _mean(values: Sequence[float]) -> float:
     return float(np.mean(values)) if values else math.nan
 
 
-def _group_sizes(suite: Mapping[str, Any]) -> dict[str, int]:
-    """Episodes per group of a results document's suite."""
+def _group_sizes(suite: Mapping[str, Any]) -> tuple[dict[str, int], dict[str, int]]:
+    """Episodes per group of a results document's suite, and the fewest episodes of a scenario in each group."""
     sizes: dict[str, int] = {}
+    fewest: dict[str, int] = {}
     for s in suite["scenarios"]:
         sizes[s["group"]] = sizes.get(s["group"], 0) + len(s["seeds"])
-    return sizes
+        fewest[s["group"]] = min(fewest.get(s["group"], len(s["seeds"])), len(s["seeds"]))
+    return sizes, fewest
 
 
 def leaderboard_markdown(document: Mapping[str, Any]) -> str:
@@ -68,7 +70,7 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
     suite = document["suite"]
     groups = list(dict.fromkeys(s["group"] for s in suite["scenarios"]))
     rows = standings(document)
-    sizes = _group_sizes(suite)
+    sizes, fewest = _group_sizes(suite)
     columns = [f"{g} (n={sizes[g]})" for g in groups]
     header = ["Rank", "Policy", "Score", *columns, "Mean err.", "Max err.", "RMS current (A)", "Sat. %", "Term. %"]
     lines = [
@@ -106,8 +108,8 @@ def leaderboard_markdown(document: Mapping[str, Any]) -> str:
         "err.: mean over groups of the group means of the average and maximum tracking errors (mrad). Sat.: steps "
         "at the current limit; Term.: episodes ended by |δ| > max angle."
     )
-    if any(size < MIN_RUNS * len([s for s in suite["scenarios"] if s["group"] == g]) for g, size in sizes.items()):
-        legend += " A group without intervals has too few episodes for one: a smoke check, not a measurement."
+    if all(n < MIN_RUNS for n in fewest.values()):
+        legend += " No group has episodes enough for an interval: a smoke check, not a measurement."
     if privileged & {s.policy for s in rows}:
         legend += (
             " †: uses privileged information (told each episode's true delay, which no real controller is): "
