@@ -34,10 +34,9 @@ import hashlib
 
 import numpy as np
 
-from leaderboard.jobs import policy_for
-from leaderboard.policies import PolicyError, scenario_env_kwargs
+from leaderboard.jobs import describe, policy_for
+from leaderboard.policies import checked_predict, scenario_env_kwargs
 from leaderboard.suite import Scenario, Suite
-from sbw_gym.evaluation import policy_actions
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 __all__ = ["ACTION_DECIMALS", "PROBE_STEPS", "behaviour_fingerprint", "probe_observations"]
@@ -89,14 +88,8 @@ def _family_actions(entry: str, scenario: Scenario, batch: int) -> np.ndarray:
     state = None
     start = np.ones(len(seeds), dtype=bool)
     for k in range(len(observations)):
-        try:
-            output, state = policy.predict(observations[k], state=state, episode_start=start, deterministic=True)
-        except Exception as error:
-            raise PolicyError(f"predict raised {type(error).__name__}: {error}") from error
-        try:
-            actions[k] = policy_actions(output, len(seeds), argument="predict").reshape(-1)
-        except ValueError as error:
-            raise PolicyError(str(error)) from error
+        decided, state = checked_predict(policy, observations[k], state, start)
+        actions[k] = decided.reshape(-1)
         start = np.zeros(len(seeds), dtype=bool)
     return actions
 
@@ -133,8 +126,6 @@ def assess_entry(entry: str, suite: Suite) -> tuple[str | None, bool, str | None
     at a time: ``batched`` False); ``reason`` says why a policy that fails both
     has no fingerprint (then None).
     """
-    from leaderboard.jobs import describe
-
     reason = None
     for batch in (2, 1):
         try:

@@ -40,6 +40,7 @@ __all__ = [
     "PolicyError",
     "build_policy",
     "check_policy",
+    "checked_predict",
     "is_privileged",
     "load_factory",
     "parse_policy_argument",
@@ -207,15 +208,25 @@ def build_policy(entry: str, env: object) -> PolicyPredictor:
 
 def check_policy(policy: PolicyPredictor, observations: np.ndarray) -> np.ndarray:
     """One ``predict`` on a batch of first observations; the actions, or :class:`PolicyError`."""
+    return checked_predict(policy, observations, None, np.ones(len(observations), dtype=bool))[0]
+
+
+def checked_predict(
+    policy: PolicyPredictor, observations: np.ndarray, state: Any, episode_start: np.ndarray
+) -> tuple[np.ndarray, Any]:
+    """``policy.predict`` on a batch, checked: the actions (float64, shape (N, 1)) and the next state.
+
+    Raises :class:`PolicyError` saying why when ``predict`` raises or returns
+    anything but ``(actions, state)`` with one finite action per observation.
+    """
     n = len(observations)
     try:
-        output = policy.predict(observations, state=None, episode_start=np.ones(n, dtype=bool), deterministic=True)
+        output = policy.predict(observations, state=state, episode_start=episode_start, deterministic=True)
     except Exception as error:
         raise PolicyError(f"predict raised {type(error).__name__}: {error}") from error
     if not isinstance(output, tuple) or len(output) != 2:
         raise PolicyError(f"predict must return (actions, state), got a {type(output).__name__}")
-    actions = output[0]
     try:
-        return policy_actions(actions, n, argument="predict")
+        return policy_actions(output[0], n, argument="predict"), output[1]
     except ValueError as error:
         raise PolicyError(str(error)) from error
