@@ -1,7 +1,10 @@
 """Environment throughput, as ratios against Gymnasium's Pendulum-v1 measured in the same run.
 
 Targets: the single env through ``gym.make`` at least 3x Pendulum-v1's steps/s;
-the vector env at N = 4096 at least 200x Pendulum-v1's single-env steps/s.
+the vector env at N = 4096 at least 200x Pendulum-v1's single-env steps/s. With
+the network on (``SteerByWireNetwork-v1``: both links, the bus, burst losses),
+the single env at least 3x and the vector env at N = 4096 at least 150x; the
+line "horizon 10" sends horizon packets of ten commands.
 
     python benchmarks/env_speed.py [--steps N] [--rounds R]
 
@@ -80,14 +83,15 @@ import numpy as np
 import sbw_gym  # noqa: F401  (registers the ids)
 
 ENV_ID = "sbw_gym/SteerByWire-v1"
+NETWORK_ID = "sbw_gym/SteerByWireNetwork-v1"
 REFERENCE_ID = "Pendulum-v1"
 
 
 class _SingleEnvTimer:
     """One env made with gym.make, stepped with a constant action, resets included."""
 
-    def __init__(self, env_id: str) -> None:
-        self.env = gym.make(env_id)
+    def __init__(self, env_id: str, **kwargs: object) -> None:
+        self.env = gym.make(env_id, **kwargs)
         self.action = np.zeros(self.env.action_space.shape, dtype=np.float32) + 0.1
         self.env.reset(seed=0)
         for _ in range(200):  # warm up (compilation, caches)
@@ -111,11 +115,11 @@ class _SingleEnvTimer:
 class _VectorEnvTimer:
     """The batched env with ``num_envs`` plants, under a constant action or random ones."""
 
-    def __init__(self, num_envs: int, random_actions: bool = False) -> None:
-        self.env = gym.make_vec(ENV_ID, num_envs=num_envs, vectorization_mode="vector_entry_point")
+    def __init__(self, num_envs: int, random_actions: bool = False, env_id: str = ENV_ID, **kwargs: object) -> None:
+        self.env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
         self.num_envs = num_envs
         rng = np.random.default_rng(0)
-        shape = (64 if random_actions else 1, num_envs, 1)
+        shape = (64 if random_actions else 1, num_envs, self.env.single_action_space.shape[0])
         uniform = rng.uniform(-1, 1, shape).astype(np.float32)
         self.actions = uniform if random_actions else np.full(shape, 0.1, np.float32)
         self.env.reset(seed=0)
@@ -140,26 +144,30 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5, help="timed rounds per rate; the best counts")
     args = parser.parse_args()
     pendulum = _SingleEnvTimer(REFERENCE_ID)
-    ours = _SingleEnvTimer(ENV_ID)
-    vectors = {(n, False): _VectorEnvTimer(n) for n in (1, 64, 1024, 4096)}
-    vectors[4096, True] = _VectorEnvTimer(4096, random_actions=True)
+    singles = {ENV_ID: _SingleEnvTimer(ENV_ID), NETWORK_ID: _SingleEnvTimer(NETWORK_ID)}
+    # name: (timer, target ratio or None)
+    vectors = {f"N={n}": (_VectorEnvTimer(n), 200 if n == 4096 else None) for n in (1, 64, 1024, 4096)}
+    vectors["N=4096 random actions"] = (_VectorEnvTimer(4096, random_actions=True), None)
+    vectors["N=4096 network"] = (_VectorEnvTimer(4096, env_id=NETWORK_ID), 150)
+    vectors["N=4096 network, horizon 10"] = (_VectorEnvTimer(4096, env_id=NETWORK_ID, horizon=10), None)
     for _ in range(args.rounds):
         pendulum.rate(args.steps)
-        ours.rate(args.steps)
-        for (n, _), timer in vectors.items():
+        for timer in singles.values():
+            timer.rate(args.steps)
+        for timer, _ in vectors.values():
             pendulum.rate(args.steps // 4)
-            timer.rate(min(args.steps, max(100, 50 * args.steps // n)))
+            timer.rate(min(args.steps, max(100, 50 * args.steps // timer.num_envs)))
     reference = pendulum.best
-    print(f"{REFERENCE_ID} (gym.make)            {reference:12,.0f} steps/s")
-    ratio = ours.best / reference
-    print(f"{ENV_ID} (gym.make) {ours.best:12,.0f} steps/s   {ratio:6.1f}x {REFERENCE_ID} (target >= 3x)")
-    for (n, random_actions), timer in vectors.items():
+    print(f"{REFERENCE_ID} (gym.make)                   {reference:12,.0f} steps/s")
+    for env_id, timer in singles.items():
+        ratio = timer.best / reference
+        print(f"{env_id + ' (gym.make)':<45}{timer.best:12,.0f} steps/s   {ratio:6.1f}x {REFERENCE_ID} (target >= 3x)")
+    for name, (timer, target) in vectors.items():
         rate, median = max(timer.rates), float(np.median(timer.rates))
-        name = f"N={n:<5}" + (" random actions" if random_actions else "")
-        line = f"vector env {name:<26}{rate:12,.0f} env-steps/s {rate / reference:6.1f}x {REFERENCE_ID}"
+        line = f"vector env {name:<34}{rate:12,.0f} env-steps/s {rate / reference:6.1f}x {REFERENCE_ID}"
         line += f" (median {median / reference:5.1f}x)"
-        if n == 4096:
-            line += f"  {1e9 / rate:.0f} ns per env-step" + ("; target >= 200x" if not random_actions else "")
+        if timer.num_envs == 4096:
+            line += f"  {1e9 / rate:.0f} ns per env-step" + (f"; target >= {target}x" if target else "")
         print(line)
 
 

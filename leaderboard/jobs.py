@@ -23,6 +23,7 @@ from typing import Any
 
 from leaderboard.policies import PolicyError, build_policy, scenario_env_kwargs
 from leaderboard.precision import stored
+from leaderboard.results import METRICS
 from leaderboard.suite import Scenario, Suite
 from sbw_gym.evaluation import EpisodeResult, PolicyPredictor, Trajectory, evaluate
 from sbw_gym.nominal import nominal_model
@@ -140,7 +141,8 @@ def _episode_record(policy: str, scenario: Scenario, result: EpisodeResult) -> d
         "delay": round(float(result.delay), 9),
         "seed": int(result.seed),
         "terminated": bool(result.terminated),
-        "metrics": {k: (int(v) if k == "steps" else stored(v)) for k, v in metrics.items()},
+        # The paper's metrics and the effort beside them (the packet counts are the env's, not scored).
+        "metrics": {k: (int(metrics[k]) if k == "steps" else stored(metrics[k])) for k in METRICS},
     }
 
 

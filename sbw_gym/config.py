@@ -55,11 +55,13 @@ import math
 import numbers
 import sys
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from sbw_gym.delay import DelayModel
+from sbw_gym.links import Network
+from sbw_gym.network import can_bus, loss_channel
 from sbw_gym.nominal import NominalModel
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams, get_params
@@ -282,6 +284,7 @@ class EnvConfig:
     error_weight: float
     effort_weight: float
     randomize_params: tuple[tuple[str, float, float], ...] = ()
+    network: Network = field(default_factory=Network)
 
     @classmethod
     def from_kwargs(
@@ -304,11 +307,24 @@ class EnvConfig:
         error_weight: float = 10.0,
         effort_weight: float = 0.0,
         randomize_params: dict[str, tuple[float, float]] | None = None,
+        packet_loss: object = 0.0,
+        sensor_delay: float | tuple[float, float] = 0.0,
+        sensor_delay_jitter: float = 0.0,
+        sensor_packet_loss: object = 0.0,
+        bus_load: float | None = None,
+        bus_priority: float = 0.5,
+        bus_bitrate: float = 1e6,
+        horizon: int = 1,
+        observe_network: bool = False,
     ) -> EnvConfig:
         """Validate the env's keyword arguments (see :class:`sbw_gym.env.SteerByWireEnv`)."""
         resolved = get_params(params, "params")
         nominal = resolved if nominal_params is None else get_params(nominal_params, "nominal_params")
         delay_model = DelayModel.from_arguments(delay, delay_jitter)
+        try:
+            sensor_model = DelayModel.from_arguments(sensor_delay, sensor_delay_jitter)
+        except (TypeError, ValueError) as error:
+            raise type(error)(str(error).replace("delay", "sensor_delay")) from None
         control_period = positive("control_period", control_period)
         if control_period < MIN_CONTROL_PERIOD:
             raise ValueError(
@@ -344,15 +360,32 @@ class EnvConfig:
         if history_length is None:
             history_length = DEFAULT_HISTORY_LENGTH
         history_length = _integer("history_length", history_length, 1)
-        # ceil(ratio - 1e-9) <= history_length, as history_steps, without overflowing for an enormous delay.
-        ratio = delay_model.max_delay / control_period
-        if not ratio - 1e-9 <= history_length:
-            needed = f"pass history_length >= {history_steps(delay_model.max_delay, control_period)}" if (
-                ratio <= MAX_PHYSICS_STEPS) else "a delay that long cannot be held"  # fmt: skip
+        network = Network(
+            sensor_delay=sensor_model,
+            sensor_loss=loss_channel("sensor_packet_loss", sensor_packet_loss),
+            command_loss=loss_channel("packet_loss", packet_loss),
+            bus=can_bus(bus_load, bus_priority, bus_bitrate, control_period=control_period),
+            horizon=_integer("horizon", horizon, 1),
+            observe=_flag("observe_network", observe_network),
+        )
+        bus = network.bus_worst_case(control_period)
+        on_bus = f", bus worst case {bus:g} s" if network.bus is not None else ""
+        for name, longest in (("delay", delay_model.max_delay + bus), ("sensor_delay", network.max_sensor_delay(
+                control_period))):  # fmt: skip
+            # ceil(ratio - 1e-9) <= history_length, as history_steps, without overflowing for an enormous delay.
+            ratio = longest / control_period
+            if not ratio - 1e-9 <= history_length:
+                needed = f"pass history_length >= {history_steps(longest, control_period)}" if (
+                    ratio <= MAX_PHYSICS_STEPS) else "a delay that long cannot be held"  # fmt: skip
+                raise ValueError(
+                    f"{name}: the longest delay ({longest:g} s, base plus jitter{on_bus}) must fit in the "
+                    f"observation's history_length={history_length} commands of {control_period:g} s "
+                    f"(at most {history_length * control_period:g} s); {needed}"
+                )
+        if network.horizon > history_length:
             raise ValueError(
-                f"delay: the longest delay ({delay_model.max_delay:g} s, base plus jitter) must fit in the "
-                f"observation's history_length={history_length} commands of {control_period:g} s "
-                f"(at most {history_length * control_period:g} s); {needed}"
+                f"horizon must be an integer in [1, history_length={history_length}] (commands per packet), "
+                f"got {horizon!r}"
             )
         if (episode_steps + history_length + 2) * substeps > MAX_PHYSICS_STEPS:
             raise ValueError(
@@ -374,10 +407,13 @@ class EnvConfig:
             max_angle=_max_angle(max_angle),
             friction=_friction(friction),
             aligning=aligning,
-            layout=ObservationLayout(history_length, preview_steps, _flag("observe_delay", observe_delay)),
+            layout=ObservationLayout(
+                history_length, preview_steps, _flag("observe_delay", observe_delay), network.observe
+            ),
             error_weight=non_negative("error_weight", error_weight),
             effort_weight=non_negative("effort_weight", effort_weight),
             randomize_params=_randomization(randomize_params),
+            network=network,
         )
         config._check_simulable()
         return config
@@ -463,9 +499,14 @@ class EnvConfig:
                     raise ValueError(f"randomize_params: the corner {factors}: {error}") from None
 
     @property
+    def max_command_delay(self) -> float:
+        """The longest delay any command packet can have (s): base plus jitter, plus the bus's worst case."""
+        return self.delay.max_delay + self.network.bus_worst_case(self.control_period)
+
+    @property
     def delay_steps_max(self) -> int:
-        """The longest delay in physics steps, rounded up (>= 1)."""
-        return history_steps(self.delay.max_delay, self.physics_step)
+        """The longest command delay in physics steps, rounded up (>= 1)."""
+        return history_steps(self.max_command_delay, self.physics_step)
 
     @property
     def queue_capacity(self) -> int:
@@ -482,13 +523,19 @@ class EnvConfig:
         return self.params.scaled(**factors)
 
     def nominal_model(self) -> NominalModel:
-        """The documented nominal model of this configuration."""
+        """The documented nominal model of this configuration.
+
+        Its transport delay is the command link's nominal delay; the sensor
+        link's and the bus's are the network's (``network`` of the model), which a
+        design may add to it (their sum is the loop's delay, for a linear plant).
+        """
         return NominalModel(
             params=self.nominal_params,
             transport_delay=self.delay.nominal,
             sensor_lag=self.nominal_params.sensor_filter_time_constant,
-            delay_range=(max(0.0, self.delay.low - self.delay.jitter), self.delay.max_delay),
+            delay_range=(max(0.0, self.delay.low - self.delay.jitter), self.max_command_delay),
             control_period=self.control_period,
             max_current=self.max_current,
             layout=self.layout,
+            network=self.network,
         )

@@ -98,14 +98,16 @@ class DelayModel:
 
 
 # The queue of row i lives in row i of ``queue``, a ring buffer of (value,
-# arrival) pairs, so that a command and its arrival time share a cache line;
-# arrival times are whole physics steps, exact in float64. The caller keeps
+# arrival, lag) triples, so that a command, its arrival time and its delay
+# share a cache line; arrival times and lags are whole physics steps, exact in
+# float64. The value is the commanded current, or for a horizon packet the
+# control step it was sent at (:mod:`sbw_gym.network`). The caller keeps
 # the queue's head index and length in local variables for the whole control
 # step and passes them in, so that they stay in registers (the compiler cannot
 # tell an integer state array from the queue, so state kept in an array is
 # reloaded after every store). Ring indices wrap by a comparison: an integer
 # division costs more than the rest of a step.
-VALUE, ARRIVAL = 0, 1
+VALUE, ARRIVAL, LAG = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
@@ -114,30 +116,37 @@ def _wrap(index, capacity):
 
 
 @njit(cache=True, inline="always")
-def push_command(queue, i, head, length, value, arrival):
-    """Enqueue ``value`` for row ``i``, arriving at physics step ``arrival``; return the new length."""
+def push_command(queue, i, head, length, value, arrival, lag):
+    """Enqueue ``value`` for row ``i``, arriving at physics step ``arrival`` after ``lag``; return the new length.
+
+    Every pending command that would arrive no earlier is dropped (it is
+    stale: the plant would never apply it), so the length may shrink.
+    """
     capacity = queue.shape[1]
     while length > 0 and queue[i, _wrap(head + length - 1, capacity), ARRIVAL] >= arrival:
         length -= 1
     tail = _wrap(head + length, capacity)
     queue[i, tail, VALUE] = value
     queue[i, tail, ARRIVAL] = arrival
+    queue[i, tail, LAG] = lag
     return length + 1
 
 
 @njit(cache=True, inline="always")
-def pop_arrived(queue, i, head, length, now, applied):
+def pop_arrived(queue, i, head, length, now, applied, lag):
     """Dequeue what row ``i`` has received by physics step ``now``.
 
-    Returns the new head and length and the command the plant applies from
-    ``now`` on (``applied`` if nothing arrived).
+    Returns the new head and length, the value the plant applies from ``now``
+    on and its delay in physics steps (``applied`` and ``lag`` if nothing
+    arrived).
     """
     capacity = queue.shape[1]
     while length > 0 and queue[i, head, ARRIVAL] <= now:
         applied = queue[i, head, VALUE]
+        lag = queue[i, head, LAG]
         head = _wrap(head + 1, capacity)
         length -= 1
-    return head, length, applied
+    return head, length, applied, lag
 
 
 @njit(cache=True, inline="always")

@@ -14,7 +14,19 @@ from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import Simulator
 from sbw_gym.state import STEP
 
-__all__ = ["SteerByWireEnv", "action_value"]
+__all__ = ["SteerByWireEnv", "action_value", "action_values"]
+
+
+def action_values(action: object, horizon: int) -> np.ndarray:
+    """A horizon packet's ``horizon`` entries as float64; a clear error for a wrong shape or a non-finite value."""
+    array = np.asarray(action, dtype=float) if not isinstance(action, str) else None
+    if array is None or array.shape not in ((horizon,), (1, horizon)):
+        shape = "a string" if array is None else f"shape {array.shape}"
+        raise ValueError(f"action must have shape ({horizon},) (a horizon packet), got {shape}")
+    array = array.reshape(horizon)
+    if not np.isfinite(array).all():
+        raise ValueError(f"action must be finite numbers in [-1, 1], got {array.tolist()}")
+    return array
 
 
 def action_value(action: object) -> float:
@@ -79,11 +91,49 @@ class SteerByWireEnv(gym.Env):
     observation k is :math:`r(t_k)`. See :mod:`sbw_gym.delay` for the delay
     line's semantics (fixed, random per episode, jitter).
 
+    ## Network
+
+    Between the sensor, the controller and the actuator of a real
+    steer-by-wire car lies a bus (CAN, CAN FD, FlexRay). The env models its
+    two links (:mod:`sbw_gym.links`, the models in :mod:`sbw_gym.network`,
+    the manual with a figure in ``docs/network.md``); everything is off by
+    default, and off it changes nothing, bit for bit:
+
+    - the **command link** (controller -> actuator): each command is a packet
+      delayed by ``delay`` (+- ``delay_jitter``), lost with ``packet_loss``
+      (a probability, or ``{"loss": p, "burst": L}`` for a Gilbert-Elliott
+      channel losing p of the packets in bursts of L on average, or a
+      :class:`sbw_gym.network.LossChannel`); the actuator applies a packet
+      only if it was sent after the one it holds (a late, stale packet is
+      dropped) and otherwise holds its last command;
+    - the **sensor link** (sensor -> controller): the measurement of step k
+      reaches the controller ``sensor_delay`` (+- ``sensor_delay_jitter``)
+      later, rounded up to a control instant, and may be lost
+      (``sensor_packet_loss``); the observation holds the newest measurement
+      that has arrived, and ``info["measurement_age"]`` its age (s);
+    - the **bus** both links share: with ``bus_load`` (the other ECUs'
+      utilization), ``bus_priority`` (the share of that traffic above ours)
+      and ``bus_bitrate``, every packet also waits for the bus, longer under
+      load and shorter at higher priority (a CAN arbitration model);
+    - **horizon packets** (``horizon=K``): the action is K commands, for this
+      control period and the K - 1 after it; the actuator plays entry j when
+      the packet is j periods old and its last entry after that, until a
+      newer packet arrives, so a lost or late packet is bridged by the plan
+      in the one before (packet-based predictive control);
+    - ``observe_network=True`` appends the measurement's age and the
+      actuator's delay report (the delay of the last command packet it had
+      received, which packet timestamps tell a real controller) to the
+      observation.
+
+    ``info["episode_metrics"]`` counts ``packets_sent``, ``packets_lost`` and
+    ``packets_stale`` (command packets dropped as older than one received).
+
     ## Action Space
 
-    ``Box(-1, 1, (1,), float32)``: the commanded current as a fraction of
-    ``max_current``. Values outside [-1, 1] are clipped; NaN or infinite
-    values raise ``ValueError``.
+    ``Box(-1, 1, (horizon,), float32)``, ``Box(-1, 1, (1,), float32)`` by
+    default: the commanded current as a fraction of ``max_current`` (with
+    ``horizon > 1``, a horizon packet of commands, see Network). Values
+    outside [-1, 1] are clipped; NaN or infinite values raise ``ValueError``.
 
     | Num | Action | Min | Max | Unit |
     |-----|--------|-----|-----|------|
@@ -108,7 +158,9 @@ class SteerByWireEnv(gym.Env):
     | 3 | `angle_rate` | rad/s | (y(t_k) - y(t_k-1)) / T; 0 at reset |
     | 4 .. 3+H | `commands` | 1 | past actions, newest first: entry j is action k-1-j |
     | 4+H .. 3+H+P | `preview` | rad | r(t_k+1) .. r(t_k+P), only with ``preview_steps`` > 0 |
-    | last | `delay` | s | the episode's base delay, only with ``observe_delay=True`` |
+    | next | `delay` | s | the episode's base delay, only with ``observe_delay=True`` |
+    | next | `measurement_age` | s | the age of the measurement in `angle`, capped at H * T, only with ``observe_network=True`` |
+    | last | `command_delay` | s | the actuator's report: the delay of the last command packet it had received by then, only with ``observe_network=True`` |
 
     ## Rewards
 
@@ -139,9 +191,10 @@ class SteerByWireEnv(gym.Env):
 
     At the last step ``info["episode_metrics"]`` holds the paper's metrics
     over all samples t_0 .. t_end (:class:`sbw_gym.metrics.EpisodeMetrics`).
-    Every step ``info`` holds ``delay`` (s, of this step's command),
-    ``reference`` and ``angle`` (rad, at t_{k+1}) and ``current`` (A, acting
-    on the plant at t_{k+1}).
+    Every step ``info`` holds ``delay`` (s, of this step's command; NaN for
+    a lost packet), ``reference`` and ``angle`` (rad, at t_{k+1}),
+    ``current`` (A, acting on the plant at t_{k+1}) and ``measurement_age``
+    (s, of the measurement in the observation; 0 without a sensor link).
 
     ## Arguments
 
@@ -165,6 +218,15 @@ class SteerByWireEnv(gym.Env):
     | `error_weight` | float | `10.0` | reward per rad of absolute error, >= 0; `(2 pi error_weight + effort_weight) * episode_steps` under 9e307 |
     | `effort_weight` | float | `0.0` | reward penalty per squared action, >= 0 |
     | `randomize_params` | dict or None | `None` | `{name: (low, high)}`: per episode, multiply each named plant parameter (`sbw_gym.config.RANDOMIZABLE_PARAMS`) of `params` by a factor (> 0) drawn uniformly from [low, high]; the nominal model stays `nominal_params`; every corner of the box must meet the bounds of `params` and `max_angle` |
+    | `packet_loss` | float, dict or LossChannel | `0.0` | command packets lost: a probability in [0, 1), `{"loss": p, "burst": L}` (Gilbert-Elliott bursts of mean length L >= 1), or a `sbw_gym.network.LossChannel` |
+    | `sensor_delay` | float or (float, float) | `0.0` | the sensor link's delay (s, >= 0), or a range drawn per episode; with its jitter and the bus, within the history's span |
+    | `sensor_delay_jitter` | float | `0.0` | per-measurement uniform jitter (s, >= 0) around the sensor link's delay |
+    | `sensor_packet_loss` | float, dict or LossChannel | `0.0` | measurement packets lost, as `packet_loss` |
+    | `bus_load` | float or None | `None` | the CAN bus's utilization by other traffic, in [0, 1) with our two messages added below 1; `None`: no bus |
+    | `bus_priority` | float | `0.5` | the share of the other traffic with higher priority than ours, in [0, 1] |
+    | `bus_bitrate` | float | `1e6` | the bus's bit rate (bit/s; classical CAN's fastest, which a 1 kHz loop needs) |
+    | `horizon` | int | `1` | commands per packet (the action's length), in [1, history_length] |
+    | `observe_network` | bool | `False` | append the measurement's age and the actuator's delay report to the observation |
     | `render_mode` | str or None | `None` | `"rgb_array"` or `"human"` |
 
     Numbers may be Python's or numpy's scalars (``np.float32``, ``np.int64``,
@@ -181,6 +243,9 @@ class SteerByWireEnv(gym.Env):
 
     ## Version History
 
+    - v1, later: the network (see Network; ``SteerByWireNetwork-v1``). With
+      it off every trajectory is the same, bit for bit; ``info`` gains
+      ``measurement_age`` and the episode metrics the packet counts.
     - v2 (``SteerByWire-v2`` only; every other id stays v1): the paper's
       simulation study at the reading its whole text supports best
       (``results/reproduction/REPORT.md``): the paper's eq. (2) friction,
@@ -211,7 +276,8 @@ class SteerByWireEnv(gym.Env):
         self.render_mode = render_mode
         self._sim = Simulator(self.config, 1)
         self._running = False
-        self.action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.horizon = self.config.network.horizon
+        self.action_space = spaces.Box(-1.0, 1.0, (self.horizon,), np.float32)
         self.observation_space = spaces.Box(*self.config.observation_bounds(), dtype=np.float32)
         self._trace: list[tuple[float, float, float, float]] = []
         self._renderer = None
@@ -240,15 +306,20 @@ class SteerByWireEnv(gym.Env):
     def step(self, action: object) -> tuple[np.ndarray, float, bool, bool, dict]:
         if not self._running:
             raise RuntimeError("call reset() before step(), and again after an episode ends")
-        a = action_value(action)
         sim = self._sim
-        sim.actions[0] = a
+        if self.horizon == 1:
+            a = action_value(action)
+            sim.actions[0] = a
+        else:
+            packet = action_values(action, self.horizon)
+            sim.actions[0] = packet
+            a = float(packet[0])
         sim.step(sim.actions)
-        angle, current, delay, reference, reward, steps = self._outcome.tolist()
+        angle, current, delay, reference, reward, steps, age = self._outcome.tolist()
         config = self.config
         terminated = abs(angle) > config.max_angle
         truncated = steps >= config.episode_steps
-        info = {"delay": delay, "reference": reference, "angle": angle, "current": current}
+        info = {"delay": delay, "reference": reference, "angle": angle, "current": current, "measurement_age": age}
         if terminated or truncated:
             self._running = False
             info["episode_metrics"] = sim.metrics(0)._asdict()

@@ -59,16 +59,21 @@ from sbw_gym.delay import next_arrival, pop_arrived, push_command
 from sbw_gym.feedback import advance_row, command_row
 from sbw_gym.plant import aligning_remainder, plant_segment
 from sbw_gym.state import (
+    AGE,
     APPLIED,
     BASE_DELAY,
     COMMAND_DELAY,
     DELTA,
+    ECHO,
     EFFORT_WEIGHT,
     ELAPSED,
     ERROR_WEIGHT,
     FILTER_GAIN,
+    HELD,
     HISTORY,
     HISTORY_LENGTH,
+    HORIZON,
+    LOST,
     MAX_ABS,
     MAX_CURRENT,
     MEASURED,
@@ -81,6 +86,11 @@ from sbw_gym.state import (
     REWARD,
     ROWS,
     SATURATED,
+    SEEN,
+    SEEN_ANGLE,
+    SEEN_ECHO,
+    SEEN_PREVIOUS,
+    STALE,
     STEP,
     SUBSTEP_SECONDS,
     SUBSTEPS,
@@ -90,6 +100,8 @@ from sbw_gym.state import (
     TANH,
     TANH_ANGLE,
     WITH_DELAY,
+    WITH_NETWORK,
+    network_views,
     views,
 )
 
@@ -179,12 +191,16 @@ def uncached(functions: Iterable[object] | None = None) -> tuple[str, ...]:
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period):
+def _write_observation(
+    i, k, r, y, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period, network, age, echo
+):  # fmt: skip
     """Row ``i``'s observation at step ``k``, from its measured angle ``y`` now and ``previous``.
 
-    Its command history starts at ``pos`` in the ring. The scalars come in as
-    arguments rather than from the state array: the compiler cannot tell the
-    arrays apart, so it would reload every state entry after each store.
+    Its command history starts at ``pos`` in the ring. With ``network``, the
+    measurement's ``age`` and the actuator's delay report ``echo`` (s) end it,
+    the age capped at the history's span. The scalars come in as arguments
+    rather than from the state array: the compiler cannot tell the arrays
+    apart, so it would reload every state entry after each store.
     """
     obs[i, 0] = r
     obs[i, 1] = y
@@ -198,8 +214,29 @@ def _write_observation(i, k, r, y, previous, base_delay, hist, history, pos, ref
         out[j] = commands[j]
     for j in range(preview):
         obs[i, 4 + history + j] = ref[k + 1 + j, i]
+    at = 4 + history + preview
     if with_delay:
-        obs[i, 4 + history + preview] = base_delay
+        obs[i, at] = base_delay
+        at += 1
+    if network:
+        obs[i, at] = min(age, history * period)
+        obs[i, at + 1] = echo
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _play(packets, held_packet, i, held, sent, k, horizon, slots):
+    """The horizon packet sent at step ``sent`` reaches row ``i``'s actuator in step ``k``: what it then applies.
+
+    A packet newer than the one played (``held``) replaces it (its commands
+    are copied out of the slot they wait in, which a later packet reuses);
+    returns the packet played and its entry for step ``k``.
+    """
+    if sent != held:
+        slot = int(sent) % slots
+        for j in range(horizon):
+            held_packet[i, j] = packets[i, slot, j]
+        held = sent
+    return held, held_packet[i, min(k - int(held), horizon - 1)]
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -241,10 +278,16 @@ def _compile_step(fingerprint: int) -> tuple:
         if fingerprint < 0:
             return
         p, plant, actions, out, x, queue, ref, noise, plants, ix, delays = views(fa, ia)
+        sensor, packets, held_packet, seen = network_views(fa, ia)
         history = ia[HISTORY_LENGTH]
         preview = ia[PREVIEW]
         with_delay = ia[WITH_DELAY] != 0
         substeps = ia[SUBSTEPS]
+        horizon = ia[HORIZON]
+        network = ia[WITH_NETWORK] != 0
+        sensor_link = seen.shape[0] > 1
+        slots = packets.shape[1]
+        sensor_slots = sensor.shape[1]
         jitter = delays.shape[0] > 1
         noisy = noise.shape[0] > 1
         randomized = plants.shape[0] > 0
@@ -264,7 +307,9 @@ def _compile_step(fingerprint: int) -> tuple:
             rate = x[i, RATE]
             applied = out[APPLIED, i]
             previous = x[i, MEASURED]
-            a = min(1.0, max(-1.0, actions[i]))
+            echo = x[i, ECHO]
+            held = x[i, HELD]
+            a = min(1.0, max(-1.0, actions[i * horizon]))
             current = a * max_current
             if pos < 0:
                 pos += history
@@ -272,7 +317,19 @@ def _compile_step(fingerprint: int) -> tuple:
             hist[i, pos + history] = a
             start = k * substeps
             lag = delays[k, i] if jitter else delays[0, i]
-            length = push_command(queue, i, head, length, current, start + lag)
+            if lag >= 0:
+                value = current
+                if horizon > 1:
+                    # The packet's commands wait in the slot of the step it was sent at; it travels as that step.
+                    slot = k % slots
+                    for j in range(horizon):
+                        packets[i, slot, j] = min(1.0, max(-1.0, actions[i * horizon + j])) * max_current
+                    value = float(k)
+                pending = length + 1
+                length = push_command(queue, i, head, length, value, start + lag, lag)
+                x[i, STALE] += pending - length
+            else:
+                x[i, LOST] += 1.0
             arrival = next_arrival(queue, i, head, length, _NEVER)
             c = plants[i] if randomized else plant
             anchor = delta
@@ -286,7 +343,11 @@ def _compile_step(fingerprint: int) -> tuple:
             s = 0
             while s < substeps:
                 if start + s >= arrival:
-                    head, length, applied = pop_arrived(queue, i, head, length, start + s, applied)
+                    if horizon > 1:
+                        head, length, sent, echo = pop_arrived(queue, i, head, length, start + s, held, echo)
+                        held, applied = _play(packets, held_packet, i, held, sent, k, horizon, slots)
+                    else:
+                        head, length, applied, echo = pop_arrived(queue, i, head, length, start + s, applied, echo)
                     arrival = next_arrival(queue, i, head, length, _NEVER)
                 # (arrival times are whole physics steps held as floats in the queue)
                 end = substeps if arrival - start >= substeps else int(arrival - start)
@@ -295,7 +356,14 @@ def _compile_step(fingerprint: int) -> tuple:
             k += 1
             # What has arrived by t_k+1 acts from t_k+1 on (the applied current is right-continuous).
             if start + substeps >= arrival:
-                head, length, applied = pop_arrived(queue, i, head, length, start + substeps, applied)
+                if horizon > 1:
+                    head, length, sent, echo = pop_arrived(queue, i, head, length, start + substeps, held, echo)
+                    held, applied = _play(packets, held_packet, i, held, sent, k, horizon, slots)
+                else:
+                    head, length, applied, echo = pop_arrived(queue, i, head, length, start + substeps, applied, echo)
+            if horizon > 1 and held >= 0.0:
+                # A packet plays entry j in the j-th control period after it was sent, its last one after that.
+                applied = held_packet[i, min(k - int(held), horizon - 1)]
             raw = delta + (noise[k, i] if noisy else 0.0)
             measured = previous + gain * (raw - previous) if gain > 0.0 else raw
             r = ref[k, i]
@@ -310,19 +378,43 @@ def _compile_step(fingerprint: int) -> tuple:
             x[i, PREVIOUS] = previous
             x[i, MEASURED] = measured
             x[i, RATE] = rate
+            x[i, ECHO] = echo
+            x[i, HELD] = held
+            # What the policy sees: this measurement, or over a sensor link the newest one that has arrived.
+            y = measured
+            before = previous
+            report = echo * seconds
+            age = 0.0
+            if sensor_link:
+                slot = k % sensor_slots
+                sensor[i, slot, 0] = measured
+                sensor[i, slot, 1] = report
+                newest = seen[k, i]
+                if newest != ix[i, SEEN]:
+                    ix[i, SEEN] = newest
+                    at = newest % sensor_slots
+                    x[i, SEEN_ANGLE] = sensor[i, at, 0]
+                    x[i, SEEN_PREVIOUS] = sensor[i, (newest - 1) % sensor_slots, 0] if newest > 0 else sensor[i, at, 0]
+                    x[i, SEEN_ECHO] = sensor[i, at, 1]
+                y = x[i, SEEN_ANGLE]
+                before = x[i, SEEN_PREVIOUS]
+                report = x[i, SEEN_ECHO]
+                age = (k - newest) * period
             out[DELTA, i] = delta
             out[APPLIED, i] = applied
-            out[COMMAND_DELAY, i] = lag * seconds
+            out[COMMAND_DELAY, i] = lag * seconds if lag >= 0 else math.nan
             out[REFERENCE, i] = r
             out[REWARD, i] = -error_weight * error - effort_weight * a * a
             out[ELAPSED, i] = k
+            out[AGE, i] = age
             ix[i, STEP] = k
             ix[i, QUEUE] = head
             ix[i, QUEUE + 1] = length
             ix[i, HISTORY] = pos
             _write_observation(
-                i, k, r, measured, previous, base_delay, hist, history, pos, ref, obs, preview, with_delay, period
-            )
+                i, k, r, y, before, base_delay, hist, history, pos, ref, obs, preview, with_delay, period, network,
+                age, report,
+            )  # fmt: skip
 
     @njit(cache=True, _nrt=False)
     def held_step(fa, ia, hist, obs, max_angle, episode_steps, rewards, trace, step):
@@ -360,11 +452,12 @@ def _compile_kernels(fingerprint: int) -> tuple:
         """Write row ``i``'s observation for its current step."""
         if fingerprint < 0:
             return
-        p, _, _, _, x, _, ref, _, _, ix, _ = views(fa, ia)
+        p, _, _, out, x, _, ref, _, _, ix, _ = views(fa, ia)
         k = ix[i, STEP]
         _write_observation(
             i, k, ref[k, i], x[i, MEASURED], x[i, PREVIOUS], x[i, BASE_DELAY], hist, ia[HISTORY_LENGTH],
-            ix[i, HISTORY], ref, obs, ia[PREVIEW], ia[WITH_DELAY] != 0, p[PERIOD],
+            ix[i, HISTORY], ref, obs, ia[PREVIEW], ia[WITH_DELAY] != 0, p[PERIOD], ia[WITH_NETWORK] != 0,
+            out[AGE, i], x[i, SEEN_ECHO],
         )  # fmt: skip
 
     @njit(cache=True, _nrt=False)

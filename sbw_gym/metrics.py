@@ -31,6 +31,12 @@ class EpisodeMetrics(NamedTuple):
         fraction of steps whose command was at the current limit.
     steps
         number of control steps (the samples are steps + 1, t = 0 included).
+    packets_sent
+        command packets the controller sent (one per step).
+    packets_lost
+        command packets the network lost (``packet_loss``).
+    packets_stale
+        command packets that arrived after a newer one and were dropped.
     """
 
     max_abs_error: float
@@ -39,6 +45,9 @@ class EpisodeMetrics(NamedTuple):
     rms_current: float
     saturation_fraction: float
     steps: int
+    packets_sent: int = 0
+    packets_lost: int = 0
+    packets_stale: int = 0
 
 
 def tracking_metrics(reference: np.ndarray, angle: np.ndarray) -> tuple[float, float, float]:

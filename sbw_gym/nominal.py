@@ -9,8 +9,9 @@ is that knowledge, and the only thing of an environment a controller may read.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from sbw_gym.links import Network
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import SteerByWireParams
 
@@ -39,6 +40,9 @@ class NominalModel:
         The current (A) that the action +1 commands.
     layout
         Where each field lies in the observation.
+    network
+        The links between sensor, controller and actuator (:class:`sbw_gym.links.Network`): the sensor
+        link's delay, the losses, the bus, the packets' horizon.
     """
 
     params: SteerByWireParams
@@ -48,6 +52,7 @@ class NominalModel:
     control_period: float
     max_current: float
     layout: ObservationLayout
+    network: Network = field(default_factory=Network)
 
     @property
     def delay(self) -> float:

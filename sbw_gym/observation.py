@@ -22,6 +22,8 @@ _FIELDS = {
     "commands": ("1", "past actions, newest first: index j is the action of step k-1-j"),
     "preview": ("rad", "reference preview r(t_k+1), ..., r(t_k+P)"),
     "delay": ("s", "the episode's base delay (without jitter)"),
+    "measurement_age": ("s", "age of the measurement in `angle` (0 without a sensor link), at most the history's span"),
+    "command_delay": ("s", "the actuator's report: the delay of the last command packet it had received then"),
 }
 
 
@@ -39,6 +41,7 @@ class ObservationLayout:
     history_length: int
     preview_steps: int = 0
     observe_delay: bool = False
+    observe_network: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.history_length, int) or self.history_length < 1:
@@ -54,6 +57,9 @@ class ObservationLayout:
             sizes["preview"] = self.preview_steps
         if self.observe_delay:
             sizes["delay"] = 1
+        if self.observe_network:
+            sizes["measurement_age"] = 1
+            sizes["command_delay"] = 1
         return sizes
 
     @property
@@ -89,7 +95,8 @@ class ObservationLayout:
 
         Angles lie within +-pi rad (references are checked to stay there and the
         wheel's safety limit is at most pi), commands within +-1, the delay within
-        what the command history spans (the env refuses a longer one). None of the
+        what the command history spans (the env refuses a longer one; a
+        measurement's age is capped there). None of the
         bounds depends on the delay, so envs that differ only in it share one space.
         """
         limits = {
@@ -102,7 +109,7 @@ class ObservationLayout:
         }
         low, high = [], []
         for name, size in self.sizes.items():
-            if name == "delay":
+            if name in ("delay", "measurement_age", "command_delay"):
                 low.append(np.zeros(size))
                 high.append(np.full(size, self.history_length * control_period))
             else:

@@ -14,7 +14,7 @@ import gymnasium as gym
 from sbw_gym.config import DEFAULT_EPISODE_STEPS
 from sbw_gym.references import Ramp
 
-__all__ = ["ENV_IDS", "ENV_KWARGS", "PLANT_RANDOMIZATION", "register_envs"]
+__all__ = ["ENV_IDS", "ENV_KWARGS", "NETWORK", "PLANT_RANDOMIZATION", "register_envs"]
 
 # The plant drawn per episode (domain randomization): mass and damping +-25% (load and temperature
 # of the rack), aligning coefficient and friction +-30% (road grip, speed, wear), motor current gain
@@ -25,6 +25,19 @@ PLANT_RANDOMIZATION: dict[str, tuple[float, float]] = {
     "aligning_coefficient": (0.7, 1.3),
     "friction_torque": (0.7, 1.3),
     "current_gain": (0.9, 1.1),
+}
+
+#: The network of ``SteerByWireNetwork-v1``, on the paper's plant under random references.
+NETWORK: dict = {
+    "params": "sim",
+    "delay": (0.02, 0.10),
+    "sensor_delay": (0.005, 0.02),
+    "reference": "random",
+    "bus_load": 0.4,
+    "bus_priority": 0.25,
+    "bus_bitrate": 1e6,
+    "packet_loss": {"loss": 0.05, "burst": 4.0},
+    "sensor_packet_loss": {"loss": 0.05, "burst": 4.0},
 }
 
 ENV_KWARGS: dict[str, dict] = {
@@ -62,6 +75,11 @@ ENV_KWARGS: dict[str, dict] = {
     "SteerByWireBench-v1": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
     # Network-like time-varying delay: 90 ms +- 30 ms per command.
     "SteerByWireJitter-v1": {"params": "sim", "delay": 0.09, "delay_jitter": 0.03, "reference": "random"},
+    # Networked steer-by-wire (sbw_gym/links.py, docs/network.md): both links on one CAN bus at 1 Mbit/s,
+    # 40% loaded by other ECUs (a quarter of that traffic above ours), losses in bursts on both links
+    # (5% of packets, 4 in a row on average), the actuator ECU's own latency drawn per episode
+    # (20-100 ms) and the sensor ECU's (5-20 ms).
+    "SteerByWireNetwork-v1": NETWORK,
 }
 
 ENV_IDS: tuple[str, ...] = tuple(f"sbw_gym/{name}" for name in ENV_KWARGS)

@@ -53,15 +53,21 @@ from sbw_gym.state import (
     FILTER_GAIN,
     FLOAT_COLUMNS,
     HEADER,
+    HELD,
+    HELD_AT,
     HISTORY_LENGTH,
+    HORIZON,
     INT_COLUMNS,
     IX_AT,
+    LOST,
     MAX_ABS,
     MEASURED,
     NOISE_AT,
     NOISE_ROWS,
     OUT_AT,
     OUTCOME,
+    PACKET_SLOTS,
+    PACKETS_AT,
     PLANT_ROWS,
     PLANT_SIZE,
     PLANTS_AT,
@@ -73,13 +79,21 @@ from sbw_gym.state import (
     REFERENCE,
     ROWS,
     SATURATED,
+    SEEN_ANGLE,
+    SEEN_AT,
+    SEEN_PREVIOUS,
+    SEEN_ROWS,
+    SENSOR_AT,
+    SENSOR_SLOTS,
     SETTINGS,
+    STALE,
     STEP,
     SUBSTEPS,
     SUM_ABS,
     SUM_CURRENT_SQ,
     SUM_SQ,
     WITH_DELAY,
+    WITH_NETWORK,
     X_AT,
     buffer,
 )
@@ -123,13 +137,19 @@ class Simulator:
         # once more before its autoreset stays inside its arrays.
         ref_rows = steps + c.layout.preview_steps + 2
         noise_rows = steps + 2 if c.params.sensor_noise_std > 0 else 1
-        delay_rows = steps + 1 if c.delay.jitter > 0 else 1
+        network = c.network
+        delay_rows = steps + 1 if c.delay.jitter > 0 or network.per_packet else 1
+        seen_rows = steps + 2 if network.sensor_link else 1
+        sensor_slots = network.sensor_slots(c.control_period)
+        horizon = network.horizon
+        packet_slots = capacity + 1 if horizon > 1 else 0
         # Each row's own plant coefficients only when the plant is drawn per episode.
         plant_rows = n if c.randomize_params else 0
-        floats = {"settings": SETTINGS, "plant": size, "actions": n, "outcome": OUTCOME * n, "x": n * FLOAT_COLUMNS,
-                  "queue": n * capacity * 2, "ref": ref_rows * n, "noise": noise_rows * n,
-                  "plants": plant_rows * size}  # fmt: skip
-        ints = {"header": HEADER, "ix": n * INT_COLUMNS, "delays": delay_rows * n}
+        floats = {"settings": SETTINGS, "plant": size, "actions": n * horizon, "outcome": OUTCOME * n,
+                  "x": n * FLOAT_COLUMNS, "queue": n * capacity * 3, "ref": ref_rows * n, "noise": noise_rows * n,
+                  "plants": plant_rows * size, "sensor": n * sensor_slots * 2, "packets": n * packet_slots * horizon,
+                  "held": n * horizon}  # fmt: skip
+        ints = {"header": HEADER, "ix": n * INT_COLUMNS, "delays": delay_rows * n, "seen": seen_rows * n}
         self._floats, float_views = buffer(floats, np.float64)
         self._ints, int_views = buffer(ints, np.int64)
         header = {
@@ -142,18 +162,25 @@ class Simulator:
             QUEUE_AT: float_views["queue"].start, REF_AT: float_views["ref"].start,
             NOISE_AT: float_views["noise"].start, PLANTS_AT: float_views["plants"].start,
             IX_AT: int_views["ix"].start, DELAYS_AT: int_views["delays"].start,
+            HORIZON: horizon, WITH_NETWORK: int(network.observe), SEEN_ROWS: seen_rows, SENSOR_SLOTS: sensor_slots,
+            PACKET_SLOTS: packet_slots, SENSOR_AT: float_views["sensor"].start,
+            PACKETS_AT: float_views["packets"].start, HELD_AT: float_views["held"].start,
+            SEEN_AT: int_views["seen"].start,
         }  # fmt: skip
         for index, value in header.items():
             self._ints[index] = value
         self.settings = self._floats[float_views["settings"]]
         # The plant's coefficients (every row's unless drawn per episode).
         self.plant = self._floats[float_views["plant"]]
+        # One command per row, or with horizon packets a row of commands per row.
         self.actions = self._floats[float_views["actions"]]
+        if horizon > 1:
+            self.actions = self.actions.reshape(n, horizon)
         self.outcome = self._floats[float_views["outcome"]].reshape(OUTCOME, n)
         self._no_trace = np.empty((0, OUTCOME, n))
         self.x = self._floats[float_views["x"]].reshape(n, FLOAT_COLUMNS)
-        # The delay lines: ring buffers of (current, arrival physics step) pairs.
-        self.queue = self._floats[float_views["queue"]].reshape(n, capacity, 2)
+        # The delay lines: ring buffers of (current, arrival physics step, lag) triples.
+        self.queue = self._floats[float_views["queue"]].reshape(n, capacity, 3)
         self.ref = self._floats[float_views["ref"]].reshape(ref_rows, n)
         self.noise = self._floats[float_views["noise"]].reshape(noise_rows, n)
         self.plants = self._floats[float_views["plants"]].reshape(plant_rows, size)
@@ -161,6 +188,9 @@ class Simulator:
         self.row_params = [c.params] * n
         self.ix = self._ints[int_views["ix"]].reshape(n, INT_COLUMNS)
         self.delays = self._ints[int_views["delays"]].reshape(delay_rows, n)
+        # With a sensor link, the newest measurement each step sees (:mod:`sbw_gym.links`); its ring.
+        self.seen = self._ints[int_views["seen"]].reshape(seen_rows, n)
+        self.sensor = self._floats[float_views["sensor"]].reshape(n, sensor_slots, 2)
         self.settings[:] = settings
         self.plant[:] = coefficients
         # The command history, a ring of each row's last actions (float32 like
@@ -199,6 +229,12 @@ class Simulator:
             self.delays[:, i] = np.round(jittered / c.physics_step).astype(np.int64)
         if self.noise.shape[0] > 1:
             self.noise[:, i] = rng.normal(0.0, c.params.sensor_noise_std, size=self.noise.shape[0])
+        if c.network.active:
+            seconds = np.full(self.delays.shape[0], base) if jittered is None else jittered
+            lags, seen = c.network.draw(rng, seconds, c.physics_step, c.substeps, c.control_period, self.seen.shape[0])
+            self.delays[:, i] = lags
+            if seen is not None:
+                self.seen[:, i] = seen
         if c.randomize_params:
             # Drawn last, so that the other draws of a seed do not depend on whether the plant is randomized.
             self.row_params[i] = c.draw_params(rng)
@@ -209,11 +245,16 @@ class Simulator:
         x[:] = 0.0
         x[BASE_DELAY] = base
         x[MEASURED] = x[PREVIOUS] = 0.0 if self.settings[FILTER_GAIN] > 0 else self.noise[0, i]
+        x[SEEN_ANGLE] = x[SEEN_PREVIOUS] = x[MEASURED]
+        x[HELD] = -1.0
+        self.sensor[i] = 0.0
+        self.sensor[i, 0, 0] = x[MEASURED]
         error = abs(self.ref[0, i])
         x[SUM_ABS] = x[MAX_ABS] = error
         x[SUM_SQ] = error * error
         self.outcome[:, i] = 0.0
-        self.outcome[COMMAND_DELAY, i] = float(self.delays[0, i]) * c.physics_step
+        lag = self.delays[0, i]
+        self.outcome[COMMAND_DELAY, i] = float(lag) * c.physics_step if lag >= 0 else math.nan
         self.outcome[REFERENCE, i] = self.ref[0, i]
         self.ix[i] = 0
         self.hist[i] = 0.0
@@ -327,8 +368,8 @@ class Simulator:
         return self.outcome.copy()
 
     def take_actions(self, actions: np.ndarray) -> bool:
-        """Copy ``actions`` (float32 or float64, shape (N,)) into :attr:`actions`; whether every one is finite."""
-        return take_actions(actions, self.actions)
+        """Copy ``actions`` (float32 or float64, shape (N * horizon,)) into :attr:`actions`; whether all are finite."""
+        return take_actions(actions, self.actions.reshape(-1))
 
     def conclude(
         self, max_angle: float, episode_steps: int
@@ -358,8 +399,8 @@ class Simulator:
 
     def info_row(self, i: int) -> dict[str, float]:
         """Row ``i``'s per-step info, read without array temporaries (the single env's hot path)."""
-        angle, current, delay, reference = self.outcome[:4, i].tolist()
-        return {"delay": delay, "reference": reference, "angle": angle, "current": current}
+        angle, current, delay, reference, _, _, age = self.outcome[:, i].tolist()
+        return {"delay": delay, "reference": reference, "angle": angle, "current": current, "measurement_age": age}
 
     def metrics(self, i: int) -> EpisodeMetrics:
         """The metrics of row ``i``'s episode so far."""
@@ -373,4 +414,7 @@ class Simulator:
             rms_current=float(math.sqrt(x[SUM_CURRENT_SQ] / steps)) if steps else 0.0,
             saturation_fraction=float(x[SATURATED] / steps) if steps else 0.0,
             steps=steps,
+            packets_sent=steps,
+            packets_lost=int(x[LOST]),
+            packets_stale=int(x[STALE]),
         )

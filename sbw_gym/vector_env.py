@@ -37,7 +37,7 @@ from sbw_gym.feedback import CompiledLoop, FeedbackLoop
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.nominal import NominalModel
 from sbw_gym.simulator import Simulator
-from sbw_gym.state import APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, OUTCOME, REFERENCE, REWARD
+from sbw_gym.state import AGE, APPLIED, BASE_DELAY, COMMAND_DELAY, DELTA, OUTCOME, REFERENCE, REWARD
 
 # The action dtypes taken in by the compiled copy; others are converted by numpy first.
 _TAKEN = (np.dtype(np.float32), np.dtype(np.float64))
@@ -73,9 +73,10 @@ class SteerByWireVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.render_mode = None
         self._sim = Simulator(self.config, num_envs)
-        self.single_action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        self.horizon = self.config.network.horizon
+        self.single_action_space = spaces.Box(-1.0, 1.0, (self.horizon,), np.float32)
         self.single_observation_space = spaces.Box(*self.config.observation_bounds(), dtype=np.float32)
-        self.action_space = spaces.Box(-1.0, 1.0, (num_envs, 1), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (num_envs, self.horizon), np.float32)
         low, high = self.config.observation_bounds()
         self.observation_space = spaces.Box(np.tile(low, (num_envs, 1)), np.tile(high, (num_envs, 1)), dtype=np.float32)
         self._rngs: list[np.random.Generator] | None = None
@@ -185,6 +186,11 @@ class SteerByWireVectorEnv(VectorEnv):
             if not trace.flags.c_contiguous:
                 raise ValueError("trace must be C-contiguous")
         if feedback is not None:
+            if self.horizon > 1:
+                raise ValueError(
+                    f"feedback holds send one command per packet; this env sends horizon packets of {self.horizon}: "
+                    "step it with the policy's own actions"
+                )
             return self._step_feedback(actions, int(repeats), feedback, sent, trace)
         return self._step_plain(actions, int(repeats), trace)
 
@@ -257,23 +263,26 @@ class SteerByWireVectorEnv(VectorEnv):
         return outcomes, terminated, truncated, infos
 
     def _write_actions(self, actions: object) -> None:
-        """Validate ``actions`` into the simulator's action buffer (float64, shape (num_envs,))."""
-        n = self.num_envs
+        """Validate ``actions`` into the simulator's action buffer (float64, shape (num_envs,) or (num_envs, K))."""
+        n, k = self.num_envs, self.horizon
         target = self._sim.actions
-        if type(actions) is np.ndarray and actions.dtype in _TAKEN and actions.shape in ((n, 1), (n,)):
-            if self._sim.take_actions(actions.reshape(n)):
+        shapes = ((n, 1), (n,)) if k == 1 else ((n, k),)
+        if type(actions) is np.ndarray and actions.dtype in _TAKEN and actions.shape in shapes:
+            if self._sim.take_actions(actions.reshape(n * k)):
                 return
         else:
             array = np.asarray(actions, dtype=float)
-            if array.shape not in ((n, 1), (n,)):
-                raise ValueError(f"actions must have shape ({n}, 1) or ({n},), got {array.shape}")
-            np.copyto(target, array.reshape(n))
+            if array.shape not in shapes:
+                accepted = f"({n}, 1) or ({n},)" if k == 1 else f"({n}, {k})"
+                raise ValueError(f"actions must have shape {accepted}, got {array.shape}")
+            np.copyto(target, array.reshape(target.shape))
             if np.isfinite(target).all():
                 return
-        bad = ~np.isfinite(target)
+        rows = target.reshape(n, k)
+        bad = ~np.isfinite(rows).all(axis=1)
+        got = rows[bad, 0] if k == 1 else rows[bad]
         raise ValueError(
-            f"actions must be finite numbers in [-1, 1]; sub-env(s) {np.flatnonzero(bad).tolist()} got "
-            f"{target[bad].tolist()}"
+            f"actions must be finite numbers in [-1, 1]; sub-env(s) {np.flatnonzero(bad).tolist()} got {got.tolist()}"
         )
 
     def _infos(self, outcomes: np.ndarray) -> dict:
@@ -282,6 +291,7 @@ class SteerByWireVectorEnv(VectorEnv):
             "reference": outcomes[REFERENCE],
             "angle": outcomes[DELTA],
             "current": outcomes[APPLIED],
+            "measurement_age": outcomes[AGE],
         }
         for key in list(infos):
             infos["_" + key] = self._all
@@ -289,7 +299,8 @@ class SteerByWireVectorEnv(VectorEnv):
 
     def _metrics(self, done: np.ndarray) -> dict[str, np.ndarray]:
         columns = {name: np.zeros(self.num_envs) for name in EpisodeMetrics._fields}
-        columns["steps"] = np.zeros(self.num_envs, dtype=np.int64)
+        for name in ("steps", "packets_sent", "packets_lost", "packets_stale"):
+            columns[name] = np.zeros(self.num_envs, dtype=np.int64)
         for i in np.flatnonzero(done):
             for name, value in self._sim.metrics(int(i))._asdict().items():
                 columns[name][i] = value

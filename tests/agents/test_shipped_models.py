@@ -21,7 +21,9 @@ def test_shipped_model_replays_its_check_episode(name):
     # float64 and the LQRs' designs are rounded to float32, the stand-ins for other CPUs give the same bits; before,
     # they moved these metrics by up to 1.9e-5 (relative). 1e-6 is 19 times finer than that spread, so its return
     # fails here, and a billion times coarser than the float64-sized differences (1e-15) left where nothing grows them.
-    assert result.metrics._asdict() == pytest.approx(check["metrics"], rel=1e-6)
+    # A record made before the episode metrics counted packets holds the paper's metrics only: those are compared.
+    metrics = result.metrics._asdict()
+    assert {name: metrics[name] for name in check["metrics"]} == pytest.approx(check["metrics"], rel=1e-6)
 
 
 @pytest.mark.parametrize("name", agents.available())

@@ -7,7 +7,7 @@ import pytest
 
 from leaderboard import cache
 from leaderboard.precision import stored
-from leaderboard.results import deterministic_content, read_results
+from leaderboard.results import METRICS, deterministic_content, read_results
 from leaderboard.runner import RESULTS_NAME, run_suite
 from leaderboard.suite import Scenario, Suite
 from tests.leaderboard.conftest import P
@@ -217,8 +217,9 @@ def test_held_and_stepped_scoring_give_the_same_episodes(tmp_path):
     for seed, episode in zip(scenario.seeds, document["episodes"], strict=True):
         env = SteerByWireVectorEnv(num_envs=1, **scenario.env_kwargs())
         alone = evaluate(Stepped(env), env=env, seeds=(seed,))[0]
+        metrics = alone.metrics._asdict()
         assert episode["seed"] == seed and episode["metrics"] == {
-            k: (int(v) if k == "steps" else stored(v)) for k, v in alone.metrics._asdict().items()
+            k: (int(metrics[k]) if k == "steps" else stored(metrics[k])) for k in METRICS
         }
 
 

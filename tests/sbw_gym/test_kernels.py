@@ -119,13 +119,23 @@ def test_uncached_names_the_kernels_a_first_call_would_compile():
     assert not kernels.cached(len)
 
 
+def _specializations(function: Dispatcher) -> set:
+    """The signatures of ``function`` compiled in this process or held in numba's cache for its current source."""
+    cache = function._cache
+    _, magic, code = cache._index_key(None, function.targetctx.codegen())
+    index = cache._cache_file._load_index()
+    stored = {key[0] for key in index if isinstance(key, tuple) and key[1:] == (magic, code)}
+    return stored | {tuple(signature) for signature in function.signatures}
+
+
 def test_every_kernel_calls_the_one_specialization_of_the_step():
-    # a second signature of the step (a literal row index, say) would compile the whole step once more
+    # a second signature of the step (a literal row index, say) would compile the whole step once more; the kernels
+    # may come from numba's cache, so what it holds counts beside what this process compiled
     from sbw_gym.vector_env import SteerByWireVectorEnv
 
     env = SteerByWireVectorEnv(num_envs=2, max_episode_steps=5)
     env.reset(seed=[0, 1])
     env.step(np.zeros((2, 1), dtype=np.float32))
     env.step_held(np.zeros(2), 3)
-    assert len(kernels._advance_rows.signatures) == 1
-    assert len(kernels.held_step.signatures) == 1
+    assert len(_specializations(kernels._advance_rows)) == 1
+    assert len(_specializations(kernels.held_step)) == 1

@@ -7,7 +7,7 @@ import pytest
 import sbw_gym
 from sbw_gym.env import SteerByWireEnv
 from sbw_gym.nominal import nominal_model
-from sbw_gym.state import OUTCOME_FIELDS
+from sbw_gym.state import OUTCOME, OUTCOME_FIELDS
 from sbw_gym.vector_env import SteerByWireVectorEnv
 
 
@@ -158,7 +158,7 @@ def test_step_held_equals_repeated_steps_across_episode_ends(repeats):
     total = 0
     while total < 130:
         actions = rng.uniform(-1, 1, (3, 1))
-        trace = np.full((repeats, 6, 3), np.nan)
+        trace = np.full((repeats, OUTCOME, 3), np.nan)
         obs, rewards, terminated, truncated, infos, steps = held.step_held(actions, repeats, trace=trace)
         expected = np.zeros(3)
         for k in range(steps):
@@ -187,9 +187,9 @@ def test_step_held_rejects_a_bad_repeat_count():
     for bad in (0, -1, 2.5, True):
         with pytest.raises(ValueError, match="repeats must be an integer >= 1"):
             venv.step_held(np.zeros((2, 1)), bad)
-    with pytest.raises(ValueError, match=r"trace must be a float64 array of shape \(3, 6, 2\), got float32 of shape"):
-        venv.step_held(np.zeros((2, 1)), 3, trace=np.zeros((3, 6, 2), np.float32))
-    with pytest.raises(ValueError, match=r"trace must be a float64 array of shape \(3, 6, 2\), got list"):
+    with pytest.raises(ValueError, match=r"trace must be a float64 array of shape \(3, 7, 2\), got float32 of shape"):
+        venv.step_held(np.zeros((2, 1)), 3, trace=np.zeros((3, OUTCOME, 2), np.float32))
+    with pytest.raises(ValueError, match=r"trace must be a float64 array of shape \(3, 7, 2\), got list"):
         venv.step_held(np.zeros((2, 1)), 3, trace=[0.0])
 
 
