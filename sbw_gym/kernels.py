@@ -232,7 +232,7 @@ def _play(packets, held_packet, i, held, sent, k, horizon, slots):
     returns the packet played and its entry for step ``k``.
     """
     if sent != held:
-        slot = int(sent) % slots
+        slot = int(sent) & (slots - 1)
         for j in range(horizon):
             held_packet[i, j] = packets[i, slot, j]
         held = sent
@@ -287,7 +287,7 @@ def _compile_step(fingerprint: int) -> tuple:
         network = ia[WITH_NETWORK] != 0
         sensor_link = seen.shape[0] > 1
         slots = packets.shape[1]
-        sensor_slots = sensor.shape[1]
+        sensor_slots = sensor.shape[1]  # both rings' sizes are powers of two: a slot is a mask, not a division
         jitter = delays.shape[0] > 1
         noisy = noise.shape[0] > 1
         randomized = plants.shape[0] > 0
@@ -321,7 +321,7 @@ def _compile_step(fingerprint: int) -> tuple:
                 value = current
                 if horizon > 1:
                     # The packet's commands wait in the slot of the step it was sent at; it travels as that step.
-                    slot = k % slots
+                    slot = k & (slots - 1)
                     for j in range(horizon):
                         packets[i, slot, j] = min(1.0, max(-1.0, actions[i * horizon + j])) * max_current
                     value = float(k)
@@ -386,15 +386,17 @@ def _compile_step(fingerprint: int) -> tuple:
             report = echo * seconds
             age = 0.0
             if sensor_link:
-                slot = k % sensor_slots
+                slot = k & (sensor_slots - 1)
                 sensor[i, slot, 0] = measured
                 sensor[i, slot, 1] = report
                 newest = seen[k, i]
                 if newest != ix[i, SEEN]:
                     ix[i, SEEN] = newest
-                    at = newest % sensor_slots
+                    at = newest & (sensor_slots - 1)
                     x[i, SEEN_ANGLE] = sensor[i, at, 0]
-                    x[i, SEEN_PREVIOUS] = sensor[i, (newest - 1) % sensor_slots, 0] if newest > 0 else sensor[i, at, 0]
+                    x[i, SEEN_PREVIOUS] = (
+                        sensor[i, (newest - 1) & (sensor_slots - 1), 0] if newest > 0 else sensor[i, at, 0]
+                    )
                     x[i, SEEN_ECHO] = sensor[i, at, 1]
                 y = x[i, SEEN_ANGLE]
                 before = x[i, SEEN_PREVIOUS]

@@ -39,7 +39,7 @@ import numpy as np
 from sbw_gym.delay import DelayModel
 from sbw_gym.network import CanBus, LossChannel
 
-__all__ = ["Network"]
+__all__ = ["Network", "power_of_two"]
 
 #: The delay line's mark for a command packet that never arrives (lost).
 LOST = -1
@@ -82,10 +82,10 @@ class Network:
         return self.sensor_delay.max_delay + self.bus_worst_case(control_period)
 
     def sensor_slots(self, control_period: float) -> int:
-        """Measurements the sensor ring keeps: every one that can still arrive, and the one before it."""
+        """Measurements the sensor ring keeps (a power of two): every one that can still arrive, the one before it."""
         if not self.sensor_link:
             return 1
-        return math.ceil(self.max_sensor_delay(control_period) / control_period - 1e-9) + 3
+        return power_of_two(math.ceil(self.max_sensor_delay(control_period) / control_period - 1e-9) + 3)
 
     def draw(
         self,
@@ -126,6 +126,11 @@ class Network:
         if sensor_seconds is None:
             return lags, None
         return lags, _newest_arrived(sensor_seconds, sensor_lost, physics_step, substeps)
+
+
+def power_of_two(n: int) -> int:
+    """The least power of two >= ``n`` (>= 1): a ring of that size finds a slot with a mask, not a division."""
+    return 1 << max(0, n - 1).bit_length()
 
 
 def _newest_arrived(seconds: np.ndarray, lost: np.ndarray | None, physics_step: float, substeps: int) -> np.ndarray:

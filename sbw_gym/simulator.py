@@ -39,6 +39,7 @@ from sbw_gym.kernels import (
     observe,
     take_actions,
 )
+from sbw_gym.links import power_of_two
 from sbw_gym.metrics import EpisodeMetrics
 from sbw_gym.plant import PlantCoefficients, coefficient_count, table_length
 from sbw_gym.references import RandomReference, make_reference, sample_reference
@@ -142,7 +143,7 @@ class Simulator:
         seen_rows = steps + 2 if network.sensor_link else 1
         sensor_slots = network.sensor_slots(c.control_period)
         horizon = network.horizon
-        packet_slots = capacity + 1 if horizon > 1 else 0
+        packet_slots = power_of_two(capacity + 1) if horizon > 1 else 0
         # Each row's own plant coefficients only when the plant is drawn per episode.
         plant_rows = n if c.randomize_params else 0
         floats = {"settings": SETTINGS, "plant": size, "actions": n * horizon, "outcome": OUTCOME * n,
