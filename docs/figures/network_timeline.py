@@ -17,12 +17,12 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from sbw_gym.env import SteerByWireEnv  # noqa: E402
-from sbw_gym.files import atomic_path  # noqa: E402
-from sbw_gym.registration import NETWORK  # noqa: E402
+from sbw_gym.env import SteerByWireEnv
+from sbw_gym.files import atomic_path
+from sbw_gym.registration import NETWORK
 
 OUT = Path(__file__).with_name("network-timeline.png")
 SEED = 1
