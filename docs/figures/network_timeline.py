@@ -11,7 +11,6 @@ and a burst of 20 losses), the actuator plays each value at the instant it was m
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import matplotlib
@@ -51,6 +50,7 @@ def _episode(horizon: int) -> dict[str, np.ndarray]:
 
 
 def main() -> None:
+    """Simulate the stretch twice (hold last, horizon packets) and draw it."""
     held, planned = _episode(1), _episode(HORIZON)
     period = 1e-3
     sent = np.arange(STEPS) * period
@@ -97,9 +97,7 @@ def main() -> None:
     with atomic_path(OUT) as path:
         figure.savefig(path, dpi=110, format="png")
     plt.close(figure)
-    share = float(lost.mean())
-    print(f"wrote {OUT.name}: {lost.sum()} of {STEPS} command packets lost ({share:.0%}), {stale.sum()} stale")
-    assert math.isfinite(share)
+    print(f"wrote {OUT.name}: {lost.sum()} of {STEPS} command packets lost ({lost.mean():.0%}), {stale.sum()} stale")
 
 
 if __name__ == "__main__":
