@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from sbw_gym.env import SteerByWireEnv
 from sbw_gym.metrics import EpisodeMetrics, tracking_metrics
+from sbw_gym.network import CanBus, LossChannel
 from sbw_gym.nominal import NominalModel, nominal_model
 from sbw_gym.observation import ObservationLayout
 from sbw_gym.params import PRESETS, SteerByWireParams
@@ -21,7 +22,9 @@ __version__ = "0.1.0"
 __all__ = [
     "ENV_IDS",
     "PRESETS",
+    "CanBus",
     "EpisodeMetrics",
+    "LossChannel",
     "NominalModel",
     "ObservationLayout",
     "SteerByWireEnv",
