@@ -5,7 +5,7 @@ A policy is anything with Stable-Baselines3's ``PolicyPredictor`` method::
     predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)
 
 called on a batch of observations (shape ``(N, obs_dim)``) and returning
-actions of shape ``(N, 1)`` (or ``(N,)``). Episodes run in one
+actions of shape ``(N, 1)`` (or ``(N,)``; ``(N, K)`` on an env with horizon packets of K). Episodes run in one
 :class:`~sbw_gym.vector_env.SteerByWireVectorEnv`, so a policy that computes
 on arrays pays its Python overhead once per step for the whole batch.
 
@@ -142,23 +142,30 @@ class EpisodeResult:
     trajectory: Trajectory | None = None
 
 
-def policy_actions(actions: object, num_envs: int, argument: str = "policy") -> np.ndarray:
-    """Check a policy's batch of actions: shape (N, 1) or (N,), finite; returns shape (N, 1)."""
+def policy_actions(actions: object, num_envs: int, argument: str = "policy", horizon: int = 1) -> np.ndarray:
+    """Check a policy's batch of actions: shape (N, 1) or (N,) (with horizon packets of K, (N, K)), finite.
+
+    Returns shape (N, 1), or (N, K).
+    """
     if type(actions) is np.ndarray and actions.dtype == np.float64:
         array = actions
     else:
         array = np.asarray(actions, dtype=float)
-    if array.shape not in ((num_envs, 1), (num_envs,)):
-        raise ValueError(f"{argument} returned actions of shape {array.shape}, expected ({num_envs}, 1)")
+    shapes = ((num_envs, 1), (num_envs,)) if horizon == 1 else ((num_envs, horizon),)
+    if array.shape not in shapes:
+        raise ValueError(f"{argument} returned actions of shape {array.shape}, expected ({num_envs}, {horizon})")
     if not np.isfinite(array).all():
         raise ValueError(f"{argument} returned non-finite actions {array[~np.isfinite(array)][:3].tolist()}")
-    return array.reshape(num_envs, 1)
+    return array.reshape(num_envs, horizon)
 
 
 def hold_plan(
-    plan: object, num_envs: int, remaining: int
+    plan: object, num_envs: int, remaining: int, horizon: int = 1
 ) -> tuple[np.ndarray, int, FeedbackLoop | CompiledLoop | None]:
-    """Check a policy's :class:`Hold`: (actions (N,), steps capped at ``remaining``, feedback); ValueError if bad."""
+    """Check a policy's :class:`Hold`: (actions (N,) or (N, K), steps capped at ``remaining``, feedback).
+
+    ValueError if bad.
+    """
     if not isinstance(plan, tuple) or len(plan) not in (2, 3):
         raise ValueError(f"hold must return a Hold(actions, steps, feedback) or None, got a {type(plan).__name__}")
     actions, steps = plan[0], plan[1]
@@ -169,7 +176,10 @@ def hold_plan(
         raise ValueError(
             f"hold returned feedback of type {type(loop).__name__}, expected a FeedbackLoop, a CompiledLoop or None"
         )
-    return policy_actions(actions, num_envs, argument="hold").reshape(num_envs), min(int(steps), remaining), loop
+    if loop is not None and horizon > 1:
+        raise ValueError("hold returned feedback, but this env sends horizon packets: hold plain actions")
+    actions = policy_actions(actions, num_envs, argument="hold", horizon=horizon)
+    return actions.reshape(num_envs) if horizon == 1 else actions, min(int(steps), remaining), loop
 
 
 class _Episodes:
@@ -260,17 +270,18 @@ def evaluate(
         plan = hold(obs, episode_start) if hold is not None and not restarted.any() else None
         if plan is None:
             actions, state = predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-            actions = policy_actions(actions, n)
+            actions = policy_actions(actions, n, horizon=env.horizon)
             obs, _, terminated, truncated, infos = env.step(actions)
             taken = 1
             if recording is not None:
                 recording.step(k, infos, np.clip(actions[:, 0], -1.0, 1.0))
         else:
-            actions, repeats, loop = hold_plan(plan, n, env.episode_steps - k)
+            actions, repeats, loop = hold_plan(plan, n, env.episode_steps - k, env.horizon)
             trace = np.empty((repeats, OUTCOME, n)) if recording is not None else None
             if loop is None:
                 obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats, trace=trace)
-                sent = np.broadcast_to(np.clip(actions, -1.0, 1.0), (taken, n))
+                first = actions if env.horizon == 1 else actions[:, 0]  # a horizon packet's command for now
+                sent = np.broadcast_to(np.clip(first, -1.0, 1.0), (taken, n))
             else:
                 buffer = np.empty((repeats, n))
                 obs, _, terminated, truncated, infos, taken = env.step_held(actions, repeats, loop, buffer, trace)

@@ -231,3 +231,29 @@ def test_a_horizon_action_of_the_wrong_shape_is_refused():
     venv.reset(seed=0)
     with pytest.raises(ValueError, match=r"actions must have shape \(2, 3\)"):
         venv.step(np.zeros((2, 1), np.float32))
+
+
+def test_evaluate_scores_a_policy_that_sends_horizon_packets():
+    # a plan of K commands per step through evaluate, against the same policy stepped by hand in the single env
+    from sbw_gym.evaluation import evaluate
+
+    K = 4
+
+    class Planner:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):
+            error = obs[:, 2:3].astype(np.float64)
+            return np.clip(3.0 * error * np.linspace(1.0, 0.5, K)[None, :], -1, 1), state
+
+        def reset(self):
+            pass
+
+    kwargs = {"delay": 0.03, "packet_loss": {"loss": 0.2, "burst": 3.0}, "horizon": K, "episode_duration": 0.5}
+    result = evaluate(Planner(), seeds=(4,), env_kwargs=kwargs)[0]
+    env = SteerByWireEnv(**kwargs)
+    obs, _ = env.reset(seed=4)
+    done = False
+    while not done:
+        action, _ = Planner().predict(obs[None, :])
+        obs, _, terminated, truncated, info = env.step(action[0])
+        done = terminated or truncated
+    assert result.metrics._asdict() == pytest.approx(info["episode_metrics"], rel=1e-12)
