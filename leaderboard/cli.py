@@ -50,6 +50,7 @@ import importlib.util
 import json
 import os
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -165,18 +166,24 @@ def write_outputs(
     recorded: dict | None = None,
     fingerprints: dict | None = None,
     html: bool = True,
+    times: dict[str, float] | None = None,
 ) -> list[str]:
     """results.csv, summary.csv, leaderboard.md, the schema, the figures and the web page of a run; returns warnings.
 
     The tracking figures' trajectories come from what the run's jobs
     ``recorded``, else from ``cache`` under the run's ``fingerprints``, else
-    are recorded (and kept in ``cache``).
+    are recorded (and kept in ``cache``). ``times``, if given, gets the wall
+    seconds of each of "tables", "figures" and "html" (benchmarks/leaderboard_overhead.py).
     """
+    times = {} if times is None else times
+    start = time.perf_counter()
     atomic_write_text(out / CSV_NAME, episodes_csv(document["episodes"]))
     atomic_write_text(out / TABLE_NAME, leaderboard_markdown(document))
     atomic_write_text(out / SUMMARY_NAME, summary_csv(document))
     atomic_write_text(out / SCHEMA_NAME, json.dumps(SCHEMA, indent=1) + "\n")
     warnings: list[str] = []
+    times["tables"] = time.perf_counter() - start
+    start = time.perf_counter()
     if plots:
         from leaderboard.plots import write_figures
 
@@ -184,12 +191,17 @@ def write_outputs(
         order += [s.policy for s in standings(document) if s.rank is None and s.groups]
         trajectories = tracking_trajectories(document, order[:TRACKED], cache, recorded, fingerprints)
         _, warnings = write_figures(document, out, order, top=TRACKED, trajectories=trajectories)
+    times["figures"] = time.perf_counter() - start
+    start = time.perf_counter()
     if html:
         write_html(document, out, tracked=TRACKED)
+    times["html"] = time.perf_counter() - start
     return warnings
 
 
-def _run(argv: Sequence[str]) -> int:
+def _run(argv: Sequence[str], record: dict | None = None) -> int:
+    """The run command; ``record``, if given, gets the run's summary and its steps' wall times (a benchmark's)."""
+    record = {} if record is None else record
     parser = _run_parser()
     args = parser.parse_args(argv)
     if args.jobs < 1:
@@ -208,11 +220,13 @@ def _run(argv: Sequence[str]) -> int:
     if args.jobs > 1:  # the workers' server imports the packages while this process lists and checks the policies
         start_server(agents=importlib.util.find_spec("agents") is not None)
     policies = _policies(args, parser)
+    record["listed"] = time.perf_counter()
     print(
         f"{suite.name} v{suite.version}: {len(suite.scenarios)} scenarios, {suite.episodes} episodes per policy; "
         f"{len(policies)} policies: {', '.join(policies)}",
         file=sys.stderr,
     )
+    record["run"] = time.perf_counter()
     try:
         summary = run_suite(
             suite,
@@ -232,6 +246,7 @@ def _run(argv: Sequence[str]) -> int:
             file=sys.stderr,
         )
         return 130
+    record["summary"], record["scored"] = summary, time.perf_counter()
     document = summary.document
     cache = None if args.no_cache else ResultCache(cache_folder)
     warnings = write_outputs(
@@ -242,6 +257,7 @@ def _run(argv: Sequence[str]) -> int:
         recorded=summary.trajectories,
         fingerprints=dict(summary.fingerprints),
         html=not args.no_html,
+        times=record.setdefault("outputs", {}),
     )
     for warning in warnings:
         print(f"warning: {warning}", file=sys.stderr)
@@ -313,13 +329,13 @@ def _list(argv: Sequence[str]) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``sbw-leaderboard`` console script."""
-    argv = list(sys.argv[1:] if argv is None else argv)
+    """Entry point of the ``sbw-leaderboard`` console script (``argv`` None: the process's own arguments)."""
+    arguments = list(sys.argv[1:] if argv is None else argv)
     commands = {"readme": _readme, "html": _html, "list": _list, "schema": _schema}
     try:
-        if argv and argv[0] in commands:
-            return commands[argv[0]](argv[1:])
-        return _run(argv)
+        if arguments and arguments[0] in commands:
+            return commands[arguments[0]](arguments[1:])
+        return _run(arguments)
     except BrokenPipeError:
         # the reader went away (``sbw-leaderboard list | head``): not an error of ours
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())

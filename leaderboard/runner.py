@@ -64,13 +64,15 @@ from leaderboard.probes import (
 from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
 from leaderboard.suite import Suite
-from leaderboard.workers import DEFAULT_TIMEOUT, TaskFailure, Workers
+from leaderboard.workers import DEFAULT_TIMEOUT, TaskFailure, TaskTime, Workers
 from sbw_gym.evaluation import Trajectory
 
 __all__ = ["RESULTS_NAME", "PolicyPlan", "RunSummary", "plan_policies", "results_document", "run_suite"]
 
 RESULTS_NAME = "results.json"
 RUN_RECORD_NAME = "last-run.json"
+#: The steps of a run whose wall time :attr:`RunSummary.phases` gives.
+PHASES = ("start", "behaviour probes", "timing probes", "jobs", "results.json")
 #: On a first run the time limit of a task grows by this many times the kernels' expected compilation (measured:
 #: up to 8 times :data:`leaderboard.probes.COMPILE_SECONDS` per kernel on a busy 2-core machine).
 COMPILE_ALLOWANCE = 10
@@ -114,6 +116,13 @@ class RunSummary:
     warnings: tuple[str, ...] = ()
     #: policy -> (files, behaviour) fingerprints, the keys of its cached trajectories
     fingerprints: Mapping[str, tuple[str | None, str | None]] = field(default_factory=dict)
+    #: Where the run's wall time went: (step, seconds) in order (:data:`PHASES`); their sum is ``wall_time``.
+    phases: tuple[tuple[str, float], ...] = ()
+    #: Each task's own time where it ran (:class:`leaderboard.workers.TaskTime`), labelled with its policy
+    #: (``assess_entry``, ``probe_entry``) or its policy and scenario (``run_job``: ``"name scenario"``).
+    task_times: tuple[TaskTime, ...] = ()
+    #: Seconds from the start of the run until the worker pool had started (None when not isolated).
+    pool_ready: float | None = None
 
     @property
     def episodes_per_second(self) -> float:
@@ -135,7 +144,7 @@ def plan_policies(
     workers = workers or Workers(1, list(policies.values()), len(policies), isolate=False)
     names = list(policies)
     assessed: dict[str, tuple[str | None, bool, str | None]] = {}
-    for index, result in workers.run(assess_entry, [(policies[name], suite) for name in names]):
+    for index, result in workers.run(assess_entry, [(policies[name], suite) for name in names], names):
         assessed[names[index]] = (None, False, result.reason) if isinstance(result, TaskFailure) else result
     plans = {}
     for name in names:
@@ -285,9 +294,11 @@ def run_suite(
         if timeout is not None:  # a first run's tasks compile kernels: a limit for the policy, not for numba
             timeout += COMPILE_ALLOWANCE * COMPILE_SECONDS * len(missing)
     workers = Workers(jobs, list(policies.values()), max(len(policies), 1) * len(suite.scenarios), isolate, timeout)
+    marks = {"start": time.perf_counter()}
     try:
         plans = plan_policies(suite, policies, store, use_cache, workers)
-        return _score(suite, policies, out, plans, workers, store, progress, on_outcome, start)
+        marks["behaviour probes"] = time.perf_counter()
+        return _score(suite, policies, out, plans, workers, store, progress, on_outcome, start, marks)
     finally:
         workers.close()
 
@@ -299,7 +310,7 @@ def _probes(suite: Suite, to_score: Mapping[str, str], workers: Workers) -> dict
     names = list(to_score)
     scenario = probe_scenario(suite)
     found = {}
-    for index, result in workers.run(probe_entry, [(to_score[name], scenario) for name in names]):
+    for index, result in workers.run(probe_entry, [(to_score[name], scenario) for name in names], names):
         found[names[index]] = Probe(result.reason) if isinstance(result, TaskFailure) else result
     return found
 
@@ -314,8 +325,9 @@ def _score(
     progress: bool,
     on_outcome: Callable[[JobOutcome], None] | None,
     start: float,
+    marks: dict[str, float],
 ) -> RunSummary:
-    """:func:`run_suite` from the plans on: probe, plan the jobs, run, collect, write."""
+    """:func:`run_suite` from the plans on: probe, plan the jobs, run, collect, write (``marks``: each step's end)."""
     cached = [p for p in plans.values() if p.cached is not None]
     failures = {(p.name, None): p.reason for p in plans.values() if p.reason is not None}
     to_score = {p.name: p.entry for p in plans.values() if p.cached is None and p.reason is None}
@@ -340,16 +352,22 @@ def _score(
     for plan in cached:
         collector.add_cached(plan)
         report.policy_done(plan.name, len(plan.cached or ()), None)
-    for index, result in workers.run(run_job, [(job,) for job in planned]):
+    labels = [f"{job.policy} {job.scenario.name}" for job in planned]
+    marks["timing probes"] = time.perf_counter()
+    for index, result in workers.run(run_job, [(job,) for job in planned], labels):
         job = planned[index]
         if isinstance(result, TaskFailure):
             result = JobOutcome(job.policy, job.scenario.name, (), result.reason, 0.0, len(job.seeds), 0.0, job.index)
         collector.collect(result, report)
         if on_outcome is not None:
             on_outcome(result)
+    marks["jobs"] = time.perf_counter()
     document = results_document(suite, policies, collector.episodes, collector.failures)
     write_results(out / RESULTS_NAME, document)
-    wall = time.perf_counter() - start
+    marks["results.json"] = time.perf_counter()
+    wall = marks["results.json"] - start
+    ends = [start, *(marks[phase] for phase in PHASES)]
+    phases = tuple((phase, ends[i + 1] - ends[i]) for i, phase in enumerate(PHASES))
     summary = RunSummary(
         document,
         out / RESULTS_NAME,
@@ -362,6 +380,9 @@ def _score(
         collector.trajectories,
         warnings,
         {p.name: (p.fingerprint, p.behaviour) for p in plans.values()},
+        phases,
+        tuple(workers.times),
+        None if workers.ready_at is None else workers.ready_at - start,
     )
     _record_run(store, summary, max(1, workers.size))
     return summary

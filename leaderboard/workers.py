@@ -27,6 +27,7 @@ import multiprocessing
 import os
 import signal
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -34,7 +35,7 @@ from typing import Any
 from leaderboard.jobs import describe, limit_threads
 from leaderboard.policies import AGENT_PREFIX, SAVED_PREFIX
 
-__all__ = ["DEFAULT_TIMEOUT", "TaskFailure", "Workers", "start_server"]
+__all__ = ["DEFAULT_TIMEOUT", "TaskFailure", "TaskTime", "Workers", "start_server"]
 
 #: The default time limit of one task (s). A job of the full suite takes at most a few seconds once the kernels
 #: are compiled; the first task of a worker may compile a controller's kernels (up to about a minute each on the
@@ -47,6 +48,29 @@ class TaskFailure:
     """Why a task produced no result: its exception, its process's end, or its time limit."""
 
     reason: str
+
+
+@dataclass(frozen=True)
+class TaskTime:
+    """What one finished task cost where it ran: its function's name, the call's label, wall and CPU seconds.
+
+    ``started`` is when it started (``time.time()``, comparable across processes) and ``process`` the id of the
+    process that ran it.
+    """
+
+    function: str
+    label: str
+    wall_time: float
+    cpu_time: float
+    started: float = 0.0
+    process: int = 0
+
+
+def _timed(function: Callable[..., Any], call: tuple) -> tuple[Any, float, float, float, int]:
+    """``function(*call)`` with when it started, the wall and CPU seconds it took and the process that ran it."""
+    started, start, cpu_start = time.time(), time.perf_counter(), time.process_time()
+    result = function(*call)
+    return result, time.perf_counter() - start, time.process_time() - cpu_start, started, os.getpid()
 
 
 class Workers:
@@ -64,6 +88,13 @@ class Workers:
         Run the tasks in worker processes (even with one worker); False runs them here.
     timeout
         A task's time limit (s) in worker processes; None for no limit.
+
+    Attributes
+    ----------
+    times
+        A :class:`TaskTime` for every task that returned, in the order they finished (the run's timings).
+    ready_at
+        When the pool had started (``time.perf_counter()``), None before or when not isolated.
     """
 
     def __init__(
@@ -81,6 +112,8 @@ class Workers:
         self._pool: Any = None
         self._error: BaseException | None = None
         self._thread: threading.Thread | None = None
+        self.times: list[TaskTime] = []
+        self.ready_at: float | None = None
         if isolate:
             self._thread = threading.Thread(target=self._start, daemon=True)
             self._thread.start()
@@ -92,30 +125,47 @@ class Workers:
             self._pool = pebble.ProcessPool(
                 max_workers=self.size, initializer=_worker_init, context=_pool_context(self._entries)
             )
+            self.ready_at = time.perf_counter()
         except BaseException as error:  # re-raised in the main thread
             self._error = error
 
-    def run(self, function: Callable[..., Any], calls: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+    def run(
+        self, function: Callable[..., Any], calls: Sequence[tuple], labels: Sequence[str] | None = None
+    ) -> Iterator[tuple[int, Any]]:
         """``function(*call)`` for each call, as they finish: (index of the call, its result or a :class:`TaskFailure`).
 
         ``function`` must be importable by name (it runs in another process)
         and should catch what it can itself; whatever escapes it becomes a
         :class:`TaskFailure`, as do its process's end and its time limit.
+        Each call that returns adds its :class:`TaskTime` to :attr:`times`,
+        under its ``labels`` entry (default: its index).
         """
+        name = getattr(function, "__name__", repr(function))
+        labels = [str(i) for i in range(len(calls))] if labels is None else list(labels)
         if not self.isolate:
             for index, call in enumerate(calls):
                 try:
-                    yield index, function(*call)
+                    result, *timing = _timed(function, call)
                 except (Exception, SystemExit) as error:
                     yield index, TaskFailure(describe(error))
+                    continue
+                self.times.append(TaskTime(name, labels[index], *timing))
+                yield index, result
             return
         assert self._thread is not None
         self._thread.join()
         if self._error is not None:
             raise self._error
-        futures = {self._pool.schedule(function, args=call, timeout=self.timeout): i for i, call in enumerate(calls)}
+        futures = {
+            self._pool.schedule(_timed, args=(function, call), timeout=self.timeout): i for i, call in enumerate(calls)
+        }
         for future in concurrent.futures.as_completed(futures):
-            yield futures[future], self._result(future)
+            index = futures[future]
+            result = self._result(future)
+            if not isinstance(result, TaskFailure):
+                result, *timing = result
+                self.times.append(TaskTime(name, labels[index], *timing))
+            yield index, result
 
     def _result(self, future: concurrent.futures.Future) -> Any:
         import pebble

@@ -8,7 +8,7 @@ import pytest
 from leaderboard import cache
 from leaderboard.precision import stored
 from leaderboard.results import deterministic_content, read_results
-from leaderboard.runner import RESULTS_NAME, run_suite
+from leaderboard.runner import PHASES, RESULTS_NAME, run_suite
 from leaderboard.suite import Scenario, Suite
 from tests.leaderboard.conftest import P
 
@@ -238,3 +238,22 @@ def test_a_policy_without_batches_runs_one_episode_per_job(tmp_path, suite):
     assert len(single) == suite.episodes and all(o.planned == 1 for o in single)
     mean = {(e["policy"], e["scenario"], e["seed"]): e["metrics"]["mean_abs_error"] for e in document["episodes"]}
     assert all(mean[("single", s, seed)] == mean[("zero", s, seed)] for _, s, seed in mean)
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_the_summary_says_where_the_time_went_step_by_step_and_task_by_task(tmp_path, suite, good_policies, jobs):
+    summary = run(suite, good_policies, tmp_path, jobs=jobs, use_cache=False)
+    assert [name for name, _ in summary.phases] == list(PHASES)
+    assert all(seconds >= 0 for _, seconds in summary.phases)
+    assert sum(seconds for _, seconds in summary.phases) == pytest.approx(summary.wall_time, abs=1e-9)
+    assert (summary.pool_ready is None) == (jobs == 1)
+    tasks = {}
+    for task in summary.task_times:
+        tasks.setdefault(task.function, []).append(task.label)
+        assert task.wall_time >= 0 and task.cpu_time >= 0 and task.process > 0 and task.started > 0
+    assert sorted(tasks.pop("assess_entry")) == sorted(good_policies)
+    if jobs > 1:  # timed in this process without workers, not as tasks
+        assert sorted(tasks.pop("probe_entry")) == sorted(good_policies)
+    jobs_run = [f"{p} {s.name}" for p in good_policies for s in suite.scenarios]
+    assert sorted(tasks.pop("run_job")) == sorted(jobs_run)
+    assert tasks == {}
