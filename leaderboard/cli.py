@@ -54,6 +54,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+import leaderboard.exiting  # noqa: F401  (the process's exit skips the garbage collection)
 from leaderboard.cache import CacheError, ResultCache, default_folder
 from leaderboard.html import INDEX_NAME, POLICY_DIR, write_html
 from leaderboard.policies import parse_policy_argument, registered_policies, unknown_policy_message

@@ -197,9 +197,10 @@ def _preloaded_modules(entries: Sequence[str]) -> list[str]:
 
     Loading the first SB3 model imports Stable-Baselines3 and torch (seconds);
     done in the server, no worker pays it, and only when an agent is to be
-    scored. A module that is not installed is skipped.
+    scored. A module that is not installed is skipped. :mod:`leaderboard.exiting`
+    makes the server's own exit quick.
     """
-    modules = ["leaderboard.jobs", "leaderboard.behaviour", "baselines"]
+    modules = ["leaderboard.exiting", "leaderboard.jobs", "leaderboard.behaviour", "baselines"]
     if any(entry.startswith((AGENT_PREFIX, SAVED_PREFIX)) for entry in entries):
         modules += ["agents", "agents.algorithms", "sb3_contrib"]
     return modules
