@@ -125,7 +125,7 @@ def main() -> None:
         lines.append(_row("  (pool made, from run start)", t["pool_ready"], None, "in the background"))
     lines.append(_row("  (first task started, from run start)", t["first_task"], None, "workers' start-up"))
     for functions, phase, title in (
-        (("assess_entry",), "behaviour probes", "behaviour probes"),
+        (("assess_entry", "assess_and_probe"), "behaviour probes", "behaviour (and timing) probes"),
         (("probe_entry",), "timing probes", "timing probes, job planning"),
     ):
         done = [task for function in functions for task in by_function.get(function, [])]

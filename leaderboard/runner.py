@@ -19,9 +19,13 @@ A run, in named steps:
 2. :func:`leaderboard.probes.probe_entry` for each policy to score (a task):
    a few timed control steps, the progress estimate's expected cost
    (:mod:`leaderboard.progress`); a policy that takes one observation at a
-   time gets one job per seed;
+   time gets one job per seed. When every policy is to be scored (no cache)
+   in worker processes, each policy's behaviour and timing probes are one
+   task (:func:`assess_and_probe`), so that the timing probe reuses the
+   designs the behaviour probe made in that process;
 3. :func:`leaderboard.jobs.plan_jobs`, run as tasks
-   (:func:`leaderboard.jobs.run_job`); a job that fails (raises, NaN or
+   (:func:`leaderboard.jobs.run_job`; on more than one worker the costliest
+   policies first, :func:`costliest_first`); a job that fails (raises, NaN or
    wrongly shaped actions, exits, is killed, runs past the time limit) is
    recorded as a failure of that (policy, scenario) and the run goes on; a
    policy whose every job succeeded is stored in the cache;
@@ -63,11 +67,21 @@ from leaderboard.probes import (
 )
 from leaderboard.progress import Progress
 from leaderboard.results import SCHEMA_ID, SCHEMA_VERSION, write_results
-from leaderboard.suite import Suite
+from leaderboard.suite import Scenario, Suite
 from leaderboard.workers import DEFAULT_TIMEOUT, TaskFailure, TaskTime, Workers
 from sbw_gym.evaluation import Trajectory
 
-__all__ = ["RESULTS_NAME", "PolicyPlan", "RunSummary", "plan_policies", "results_document", "run_suite"]
+__all__ = [
+    "PHASES",
+    "RESULTS_NAME",
+    "PolicyPlan",
+    "RunSummary",
+    "assess_and_probe",
+    "costliest_first",
+    "plan_policies",
+    "results_document",
+    "run_suite",
+]
 
 RESULTS_NAME = "results.json"
 RUN_RECORD_NAME = "last-run.json"
@@ -96,6 +110,8 @@ class PolicyPlan:
     cached: tuple[dict[str, Any], ...] | None = None
     reason: str | None = None
     problem: str | None = None
+    #: Its timing probe, when it was probed in the same task as its behaviour (:func:`assess_and_probe`).
+    probe: Probe | None = None
 
 
 @dataclass(frozen=True)
@@ -136,16 +152,29 @@ def plan_policies(
     cache: ResultCache | None,
     use_cache: bool = True,
     workers: Workers | None = None,
+    timing: Scenario | None = None,
 ) -> dict[str, PolicyPlan]:
     """Each policy's fingerprints and, when ``use_cache``, its complete cached episodes on ``suite``.
 
-    The behaviour probes run as tasks of ``workers`` (in this process without).
+    The behaviour probes run as tasks of ``workers`` (in this process without);
+    with a ``timing`` scenario, each task also runs the policy's timing probe
+    on it (:func:`assess_and_probe`; the plan's ``probe``).
     """
     workers = workers or Workers(1, list(policies.values()), len(policies), isolate=False)
     names = list(policies)
     assessed: dict[str, tuple[str | None, bool, str | None]] = {}
-    for index, result in workers.run(assess_entry, [(policies[name], suite) for name in names], names):
-        assessed[names[index]] = (None, False, result.reason) if isinstance(result, TaskFailure) else result
+    probes: dict[str, Probe | None] = dict.fromkeys(names)
+    if timing is None:
+        task, calls = assess_entry, [(policies[name], suite) for name in names]
+    else:
+        task, calls = assess_and_probe, [(policies[name], suite, timing) for name in names]
+    for index, result in workers.run(task, calls, names):
+        if isinstance(result, TaskFailure):
+            assessed[names[index]] = (None, False, result.reason)
+        elif timing is None:
+            assessed[names[index]] = result
+        else:
+            assessed[names[index]], probes[names[index]] = result
     plans = {}
     for name in names:
         entry = policies[name]
@@ -154,8 +183,24 @@ def plan_policies(
         read = cache.load(suite, fingerprint, behaviour, name) if cache is not None and use_cache else None
         cached = tuple(read.episodes) if read is not None and read.episodes is not None else None
         problem = read.problem if read is not None else None
-        plans[name] = PolicyPlan(name, entry, fingerprint, behaviour, batched, cached, reason, problem)
+        plans[name] = PolicyPlan(name, entry, fingerprint, behaviour, batched, cached, reason, problem, probes[name])
     return plans
+
+
+def assess_and_probe(
+    entry: str, suite: Suite, scenario: Scenario
+) -> tuple[tuple[str | None, bool, str | None], Probe | None]:
+    """One task of a run that scores every policy: its behaviour, then its timing probe.
+
+    :func:`leaderboard.behaviour.assess_entry` of ``entry`` and, if it has a
+    fingerprint, its :func:`leaderboard.probes.probe_entry` on ``scenario``
+    (None without). In one process the timing probe reuses the designs the
+    behaviour probe made (:func:`leaderboard.jobs.policy_for`), and the run
+    waits for one round of tasks instead of two; the task's time limit
+    covers both.
+    """
+    assessed = assess_entry(entry, suite)
+    return assessed, (probe_entry(entry, scenario) if assessed[0] is not None else None)
 
 
 def _package_version() -> str:
@@ -296,11 +341,28 @@ def run_suite(
     workers = Workers(jobs, list(policies.values()), max(len(policies), 1) * len(suite.scenarios), isolate, timeout)
     marks = {"start": time.perf_counter()}
     try:
-        plans = plan_policies(suite, policies, store, use_cache, workers)
+        timing = probe_scenario(suite) if isolate and not use_cache else None
+        plans = plan_policies(suite, policies, store, use_cache, workers, timing)
         marks["behaviour probes"] = time.perf_counter()
         return _score(suite, policies, out, plans, workers, store, progress, on_outcome, start, marks)
     finally:
         workers.close()
+
+
+def costliest_first(jobs: Sequence[Job], expected: Mapping[tuple[str, int], float]) -> list[Job]:
+    """``jobs`` with the policies expected to cost the most (summed over their jobs) first.
+
+    Run side by side in that order, the cheap policies' jobs fill in at the
+    end and the workers finish nearer together than in the suite's order,
+    which puts the agents last. Each policy's jobs stay together and in their
+    order, so a policy is done (and cached) as early; policies that cost the
+    same keep theirs. The results do not depend on the order.
+    ``expected`` is (policy, job index) -> seconds.
+    """
+    totals: dict[str, float] = {}
+    for job in jobs:
+        totals[job.policy] = totals.get(job.policy, 0.0) + expected[(job.policy, job.index)]
+    return sorted(jobs, key=lambda job: -totals[job.policy])
 
 
 def _probes(suite: Suite, to_score: Mapping[str, str], workers: Workers) -> dict[str, Probe]:
@@ -331,13 +393,16 @@ def _score(
     cached = [p for p in plans.values() if p.cached is not None]
     failures = {(p.name, None): p.reason for p in plans.values() if p.reason is not None}
     to_score = {p.name: p.entry for p in plans.values() if p.cached is None and p.reason is None}
-    probes = _probes(suite, to_score, workers)
+    probes = {name: plans[name].probe for name in to_score if plans[name].probe is not None}
+    probes.update(_probes(suite, {name: e for name, e in to_score.items() if name not in probes}, workers))
     failures.update({(name, None): probe.reason for name, probe in probes.items() if probe.reason is not None})
     runnable = {name: entry for name, entry in to_score.items() if (name, None) not in failures}
     unbatched = frozenset(name for name in runnable if not (probes[name].batched and plans[name].batched))
     planned = plan_jobs(suite, runnable, unbatched)
     steps = {s.name: episode_steps(s) for s in suite.scenarios}
     expected = {(j.policy, j.index): probes[j.policy].expected(steps[j.scenario.name]) for j in planned}
+    if workers.isolate and workers.size > 1:
+        planned = costliest_first(planned, expected)
     report = Progress(expected, min(workers.size, max(1, len(planned))), enabled=progress, start=start)
     warnings = tuple(f"cache record {p.problem}; {p.name!r} is scored again" for p in plans.values() if p.problem)
     for warning in warnings:

@@ -251,9 +251,24 @@ def test_the_summary_says_where_the_time_went_step_by_step_and_task_by_task(tmp_
     for task in summary.task_times:
         tasks.setdefault(task.function, []).append(task.label)
         assert task.wall_time >= 0 and task.cpu_time >= 0 and task.process > 0 and task.started > 0
-    assert sorted(tasks.pop("assess_entry")) == sorted(good_policies)
-    if jobs > 1:  # timed in this process without workers, not as tasks
-        assert sorted(tasks.pop("probe_entry")) == sorted(good_policies)
+    # in workers, with nothing cached, each policy's behaviour and timing probes are one task
+    assert sorted(tasks.pop("assess_and_probe" if jobs > 1 else "assess_entry")) == sorted(good_policies)
+    assert "probe_entry" not in tasks  # timed in this process without workers, not as tasks
     jobs_run = [f"{p} {s.name}" for p in good_policies for s in suite.scenarios]
     assert sorted(tasks.pop("run_job")) == sorted(jobs_run)
     assert tasks == {}
+
+
+def test_the_costliest_policies_jobs_go_first_each_policys_together_and_in_order(suite):
+    from leaderboard.jobs import plan_jobs
+    from leaderboard.runner import costliest_first
+
+    jobs = plan_jobs(suite, {"cheap": "m:a", "dear": "m:b", "middling": "m:c", "also-cheap": "m:d"})
+    each = {"cheap": 1.0, "dear": 5.0, "middling": 2.0, "also-cheap": 1.0}
+    expected = {(j.policy, j.index): each[j.policy] * (j.index + 1) for j in jobs}
+    ordered = costliest_first(jobs, expected)
+    assert sorted(ordered, key=jobs.index) == jobs  # the same jobs
+    policies = [j.policy for j in ordered]
+    n = len(suite.scenarios)
+    assert policies == ["dear"] * n + ["middling"] * n + ["cheap"] * n + ["also-cheap"] * n
+    assert [j.index for j in ordered] == list(range(n)) * 4
