@@ -15,9 +15,14 @@ reference and delay alike), on the group's first scenario:
    current sweeping through a few frequencies), recording the observations.
    These depend on the env alone, never on the policy, so a probe cannot
    drift with the policy it probes;
-2. the policy, built for that env as a job builds it, is fed those
-   observations one control step at a time, as :func:`sbw_gym.evaluation.evaluate`
-   would (``episode_start`` at the first), and its actions are kept.
+2. the policy, built for that env as a job builds it (given a fresh env,
+   never reset), is fed those observations one control step at a time, as
+   :func:`sbw_gym.evaluation.evaluate` would (``episode_start`` at the
+   first), and its actions are kept.
+
+A process records each family's observations once and gives every policy
+it probes a copy of them and an env of its own, so no policy sees what
+another did to either.
 
 The fingerprint is a hash of every family's actions, each rounded to
 :data:`ACTION_DECIMALS` decimals of the action (1e-6 of the current limit,
@@ -76,10 +81,27 @@ def probe_observations(env: SteerByWireVectorEnv, seeds: tuple[int, ...]) -> np.
     return recorded
 
 
+#: (env arguments, seeds) -> the probe observations (read-only): they depend on the env alone, so a process
+#: records them once for every policy it probes.
+_OBSERVATIONS: dict[str, np.ndarray] = {}
+
+
+def _probe_inputs(kwargs: dict, seeds: tuple[int, ...]) -> tuple[SteerByWireVectorEnv, np.ndarray]:
+    """A fresh env of ``kwargs`` for ``seeds`` (never reset, as a job builds it) and a copy of its observations."""
+    env = SteerByWireVectorEnv(num_envs=len(seeds), **kwargs)
+    key = repr((sorted(kwargs.items()), seeds))
+    observations = _OBSERVATIONS.get(key)
+    if observations is None:
+        observations = probe_observations(SteerByWireVectorEnv(num_envs=len(seeds), **kwargs), seeds)
+        observations.setflags(write=False)
+        if " at 0x" not in key:  # an argument known by its address alone could be another one next time
+            _OBSERVATIONS[key] = observations
+    return env, observations.copy()
+
+
 def _family_actions(entry: str, scenario: Scenario, batch: int) -> np.ndarray:
     seeds = tuple(range(batch))
-    env = SteerByWireVectorEnv(num_envs=len(seeds), **scenario_env_kwargs(entry, scenario))
-    observations = probe_observations(env, seeds)
+    env, observations = _probe_inputs(scenario_env_kwargs(entry, scenario), seeds)
     policy = policy_for(entry, env)
     reset = getattr(policy, "reset", None)
     if callable(reset):

@@ -55,8 +55,21 @@ class LateNaN(Zero):
         return np.full((len(observation), 1), value), state
 
 
+class Scribbles(Proportional):
+    """Proportional, then overwrites the observations it was given (a policy may; no other policy may notice)."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        actions, state = super().predict(observation, state, episode_start, deterministic)
+        observation[...] = 1.0e3
+        return actions, state
+
+
 def proportional(env):
     return Proportional(env)
+
+
+def scribbles(env):
+    return Scribbles(env)
 
 
 def soft_proportional(env):

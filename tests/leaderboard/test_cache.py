@@ -78,6 +78,20 @@ def test_the_behaviour_fingerprint_follows_the_actions_and_ignores_the_name(suit
     assert behaviour_fingerprint(f"{P}:zero", suite, batch=1) == behaviour_fingerprint(f"{P}:single_only", suite, 1)
 
 
+def test_the_probe_observations_are_recorded_once_and_no_policy_can_change_them_for_another(suite, monkeypatch):
+    from leaderboard import behaviour
+
+    monkeypatch.setattr(behaviour, "_OBSERVATIONS", {})
+    first = behaviour.behaviour_fingerprint(f"{P}:proportional", suite)
+    kept = dict(behaviour._OBSERVATIONS)
+    assert len(kept) == len(behaviour.probe_scenarios(suite))  # one recording per family, kept for the others
+    behaviour.behaviour_fingerprint(f"{P}:scribbles", suite)  # writes into every observation it is given
+    assert behaviour._OBSERVATIONS == kept
+    assert behaviour.behaviour_fingerprint(f"{P}:proportional", suite) == first
+    monkeypatch.setattr(behaviour, "_OBSERVATIONS", {})  # recorded afresh: the same
+    assert behaviour.behaviour_fingerprint(f"{P}:proportional", suite) == first
+
+
 def _record(folder):
     [path] = [p for p in folder.glob("*.json") if p.name != "last-run.json"]
     return path
