@@ -120,7 +120,8 @@ def test_progress_says_one_line_per_policy_cached_or_scored(tmp_path, capsys, ti
     assert cli.main(args) == 0
     err = capsys.readouterr().err
     episodes = tiny_suite().episodes
-    assert "scoring 2 policies (10 episodes), 0 cached; expected about" in err
+    # the seconds so far are said once there is at least one (a busy machine's worker start-up)
+    assert re.search(r"^scoring 2 policies \(10 episodes\), 0 cached; ([0-9]+ s so far, )?expected about", err, re.M)
     assert re.search(rf"^pid: {episodes} episodes in [0-9.]+ s, scored  \[ *[0-9]+% done", err, re.M)
     assert re.search(rf"^z: {episodes} episodes in [0-9.]+ s, scored  \[100% done", err, re.M)
     assert cli.main(args) == 0
