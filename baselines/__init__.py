@@ -20,7 +20,17 @@ from baselines.policy import Controller
 from baselines.smith import SmithPID
 from sbw_gym.entry_points import load
 
-__all__ = ["IMC2DOF", "PID", "POLICIES", "PRIVILEGED", "Controller", "PredictorLQR", "SmithPID", "make_policy"]
+__all__ = [
+    "IMC2DOF",
+    "PID",
+    "POLICIES",
+    "PRIVILEGED",
+    "Controller",
+    "PredictorLQR",
+    "SmithPID",
+    "env_arguments",
+    "make_policy",
+]
 
 #: Stable policy name -> "module:factory"; ``factory(env)`` returns a fresh Controller.
 POLICIES: dict[str, str] = {
@@ -35,10 +45,28 @@ POLICIES: dict[str, str] = {
     "lqr-gentle": "baselines.factories:lqr_gentle",
     "lqr-delay-estimate": "baselines.factories:lqr_delay_estimate",
     "lqr-delay-oracle": "baselines.factories:lqr_delay_oracle",
+    "lqr-timestamps": "baselines.factories:lqr_timestamps",
+    "lqr-packets": "baselines.factories:lqr_packets",
 }
 
 #: Policies that read privileged information (the env built for them with ``observe_delay=True``).
 PRIVILEGED: frozenset[str] = frozenset({"lqr-delay-oracle"})
+
+
+def env_arguments(name: str) -> dict[str, object]:
+    """The env arguments the policy ``name`` needs beyond an env's defaults ({} for most).
+
+    Its factory's ``env_arguments`` (the packets' timestamps in the
+    observation, horizon packets), and ``observe_delay=True`` for a
+    privileged one (:data:`PRIVILEGED`).
+    """
+    if name not in POLICIES:
+        raise ValueError(f"name must be one of {sorted(POLICIES)}, got {name!r}")
+    factory = load(POLICIES[name])
+    arguments = dict(getattr(factory, "env_arguments", None) or {})
+    if getattr(factory, "observe_delay", False):
+        arguments["observe_delay"] = True
+    return arguments
 
 
 def make_policy(name: str, env: object) -> Controller:

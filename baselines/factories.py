@@ -9,6 +9,12 @@ only in simulation; on the bench those two use the simulation tuning
 bench tunings of their own (:mod:`baselines.tuning`), and on the bench both
 model the sensor filter themselves, predicting over the transport delay.
 
+A factory whose policy needs env arguments beyond the scenario's states them
+as its attribute ``env_arguments`` (a dict, e.g. ``{"observe_network": True}``:
+the leaderboard builds that policy's envs with them, and
+``baselines.env_arguments(name)`` lists them); ``observe_delay = True`` marks
+a policy that reads privileged information (the true delay).
+
 A policy that is a preset and nothing more has its factory made by
 :func:`preset_factory`; ``baselines.POLICIES`` names each factory by its
 ``"baselines.factories:name"`` string.
@@ -18,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from baselines.packet_lqr import HORIZON
 from baselines.policy import Controller
 from baselines.presets import preset_for
 from sbw_gym.nominal import nominal_model
@@ -35,6 +42,8 @@ __all__ = [
     "lqr_gentle",
     "lqr_gentle_delay_estimate",
     "lqr_gentle_delay_estimate_ahead",
+    "lqr_packets",
+    "lqr_timestamps",
     "pid",
     "preset_factory",
     "smith_pid",
@@ -127,3 +136,32 @@ def lqr_gentle_delay_estimate_ahead(env: object) -> Controller:
     the unbiased estimate's (90.5 against 87.8 mrad), where 20 ms lowers it.
     """
     return _scheduled(env, "estimate", "lqr-gentle", lag_bias=0.02)
+
+
+def lqr_timestamps(env: object) -> Controller:
+    """The LQR scheduled on the loop's delay read from the packets' timestamps (it needs ``observe_network=True``).
+
+    The delay is the measurement's age plus the actuator's report of its last
+    command packet's delay (:mod:`baselines.scheduled_lqr`, schedule
+    ``"timestamps"``): what a networked controller knows, not privileged.
+    """
+    return _scheduled(env, "timestamps")
+
+
+#: The leaderboard builds this policy's envs with the packets' timestamps in the observation.
+lqr_timestamps.env_arguments = {"observe_network": True}
+
+
+def lqr_packets(env: object) -> Controller:
+    """The predictor LQR as a packet-based predictive controller (it needs ``horizon=HORIZON``, 32).
+
+    Each packet carries its predicted commands for the next 32 periods
+    (:mod:`baselines.packet_lqr`), which the actuator plays through lost packets.
+    """
+    from baselines.packet_lqr import PacketLQR
+
+    return PacketLQR.from_env(env, horizon=HORIZON, **preset_for("lqr", is_bench(env)).kwargs)
+
+
+#: The leaderboard builds this policy's envs to send horizon packets of its length.
+lqr_packets.env_arguments = {"horizon": HORIZON}

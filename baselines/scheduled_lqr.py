@@ -1,4 +1,4 @@
-"""The predictor LQR scheduled on the delay: told it (an oracle), or estimating it online.
+"""The predictor LQR scheduled on the delay: told it (an oracle), estimating it online, or reading timestamps.
 
 :class:`~baselines.lqr.PredictorLQR` carries its state estimate over a fixed
 design delay N. Here N is per row and per step:
@@ -25,6 +25,29 @@ design delay N. Here N is per row and per step:
     ``lag_spacing`` the candidates are that many seconds apart (fewer
     observers, a coarser estimate).
 
+``schedule="timestamps"``
+    N = the loop's delay as the packets' timestamps tell it, read from the
+    observation's ``measurement_age`` and ``command_delay`` fields (the env's
+    ``observe_network=True``): N = (age + command delay) / T, to the nearest
+    period. Not privileged: every networked controller can read when the
+    measurement it holds was taken, and the actuator's report of how long its
+    last command packet took (the report rides on the sensor packets, so it
+    is as old as the measurement). The sensor link's delay is handled by
+    adding it to the command link's: for a linear plant a delay ``a`` on the
+    measurement and ``tau`` on the command act on the loop as one input delay
+    ``a + tau`` (the measured angle is the output of the same plant with its
+    input delayed by ``a + tau``), so the observer, fed with the command that
+    many periods ago, tracks the angle as it was ``a`` ago, and the
+    prediction carries it to when the command arrives. The reference is
+    known now, not ``a`` ago, so the target leads it by the command link's
+    delay alone, ``(tau / T + 1) T``. A measurement is new when its age has
+    not grown by a period since the last step (a held one's grows by exactly
+    T): while sensor packets are lost or late the observer runs on its model
+    alone (no measurement update) and N stays at the last new measurement's
+    age plus the command delay, so that the observer's frame, the angle ``a``
+    ago, does not slide with a measurement that is merely held. This
+    schedule has no compiled kernel: it is stepped through the array code.
+
 The gain K, the observer and the feedforward are the predictor LQR's (its
 tuning, the presets' ``lqr``); only the observer's input lag and the prediction
 horizon follow N.
@@ -43,9 +66,11 @@ from sbw_gym.config import delay_steps
 from sbw_gym.kernels import held_step, held_step_fingerprint
 from sbw_gym.state import views
 
-__all__ = ["SCHEDULES", "DelayScheduledLQR"]
+__all__ = ["SCHEDULES", "TIMESTAMPS", "DelayScheduledLQR"]
 
-SCHEDULES = ("oracle", "estimate")
+SCHEDULES = ("oracle", "estimate", "timestamps")
+#: The observation fields of the timestamps schedule (the env's ``observe_network=True``).
+TIMESTAMPS = ("measurement_age", "command_delay")
 
 
 class DelayScheduledLQR(PredictorLQR):
@@ -55,7 +80,8 @@ class DelayScheduledLQR(PredictorLQR):
     ----------
     schedule
         ``"oracle"`` (read the true base delay from the observation's ``delay``
-        field) or ``"estimate"`` (estimate it online); see the module docstring.
+        field), ``"estimate"`` (estimate it online) or ``"timestamps"`` (read
+        the loop's delay from the packets' timestamps); see the module docstring.
     delay_range
         (low, high) s: the candidate delays of the estimate, and the range the
         oracle's delay is clipped to (default 0.02-0.15 s, the randomized ids').
@@ -89,13 +115,19 @@ class DelayScheduledLQR(PredictorLQR):
     ) -> None:
         if schedule not in SCHEDULES:
             raise ValueError(f"schedule must be one of {SCHEDULES}, got {schedule!r}")
-        self.fields = ("reference", "angle", "commands") + (("delay",) if schedule == "oracle" else ())
+        extra = {"oracle": ("delay",), "timestamps": TIMESTAMPS}.get(schedule, ())
+        self.fields = ("reference", "angle", "commands", *extra)
         try:
             super().__init__(**kwargs)
         except ValueError as error:
             if schedule == "oracle" and "'delay'" in str(error):
                 raise ValueError(
                     "schedule 'oracle' reads the true delay: build it for an env made with observe_delay=True"
+                ) from error
+            if schedule == "timestamps" and "'measurement_age'" in str(error):
+                raise ValueError(
+                    "schedule 'timestamps' reads the packets' timestamps: build it for an env made with "
+                    "observe_network=True"
                 ) from error
             raise
         design = self.design
@@ -140,11 +172,14 @@ class DelayScheduledLQR(PredictorLQR):
             estimates=np.zeros((len(self._c), candidates)),
             score=1e-18 * ((self.lags[:candidates] - nominal) / max(candidates, 1)) ** 2,
         )
+        if schedule == "timestamps":
+            # The last step's measurement age, whether this step's measurement is new, the last new one's age.
+            self._initial.update(age=np.array([np.inf]), fresh=np.ones(1), fresh_age=np.zeros(1))
 
     def compiled_kernel(self):
         """:meth:`current` and :meth:`applied` compiled (the fast-path hook), and the whole hold in one call."""
-        if len(self._c) >= 8:  # the observer's sums in plain order are numpy's only below 8 terms
-            return None
+        if len(self._c) >= 8 or self.schedule == "timestamps":  # the observer's sums in plain order are numpy's
+            return None  # only below 8 terms; the timestamps schedule runs the array code alone
         layout, state, params = self.design.layout, self._state, self.design.params
         oracle = self.schedule == "oracle"
         settings = (
@@ -162,6 +197,14 @@ class DelayScheduledLQR(PredictorLQR):
         if self.schedule == "oracle":
             lag = np.rint(fields["delay"] / self.control_period)
             return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
+        if self.schedule == "timestamps":
+            age = fields["measurement_age"]
+            fresh = age < state["age"][:, 0] + 0.5 * self.control_period
+            state["age"][:, 0] = age
+            state["fresh"][:, 0] = fresh
+            state["fresh_age"][:, 0] = np.where(fresh, age, state["fresh_age"][:, 0])
+            lag = np.rint((state["fresh_age"][:, 0] + fields["command_delay"]) / self.control_period)
+            return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
         used = np.empty(len(fields["angle"]), dtype=np.int64)
         _observe_bank(
             np.ascontiguousarray(fields["angle"], dtype=np.float64), state["priors"], state["estimates"],
@@ -178,7 +221,19 @@ class DelayScheduledLQR(PredictorLQR):
         _predicted_state(np.ascontiguousarray(x), d.copy(), state["commands"], lag, self._powers, self._spreads, p)
         r = fields["reference"]
         rate = self._reference_rate(r, state)
-        return self._law(p, d, r + (lag + 1) * self.control_period * rate, rate)
+        # The command arrives lead - T from now: the whole lag, or with timestamps the command link's part of it.
+        lead = lag + 1 if self.schedule != "timestamps" else np.rint(fields["command_delay"] / self.control_period) + 1
+        return self._law(p, d, r + lead * self.control_period * rate, rate)
+
+    def _measure(self, y, state):
+        """The observer's measurement update; with timestamps, on the rows whose measurement is new only."""
+        if self.schedule != "timestamps":
+            return super()._measure(y, state)
+        prior = state["prior"]
+        innovation = (y - (prior * self._c).sum(axis=-1)) * state["fresh"][:, 0]
+        estimate = prior + np.outer(innovation, self.observer_gain)
+        state["estimate"][:] = estimate
+        return estimate[:, :2], estimate[:, -1]
 
     def _delayed(self, commands, state):
         lag = state["lag"][:, 0].astype(np.int64)

@@ -77,7 +77,7 @@ def probe_observations(env: SteerByWireVectorEnv, seeds: tuple[int, ...]) -> np.
         recorded[k] = observation
         t = k * period
         action = _AMPLITUDE * sum(np.sin(2 * np.pi * f * t) for f in _FREQUENCIES) / len(_FREQUENCIES)
-        observation, *_ = env.step(np.full((env.num_envs, 1), action, dtype=np.float32))
+        observation, *_ = env.step(np.full((env.num_envs, env.horizon), action, dtype=np.float32))
     return recorded
 
 
@@ -106,12 +106,12 @@ def _family_actions(entry: str, scenario: Scenario, batch: int) -> np.ndarray:
     reset = getattr(policy, "reset", None)
     if callable(reset):
         reset()
-    actions = np.empty(observations.shape[:2])  # (steps, N)
+    actions = np.empty((*observations.shape[:2], env.horizon))  # (steps, N, horizon)
     state = None
     start = np.ones(len(seeds), dtype=bool)
     for k in range(len(observations)):
-        decided, state = checked_predict(policy, observations[k], state, start)
-        actions[k] = decided.reshape(-1)
+        decided, state = checked_predict(policy, observations[k], state, start, env.horizon)
+        actions[k] = decided
         start = np.zeros(len(seeds), dtype=bool)
     return actions
 

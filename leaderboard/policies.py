@@ -41,6 +41,7 @@ __all__ = [
     "build_policy",
     "check_policy",
     "checked_predict",
+    "env_arguments",
     "is_privileged",
     "load_factory",
     "parse_policy_argument",
@@ -174,11 +175,32 @@ def load_factory(entry: str) -> Callable[[object], PolicyPredictor]:
     return target
 
 
+def env_arguments(entry: str) -> dict[str, Any]:
+    """The env arguments the entry's policy needs beyond its scenario's (its factory's, {} for none).
+
+    A factory states them as its attribute ``env_arguments`` (a dict, e.g.
+    ``{"observe_network": True, "horizon": 32}``: the packets' timestamps in
+    the observation, horizon packets in the action); ``observe_delay = True``
+    (the privileged mark) adds ``{"observe_delay": True}``.
+    """
+    try:
+        factory = load_factory(entry)
+    except PolicyError:
+        return {}
+    arguments = dict(getattr(factory, "env_arguments", None) or {})
+    if getattr(factory, "observe_delay", False):
+        arguments["observe_delay"] = True
+    return arguments
+
+
 def is_privileged(entry: str) -> bool:
     """Whether the entry's policy reads privileged information: its factory's ``observe_delay`` is True.
 
     Such a policy (the delay oracle) is scored on envs that tell it each
-    episode's true delay (``observe_delay=True``), and marked as such in the tables.
+    episode's true delay (``observe_delay=True``), and marked as such in the
+    tables. A policy's other env arguments (:func:`env_arguments`: the
+    packets' timestamps, horizon packets) are what a real controller has, and
+    do not make it privileged.
     """
     try:
         return bool(getattr(load_factory(entry), "observe_delay", False))
@@ -187,11 +209,8 @@ def is_privileged(entry: str) -> bool:
 
 
 def scenario_env_kwargs(entry: str, scenario: object) -> dict[str, Any]:
-    """The env arguments of ``scenario`` for the entry's policy (the observed delay for a privileged one)."""
-    kwargs = scenario.env_kwargs()
-    if is_privileged(entry):
-        kwargs["observe_delay"] = True
-    return kwargs
+    """The env arguments of ``scenario`` for the entry's policy, with those it needs (:func:`env_arguments`)."""
+    return {**scenario.env_kwargs(), **env_arguments(entry)}
 
 
 def build_policy(entry: str, env: object) -> PolicyPredictor:
@@ -206,18 +225,19 @@ def build_policy(entry: str, env: object) -> PolicyPredictor:
     return policy
 
 
-def check_policy(policy: PolicyPredictor, observations: np.ndarray) -> np.ndarray:
+def check_policy(policy: PolicyPredictor, observations: np.ndarray, horizon: int = 1) -> np.ndarray:
     """One ``predict`` on a batch of first observations; the actions, or :class:`PolicyError`."""
-    return checked_predict(policy, observations, None, np.ones(len(observations), dtype=bool))[0]
+    return checked_predict(policy, observations, None, np.ones(len(observations), dtype=bool), horizon)[0]
 
 
 def checked_predict(
-    policy: PolicyPredictor, observations: np.ndarray, state: Any, episode_start: np.ndarray
+    policy: PolicyPredictor, observations: np.ndarray, state: Any, episode_start: np.ndarray, horizon: int = 1
 ) -> tuple[np.ndarray, Any]:
-    """``policy.predict`` on a batch, checked: the actions (float64, shape (N, 1)) and the next state.
+    """``policy.predict`` on a batch, checked: the actions (float64, shape (N, horizon)) and the next state.
 
     Raises :class:`PolicyError` saying why when ``predict`` raises or returns
-    anything but ``(actions, state)`` with one finite action per observation.
+    anything but ``(actions, state)`` with one finite action (a horizon
+    packet of ``horizon`` on an env that sends them) per observation.
     """
     n = len(observations)
     try:
@@ -227,6 +247,6 @@ def checked_predict(
     if not isinstance(output, tuple) or len(output) != 2:
         raise PolicyError(f"predict must return (actions, state), got a {type(output).__name__}")
     try:
-        return policy_actions(output[0], n, argument="predict"), output[1]
+        return policy_actions(output[0], n, argument="predict", horizon=horizon), output[1]
     except ValueError as error:
         raise PolicyError(str(error)) from error

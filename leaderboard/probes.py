@@ -184,7 +184,7 @@ def probe_entry(entry: str, scenario: Scenario) -> Probe:
         try:
             env = SteerByWireVectorEnv(num_envs=batch, **scenario_env_kwargs(entry, scenario))
             observations, _ = env.reset(seed=list(range(batch)))
-            check_policy(policy_for(entry, env), observations)
+            check_policy(policy_for(entry, env), observations, env.horizon)
         except Exception as exception:
             reason = reason or describe(exception)
             continue

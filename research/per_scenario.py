@@ -115,12 +115,11 @@ def _errors(env_id: str, name: str, seeds: list[int]) -> np.ndarray:
 
     torch.set_num_threads(1)
     import agents
-    from baselines import PRIVILEGED, make_policy
+    from baselines import env_arguments, make_policy
 
     kwargs = dict(gym.spec(env_id).kwargs)
     if name in BASELINES:
-        extra = {"observe_delay": True} if name in PRIVILEGED else {}
-        return episode_errors(lambda env: make_policy(name, env), {**kwargs, **extra}, seeds)
+        return episode_errors(lambda env: make_policy(name, env), {**kwargs, **env_arguments(name)}, seeds)
     if name in FACTORIES:
         return episode_errors(load(FACTORIES[name]), kwargs, seeds)
     return episode_errors(lambda env: agents.load(name, env=env), kwargs, seeds)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import agents
-from baselines import POLICIES, PRIVILEGED, make_policy
+from baselines import POLICIES, PRIVILEGED, env_arguments, make_policy
 from sbw_gym.wrapped_policy import WrappedPolicy
 
 ENV_ID = "sbw_gym/SteerByWireRandom-v1"
@@ -54,7 +54,7 @@ def test_every_policy_acts_the_same_in_the_plain_loop_and_in_evaluate_policy(kin
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    kwargs = {**SHORT, "observe_delay": kind in PRIVILEGED}
+    kwargs = {**SHORT, **(env_arguments(kind) if kind in POLICIES else {})}
     env = gym.make(ENV_ID, **kwargs)
     policy = KINDS[kind](env)
     parameters = list(inspect.signature(policy.predict).parameters)

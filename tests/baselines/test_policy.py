@@ -10,7 +10,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 import sbw_gym
-from baselines import POLICIES, PRIVILEGED, factories, make_policy
+from baselines import POLICIES, env_arguments, factories, make_policy
 from baselines.imc import IMC2DOF
 from baselines.policy import design_inputs
 from baselines.presets import BENCH, SIM, preset_for
@@ -23,7 +23,7 @@ SHORT = {"episode_duration": 0.5}  # 500 steps: the paper ramp's first half seco
 @pytest.mark.parametrize("name", sorted(POLICIES))
 def test_evaluate_policy_single_and_batched_identical(name):
     # Monitor (as make_vec_env wraps each env) so both report the same, Monitor-rounded, episode rewards.
-    short = {**SHORT, "observe_delay": name in PRIVILEGED}
+    short = {**SHORT, **env_arguments(name)}
     env = Monitor(gym.make("sbw_gym/SteerByWire-v1", max_episode_steps=500, **short))
     single, _ = evaluate_policy(make_policy(name, env), env, n_eval_episodes=2, return_episode_rewards=True)
     vec = make_vec_env("sbw_gym/SteerByWire-v1", n_envs=3, env_kwargs={"max_episode_steps": 500, **short})
@@ -41,7 +41,7 @@ def test_evaluate_policy_single_and_batched_identical(name):
 def test_batch_equals_single(name):
     """Three envs with different delays in one batch act exactly as three single envs."""
     kwargs = {"delay": (0.03, 0.15), "reference": "random", "params": "bench", **SHORT}
-    kwargs["observe_delay"] = name in PRIVILEGED
+    kwargs.update(env_arguments(name))
     venv = sbw_gym.SteerByWireVectorEnv(num_envs=3, **kwargs)
     batched = evaluate(make_policy(name, venv), env=venv, seeds=[5, 6, 7], record=True)
     for seed, result in zip([5, 6, 7], batched, strict=True):
