@@ -5,7 +5,7 @@ reference) and the seeds its episodes reset with; all of a scenario's seeds
 run as one batch in the vector env. Scenarios belong to a *group*, the unit
 the leaderboard aggregates and ranks over.
 
-The default suite, ``sbw-suite`` version 2 (:data:`DEFAULT_SUITE`):
+The default suite, ``sbw-suite`` version 3 (:data:`DEFAULT_SUITE`):
 
 ============  ===============================================================  =======
 group         scenarios                                                        seeds
@@ -20,10 +20,16 @@ jitter        random references, 90 ms +- 30 ms per command                    1
 bench         the bench plant (45 ms transport + 35 ms sensor low-pass +       4 each
               noise): bench-ramp, bench-sine, bench-chirp (Figs. 9-11)
 mismatch      random references at 90 ms on the two mismatched plants below    8 each
+network       random references on the links of ``SteerByWireNetwork-v1``      8 each
+              (command delay 20-100 ms, sensor link 5-20 ms, both on a CAN
+              bus, losses on both links in bursts of 4): loss rates 0, 5, 10,
+              20% at the id's 40% bus load, and 5% with no bus and at 70%
+              (:data:`NETWORK_CONDITIONS`)
 ============  ===============================================================  =======
 
-That is 17 scenarios and 105 episodes per policy. Version 1
-(:data:`SUITE_V1`, kept and pinned) is the same but for the paper group: the
+That is 23 scenarios and 153 episodes per policy. Version 2
+(:data:`SUITE_V2`, kept and pinned) is the same without the network group.
+Version 1 (:data:`SUITE_V1`, kept and pinned) is version 2 but for the paper group: the
 reading of ``sbw_gym/SteerByWire-v1`` (stick-slip friction, the ramp at
 0.25 rad/s), which puts one of the paper's ten 90 ms numbers within 15%
 where v2's reading puts all ten and reproduces its claims C1-C6
@@ -58,16 +64,18 @@ from typing import Any
 from sbw_gym.config import DEFAULT_DELAY, DEFAULT_EPISODE_DURATION, FRICTION_LAWS
 from sbw_gym.params import PRESETS, SteerByWireParams
 from sbw_gym.references import PRESET_REFERENCES
-from sbw_gym.registration import ENV_KWARGS
+from sbw_gym.registration import ENV_KWARGS, NETWORK
 
 __all__ = [
     "DEFAULT_SUITE",
+    "NETWORK_CONDITIONS",
     "PLANTS",
     "PUBLISHED_SUITES",
     "QUICK_SUITE",
     "REFERENCES",
     "SUITES",
     "SUITE_V1",
+    "SUITE_V2",
     "Plant",
     "Scenario",
     "Suite",
@@ -146,6 +154,19 @@ class Scenario:
         Episode length (s); the suites use the env's 5 s, tests shorten it.
     friction
         The plant's friction law, one of :data:`sbw_gym.config.FRICTION_LAWS`.
+    packet_loss
+        The stationary share of packets lost on each link (command and sensor),
+        in [0, 1): 0 for none.
+    loss_burst
+        The mean length of a burst of losses (packets, >= 1; a Gilbert-Elliott
+        channel, ``sbw_gym.network.LossChannel.bursts``).
+    sensor_delay
+        The sensor link's delay (s), or a (low, high) range drawn per episode.
+    bus_load
+        The CAN bus's load by the other ECUs' traffic (``bus_load`` of the
+        env), or None for no bus.
+    bus_priority
+        The share of that traffic above ours.
     """
 
     name: str
@@ -157,6 +178,11 @@ class Scenario:
     seeds: tuple[int, ...] = (0,)
     episode_duration: float = DEFAULT_EPISODE_DURATION
     friction: str = _DEFAULT_FRICTION
+    packet_loss: float = 0.0
+    loss_burst: float = 1.0
+    sensor_delay: float | tuple[float, float] = 0.0
+    bus_load: float | None = None
+    bus_priority: float = 0.5
 
     def __post_init__(self) -> None:
         if not self.name or not self.group:
@@ -174,8 +200,29 @@ class Scenario:
             )
         if not self.seeds or len(set(self.seeds)) != len(self.seeds) or any(s < 0 for s in self.seeds):
             raise ValueError(f"scenario {self.name!r}: seeds must be distinct integers >= 0, got {self.seeds!r}")
-        if isinstance(self.delay, list):
-            object.__setattr__(self, "delay", tuple(self.delay))
+        for name in ("delay", "sensor_delay"):
+            if isinstance(getattr(self, name), list):
+                object.__setattr__(self, name, tuple(getattr(self, name)))
+        if not 0 <= self.packet_loss < 1 or self.loss_burst < 1:
+            raise ValueError(
+                f"scenario {self.name!r}: packet_loss must be in [0, 1) and loss_burst >= 1, "
+                f"got {self.packet_loss!r}, {self.loss_burst!r}"
+            )
+
+    @property
+    def networked(self) -> bool:
+        """Whether the scenario has a network beyond the delay line: losses, a sensor link or a bus."""
+        return bool(self.packet_loss) or self.sensor_delay != 0.0 or self.bus_load is not None
+
+    def network_kwargs(self) -> dict[str, Any]:
+        """The env's network arguments of this scenario ({} without a network)."""
+        if not self.networked:
+            return {}
+        loss = {"loss": self.packet_loss, "burst": self.loss_burst} if self.packet_loss else 0.0
+        kwargs = {"packet_loss": loss, "sensor_packet_loss": loss, "sensor_delay": self.sensor_delay}
+        if self.bus_load is not None:
+            kwargs.update(bus_load=self.bus_load, bus_priority=self.bus_priority)
+        return kwargs
 
     @property
     def fixed_delay(self) -> float | None:
@@ -198,10 +245,15 @@ class Scenario:
             "reference": self.reference if self.reference in PRESET_REFERENCES else REFERENCES[self.reference],
             "episode_duration": self.episode_duration,
             "friction": self.friction,
+            **self.network_kwargs(),
         }
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready description (the form results files record; the friction law only when not the default)."""
+        """A JSON-ready description (the form results files record).
+
+        The friction law only when not the default, the network's fields only for a networked scenario: a
+        scenario without either has the description it had before they existed (and its suite the fingerprint).
+        """
         data = {
             "name": self.name,
             "group": self.group,
@@ -214,6 +266,15 @@ class Scenario:
         }
         if self.friction != _DEFAULT_FRICTION:
             data["friction"] = self.friction
+        if self.networked:
+            sensor = self.sensor_delay
+            data.update(
+                packet_loss=self.packet_loss,
+                loss_burst=self.loss_burst,
+                sensor_delay=list(sensor) if isinstance(sensor, tuple) else sensor,
+                bus_load=self.bus_load,
+                bus_priority=self.bus_priority,
+            )
         return data
 
 
@@ -289,8 +350,6 @@ class Suite:
         for s in data["scenarios"]:
             s = dict(s)
             s["seeds"] = tuple(s["seeds"])
-            if isinstance(s["delay"], list):
-                s["delay"] = tuple(s["delay"])
             scenarios.append(Scenario(**s))
         return cls(data["name"], str(data["version"]), tuple(scenarios))
 
@@ -314,6 +373,23 @@ def _scenario(
     return Scenario(name, group, plant, reference, delay, jitter, tuple(range(seeds)), friction=friction)
 
 
+#: The network group's links: the network id's (``sbw_gym.registration.NETWORK``) at other loss rates and loads.
+_NETWORK = NETWORK
+#: The network group's (loss rate, bus load) pairs: the loss rates at the network id's load, then the loads
+#: (none, the id's, near the bus's limit of 0.73 at 1 Mbit/s and 1 kHz) at its loss rate.
+NETWORK_CONDITIONS = ((0.0, 0.4), (0.05, 0.4), (0.1, 0.4), (0.2, 0.4), (0.05, None), (0.05, 0.7))
+
+
+def _network_scenario(loss: float, load: float | None, seeds: int) -> Scenario:
+    bus = "nobus" if load is None else f"bus{load:g}"
+    name = f"network/random/loss{loss:g}-{bus}"
+    return Scenario(
+        name, "network", _NETWORK["params"], _NETWORK["reference"], _NETWORK["delay"], seeds=tuple(range(seeds)),
+        packet_loss=loss, loss_burst=_NETWORK["packet_loss"]["burst"], sensor_delay=_NETWORK["sensor_delay"],
+        bus_load=load, bus_priority=_NETWORK["bus_priority"],
+    )  # fmt: skip
+
+
 def _default_scenarios(version: int) -> tuple[Scenario, ...]:
     if version == 1:
         scenarios = [_scenario("paper", "sim", "paper-ramp", d, 1) for d in _SWEEP_DELAYS]
@@ -329,13 +405,17 @@ def _default_scenarios(version: int) -> tuple[Scenario, ...]:
     scenarios += [
         _scenario("mismatch", plant, "random", 0.09, 8, condition=plant) for plant in PLANTS if "mis" in plant
     ]
+    if version >= 3:
+        scenarios += [_network_scenario(loss, load, 8) for loss, load in NETWORK_CONDITIONS]
     return tuple(scenarios)
 
 
 #: Version 1: the paper group at ``sbw_gym/SteerByWire-v1``'s reading (published; kept to reproduce its results).
 SUITE_V1 = Suite("sbw-suite", "1", _default_scenarios(1))
-#: Version 2, the default: the paper group at ``sbw_gym/SteerByWire-v2``'s reading, the other groups as in v1.
-DEFAULT_SUITE = Suite("sbw-suite", "2", _default_scenarios(2))
+#: Version 2: the paper group at ``sbw_gym/SteerByWire-v2``'s reading, the other groups as in v1 (published).
+SUITE_V2 = Suite("sbw-suite", "2", _default_scenarios(2))
+#: Version 3, the default: version 2 and the network group.
+DEFAULT_SUITE = Suite("sbw-suite", "3", _default_scenarios(3))
 
 
 def _subset(suite: Suite, name: str, picks: Sequence[tuple[str, int]]) -> Suite:
@@ -358,6 +438,7 @@ QUICK_SUITE = _subset(
         ("jitter/random/90+-30ms", 2),
         ("bench/bench-sine/45ms", 2),
         ("mismatch/random/mismatch-plus", 2),
+        ("network/random/loss0.05-bus0.4", 2),
     ],
 )
 
@@ -365,7 +446,7 @@ SUITES: dict[str, Suite] = {DEFAULT_SUITE.name: DEFAULT_SUITE, QUICK_SUITE.name:
 
 #: Every published suite by (name, version).
 PUBLISHED_SUITES: dict[tuple[str, str], Suite] = {
-    (suite.name, suite.version): suite for suite in (SUITE_V1, DEFAULT_SUITE, QUICK_SUITE)
+    (suite.name, suite.version): suite for suite in (SUITE_V1, SUITE_V2, DEFAULT_SUITE, QUICK_SUITE)
 }
 
 

@@ -3,29 +3,45 @@ from __future__ import annotations
 import gymnasium as gym
 import pytest
 
-from leaderboard.suite import DEFAULT_SUITE, PLANTS, QUICK_SUITE, SUITE_V1, Scenario, Suite, get_suite
+from leaderboard.suite import (
+    DEFAULT_SUITE,
+    NETWORK_CONDITIONS,
+    PLANTS,
+    QUICK_SUITE,
+    SUITE_V1,
+    SUITE_V2,
+    Scenario,
+    Suite,
+    get_suite,
+)
 from sbw_gym import PRESETS, SteerByWireVectorEnv, nominal_model
 from sbw_gym.registration import ENV_IDS
 
 # Changing the default suite's content changes this fingerprint. Then bump
 # DEFAULT_SUITE's version (results record it) and update the pins here.
-PUBLISHED = {("sbw-suite", "1"): "30a11b93e9255774", ("sbw-suite", "2"): "88cf727354726288"}
+PUBLISHED = {
+    ("sbw-suite", "1"): "30a11b93e9255774",
+    ("sbw-suite", "2"): "88cf727354726288",
+    ("sbw-suite", "3"): "cbcab515ac3b150a",
+}
 
 
 def test_published_suite_content_is_pinned_to_its_version():
     assert PUBLISHED[(DEFAULT_SUITE.name, DEFAULT_SUITE.version)] == DEFAULT_SUITE.fingerprint()
     assert PUBLISHED[(SUITE_V1.name, SUITE_V1.version)] == SUITE_V1.fingerprint()
+    assert PUBLISHED[(SUITE_V2.name, SUITE_V2.version)] == SUITE_V2.fingerprint()
     assert get_suite("sbw-suite") is DEFAULT_SUITE and get_suite("sbw-suite", "1") is SUITE_V1
-    with pytest.raises(ValueError, match=r"version of suite 'sbw-suite' must be one of \['1', '2'\], got '3'"):
-        get_suite("sbw-suite", "3")
+    assert get_suite("sbw-suite", "2") is SUITE_V2
+    with pytest.raises(ValueError, match=r"version of suite 'sbw-suite' must be one of \['1', '2', '3'\], got '4'"):
+        get_suite("sbw-suite", "4")
 
 
 def test_version_2_moves_only_the_paper_group_to_the_registered_paper_env():
     """v2's paper scenarios are sbw_gym/SteerByWire-v2 at each delay; every other scenario is v1's."""
     v1 = {s.name: s for s in SUITE_V1.scenarios if s.group != "paper"}
-    v2 = {s.name: s for s in DEFAULT_SUITE.scenarios if s.group != "paper"}
+    v2 = {s.name: s for s in SUITE_V2.scenarios if s.group != "paper"}
     assert v1 == v2
-    paper = [s for s in DEFAULT_SUITE.scenarios if s.group == "paper"]
+    paper = [s for s in SUITE_V2.scenarios if s.group == "paper"]
     assert [s.delay for s in paper] == [s.delay for s in SUITE_V1.scenarios if s.group == "paper"]
     assert {(s.reference, s.friction) for s in SUITE_V1.scenarios if s.group == "paper"} == {
         ("paper-ramp", "stick-slip")
@@ -40,6 +56,41 @@ def test_version_2_moves_only_the_paper_group_to_the_registered_paper_env():
     assert "friction" not in SUITE_V1.to_dict()["scenarios"][0]
 
 
+def test_version_3_adds_only_the_network_group_on_the_network_ids_links():
+    """v3 is v2 and the network group: the links of SteerByWireNetwork-v1 at the listed loss rates and bus loads."""
+    assert DEFAULT_SUITE.scenarios[: len(SUITE_V2.scenarios)] == SUITE_V2.scenarios
+    network = DEFAULT_SUITE.scenarios[len(SUITE_V2.scenarios) :]
+    assert {s.group for s in network} == {"network"}
+    assert [(s.packet_loss, s.bus_load) for s in network] == list(NETWORK_CONDITIONS)
+    assert all(len(s.seeds) >= 4 for s in network)  # enough episodes for an interval
+    registered = gym.spec("sbw_gym/SteerByWireNetwork-v1").kwargs
+    the_id = SteerByWireVectorEnv(num_envs=1, **registered).config.network
+    for scenario in network:
+        kwargs = scenario.env_kwargs()
+        config = SteerByWireVectorEnv(num_envs=1, **kwargs).config
+        assert config.delay.nominal == pytest.approx(0.06) and kwargs["delay"] == registered["delay"]
+        assert config.network.sensor_delay == the_id.sensor_delay
+        if scenario.packet_loss:
+            assert config.network.command_loss.stationary_loss == pytest.approx(scenario.packet_loss)
+            assert config.network.command_loss.mean_burst == pytest.approx(4.0)
+            assert config.network.sensor_loss == config.network.command_loss
+        else:
+            assert config.network.command_loss is None and config.network.sensor_loss is None
+        if scenario.bus_load is None:
+            assert config.network.bus is None
+        else:
+            assert config.network.bus.load == scenario.bus_load and config.network.bus.priority == 0.25
+    assert (
+        DEFAULT_SUITE.scenario("network/random/loss0.05-bus0.4").env_kwargs()["packet_loss"]
+        == (registered["packet_loss"])
+    )
+    # The network's fields enter a scenario's description only for a networked scenario (v1, v2 unchanged).
+    assert "packet_loss" not in SUITE_V2.to_dict()["scenarios"][-1]
+    assert DEFAULT_SUITE.to_dict()["scenarios"][-1]["bus_load"] == 0.7
+    with pytest.raises(ValueError, match=r"packet_loss must be in \[0, 1\) and loss_burst >= 1"):
+        Scenario("a", "g", "sim", "random", 0.09, packet_loss=1.0)
+
+
 def test_fingerprint_changes_with_any_scenario_field():
     base = DEFAULT_SUITE.scenarios[0]
     changed = Scenario(**{**base.__dict__, "seeds": (0, 1)})
@@ -49,7 +100,7 @@ def test_fingerprint_changes_with_any_scenario_field():
 
 def test_default_suite_covers_the_issue():
     s = DEFAULT_SUITE
-    assert set(s.groups) == {"paper", "delay-sweep", "random-delay", "jitter", "bench", "mismatch"}
+    assert set(s.groups) == {"paper", "delay-sweep", "random-delay", "jitter", "bench", "mismatch", "network"}
     assert {sc.reference for sc in s.scenarios} == {
         "paper-ramp-v2",
         "bench-ramp",
@@ -86,7 +137,7 @@ def test_quick_suite_is_a_prefix_subset_of_the_default():
         full = DEFAULT_SUITE.scenario(sc.name)
         assert full.seeds[: len(sc.seeds)] == sc.seeds
         assert {**full.__dict__, "seeds": sc.seeds} == sc.__dict__
-    assert len(set(sc.group for sc in QUICK_SUITE.scenarios)) == 6
+    assert len(set(sc.group for sc in QUICK_SUITE.scenarios)) == 7
 
 
 def test_suite_round_trips_through_its_dict():
