@@ -239,6 +239,8 @@ def _figure_caption(name: str) -> str:
     stem = name[:-4]
     if stem == "delay":
         return "delay.png: mean absolute tracking error against the delay (every policy; the top ones highlighted)"
+    if stem == "network":
+        return "network.png: mean absolute tracking error against the packet loss rate (the network group)"
     if stem.startswith("tracking-"):
         return f"{name}: angle and tracking error of the top policies on {stem[len('tracking-') :]}"
     return name

@@ -9,6 +9,8 @@
   family, are highlighted, each with its own colour and marker and listed in
   the legend; the rest are thin grey lines. Every line is labelled at its end
   with its place in the leaderboard and its name.
+- ``network.png``: mean absolute tracking error against the packet loss
+  rate, from the network group (:mod:`leaderboard.network_plot`).
 - ``tracking-<reference>.png``: the angle and the tracking error of the top
   policies on each named reference (:meth:`leaderboard.suite.Suite.tracking_scenarios`:
   the paper ramp on the sim plant at 90 ms, the bench references on the bench),
@@ -548,5 +550,9 @@ def write_figures(
     written: list[Path] = []
     if delay_figure(document, out / "delay.png", order):
         written.append(out / "delay.png")
+    from leaderboard.network_plot import FIGURE_NAME, network_figure
+
+    if network_figure(document, out / FIGURE_NAME, order):
+        written.append(out / FIGURE_NAME)
     paths, warnings = tracking_figures(document, out, list(order)[:top], trajectories)
     return written + paths, warnings
