@@ -100,9 +100,9 @@ class PacketLQR(PredictorLQR):
     Parameters
     ----------
     horizon
-        Commands per packet K, more than the design's delay in periods: the env must send horizon packets of
-        the same length (``horizon=K``); its actions then have shape (K,)
-        for one observation and (N, K) for a batch.
+        Commands per packet K, more than the design's delay in periods: the
+        env must send horizon packets of the same length (``horizon=K``); the
+        actions then have shape (K,) for one observation and (N, K) for a batch.
     plan
         How the entries after the command now are predicted: ``"feedforward"``
         (default) or ``"closed-loop"`` (see the module docstring).

@@ -50,7 +50,7 @@ def test_the_estimate_lowers_the_lqr_error_on_random_delays():
 
 
 def test_bad_arguments_are_named():
-    with pytest.raises(ValueError, match=r"schedule must be one of \('oracle', 'estimate'\), got 'x'"):
+    with pytest.raises(ValueError, match=r"schedule must be one of \('oracle', 'estimate', 'timestamps'\), got 'x'"):
         DelayScheduledLQR("x")
     env = SteerByWireVectorEnv(num_envs=1)
     with pytest.raises(ValueError, match=r"schedule 'oracle' reads the true delay: .*observe_delay=True"):
