@@ -153,9 +153,9 @@ lqr_timestamps.env_arguments = {"observe_network": True}
 
 
 def lqr_packets(env: object) -> Controller:
-    """The predictor LQR as a packet-based predictive controller (it needs ``horizon=HORIZON``, 32).
+    """The predictor LQR as a packet-based predictive controller (it needs ``horizon=HORIZON``, 200).
 
-    Each packet carries its predicted commands for the next 32 periods
+    Each packet carries its predicted commands for the next 200 periods
     (:mod:`baselines.packet_lqr`), which the actuator plays through lost packets.
     """
     from baselines.packet_lqr import PacketLQR

@@ -73,10 +73,12 @@ at most 100 ms (the actuator ECU's latency) plus the bus's worst case, 4.9 ms
 at 70% load (Davis et al.), 105 periods at 1 kHz; losses come in bursts of 4
 on average, geometric (a burst is longer than ``n`` packets with probability
 ``(3/4)**n``), and 27 more periods bridge any burst up to 27 packets, all but
-one burst in 2,300 (``0.75**27``: once in ten 5 s episodes at 20% loss). So
-``K = 132``, within the observation's 200-command history. A longer plan
-costs the controller time and would only play, if ever, commands ever
-further from feedback.
+one burst in 2,300 (``0.75**27``: once in ten 5 s episodes at 20% loss):
+132 periods. One policy runs every scenario of the suite, whose longest
+delay is 150 ms (the delay sweep), where its command sits at entry 150; so
+``K = 200``, the observation's whole history (the env's largest horizon),
+which covers both. The plan beyond what a packet is ever played for costs
+next to nothing: it is one vectorized line.
 """
 
 from __future__ import annotations
@@ -91,7 +93,7 @@ __all__ = ["HORIZON", "PLANS", "PacketLQR"]
 #: The plans of the commands after the one now (see the module docstring).
 PLANS = ("feedforward", "closed-loop")
 #: Commands per packet of the shipped packet LQR (see the module docstring).
-HORIZON = 132
+HORIZON = 200
 
 
 class PacketLQR(PredictorLQR):

@@ -47,6 +47,13 @@ design delay N. Here N is per row and per step:
     age plus the command delay, so that the observer's frame, the angle ``a``
     ago, does not slide with a measurement that is merely held. This
     schedule has no compiled kernel: it is stepped through the array code.
+    The command delay is the running mean of the reports (time constant
+    ``estimator_time``, from the first report on): a packet's own delay
+    jitters, and a lag that jumped with each report would leave the observer
+    no consistent model (measured on the quick suite's jitter scenario, 90
+    +- 30 ms per command, 2 seeds: 107 mrad on each report, 14.0 on their
+    mean, the LQR 10.4; the per-command jitter is still this schedule's weak
+    spot); with a fixed delay the mean is that delay, exactly.
 
 The gain K, the observer and the feedforward are the predictor LQR's (its
 tuning, the presets' ``lqr``); only the observer's input lag and the prediction
@@ -174,7 +181,14 @@ class DelayScheduledLQR(PredictorLQR):
         )
         if schedule == "timestamps":
             # The last step's measurement age, whether this step's measurement is new, the last new one's age.
-            self._initial.update(age=np.array([np.inf]), fresh=np.ones(1), fresh_age=np.zeros(1))
+            # and the running mean of the actuator's delay reports, from the first (whether one has come yet).
+            self._initial.update(
+                age=np.array([np.inf]),
+                fresh=np.ones(1),
+                fresh_age=np.zeros(1),
+                report=np.zeros(1),
+                reported=np.zeros(1),
+            )
 
     def compiled_kernel(self):
         """:meth:`current` and :meth:`applied` compiled (the fast-path hook), and the whole hold in one call."""
@@ -203,7 +217,11 @@ class DelayScheduledLQR(PredictorLQR):
             state["age"][:, 0] = age
             state["fresh"][:, 0] = fresh
             state["fresh_age"][:, 0] = np.where(fresh, age, state["fresh_age"][:, 0])
-            lag = np.rint((state["fresh_age"][:, 0] + fields["command_delay"]) / self.control_period)
+            report, mean = fields["command_delay"], state["report"][:, 0]
+            first = (report > 0) & (state["reported"][:, 0] == 0)
+            state["report"][:, 0] = np.where(first, report, mean + self._leak * (report - mean) * (report > 0))
+            state["reported"][:, 0] = np.maximum(state["reported"][:, 0], report > 0)
+            lag = np.rint((state["fresh_age"][:, 0] + state["report"][:, 0]) / self.control_period)
             return np.clip(lag, self.lags[0], self.lags[-1]).astype(np.int64)
         used = np.empty(len(fields["angle"]), dtype=np.int64)
         _observe_bank(
@@ -222,7 +240,7 @@ class DelayScheduledLQR(PredictorLQR):
         r = fields["reference"]
         rate = self._reference_rate(r, state)
         # The command arrives lead - T from now: the whole lag, or with timestamps the command link's part of it.
-        lead = lag + 1 if self.schedule != "timestamps" else np.rint(fields["command_delay"] / self.control_period) + 1
+        lead = lag + 1 if self.schedule != "timestamps" else np.rint(state["report"][:, 0] / self.control_period) + 1
         return self._law(p, d, r + lead * self.control_period * rate, rate)
 
     def _measure(self, y, state):

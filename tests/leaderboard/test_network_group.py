@@ -30,8 +30,8 @@ TINY = Suite("tiny-network", "t1", (_network(0.0, 0.4), _network(0.2, 0.4), _net
 
 def test_a_policy_gets_its_env_arguments_and_is_not_privileged_by_them():
     scenario = DEFAULT_SUITE.scenario("network/random/loss0.1-bus0.4")
-    assert env_arguments(PACKETS) == {"horizon": 132} and env_arguments(TIMESTAMPS) == {"observe_network": True}
-    assert scenario_env_kwargs(PACKETS, scenario) == {**scenario.env_kwargs(), "horizon": 132}
+    assert env_arguments(PACKETS) == {"horizon": 200} and env_arguments(TIMESTAMPS) == {"observe_network": True}
+    assert scenario_env_kwargs(PACKETS, scenario) == {**scenario.env_kwargs(), "horizon": 200}
     assert scenario_env_kwargs(TIMESTAMPS, scenario)["observe_network"] is True
     assert scenario_env_kwargs("baselines.factories:lqr_delay_oracle", scenario)["observe_delay"] is True
     assert not is_privileged(PACKETS) and not is_privileged(TIMESTAMPS)
@@ -73,3 +73,16 @@ def test_the_figure_draws_error_against_loss_per_family(run, tmp_path):
     # A suite without a loss sweep draws nothing.
     plain = {**run, "suite": Suite("one", "1", (_network(0.05, None),)).to_dict()}
     assert network_figure(plain, tmp_path / "none.png", ["lqr"]) is False and not (tmp_path / "none.png").exists()
+
+
+def test_the_network_baselines_build_for_every_scenario_of_the_suite():
+    """One horizon fits every scenario: the packet LQR's command sits at its design delay's entry, up to 150 ms."""
+    from leaderboard.jobs import policy_for
+    from sbw_gym import SteerByWireVectorEnv
+
+    for scenario in DEFAULT_SUITE.scenarios:
+        for entry in (PACKETS, TIMESTAMPS):
+            env = SteerByWireVectorEnv(num_envs=1, **scenario_env_kwargs(entry, scenario))
+            observation, _ = env.reset(seed=0)
+            actions, _ = policy_for(entry, env).predict(observation)
+            assert actions.shape == (1, env.horizon), (entry, scenario.name)
