@@ -12,6 +12,15 @@ True
 
 from __future__ import annotations
 
-from agents.registry import MODELS_DIR, ModelFileError, available, factory, load, make, read_metadata
+from agents.registry import (
+    MODELS_DIR,
+    ModelFileError,
+    available,
+    env_arguments,
+    factory,
+    load,
+    make,
+    read_metadata,
+)
 
-__all__ = ["MODELS_DIR", "ModelFileError", "available", "factory", "load", "make", "read_metadata"]
+__all__ = ["MODELS_DIR", "ModelFileError", "available", "env_arguments", "factory", "load", "make", "read_metadata"]

@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from sbw_gym.features import HistoryFeatures
+from sbw_gym.plans import HorizonPlan
 from sbw_gym.wrapped_policy import WrappedPolicy
 
 __all__ = ["AgentPolicy", "deterministic_actions", "float64_copy", "normalized", "recurrent_actions"]
@@ -178,6 +179,9 @@ class AgentPolicy(WrappedPolicy):
         Bound of the residual correction (fraction of the current limit).
     name
         The model's name, for messages.
+    plan
+        For an agent that sends horizon packets, how its decision becomes them (see
+        :class:`~sbw_gym.wrapped_policy.WrappedPolicy`); None for one command per step.
     """
 
     def __init__(
@@ -189,6 +193,7 @@ class AgentPolicy(WrappedPolicy):
         base: object | None = None,
         residual_scale: float = 0.2,
         name: str = "agent",
+        plan: HorizonPlan | None = None,
     ) -> None:
         super().__init__(
             network,
@@ -199,6 +204,8 @@ class AgentPolicy(WrappedPolicy):
             residual_scale=residual_scale,
             normalize=(lambda x: normalized(x, normalize)) if normalize is not None else None,
             name=name,
+            plan=plan,
+            network=features.network,
         )
         self.network = network
         self.statistics = normalize

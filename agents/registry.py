@@ -31,14 +31,17 @@ import numpy as np
 from agents.policy import AgentPolicy
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.features import DEFAULT_HISTORY, HistoryFeatures
+from sbw_gym.plans import HorizonPlan
 
 __all__ = [
+    "INTERFACE",
     "MODELS_DIR",
     "ModelFileError",
     "acting_settings",
     "agent_policy",
     "available",
     "design_features",
+    "env_arguments",
     "factory",
     "load",
     "load_network",
@@ -98,6 +101,7 @@ def acting_settings(meta: dict[str, Any]) -> dict[str, Any]:
         "base": agent.get("base"),
         "residual_scale": float(agent.get("residual_scale") or 0.0),
         "normalize_obs": bool(agent.get("normalize_obs")),
+        "plan": agent.get("plan"),
     }
 
 
@@ -115,6 +119,7 @@ def design_features(design: dict[str, Any]) -> HistoryFeatures:
         history=int(design.get("history", DEFAULT_HISTORY)),
         decision_period=int(design["action_repeat"]),
         control_period=float(design.get("control_period", DEFAULT_CONTROL_PERIOD)),
+        network=bool(design.get("network", False)),
     )
 
 
@@ -251,7 +256,8 @@ def agent_policy(
             raise ModelFileError(f"model file {model} was trained on normalized observations: no vecnormalize.pkl")
         normalize = _normalization(normalization)
     scale = float(agent.get("residual_scale") or 0.0)
-    return AgentPolicy(network, features, normalize, env, base, scale, name)
+    plan = HorizonPlan(**agent["plan"]) if agent.get("plan") else None
+    return AgentPolicy(network, features, normalize, env, base, scale, name, plan=plan)
 
 
 def make(env: object, name: str) -> AgentPolicy:
@@ -259,12 +265,32 @@ def make(env: object, name: str) -> AgentPolicy:
     return load(name, env=env)
 
 
+#: The env arguments a model's metadata ``env_kwargs`` may name that set what the agent sends and sees.
+INTERFACE = ("horizon", "observe_network")
+
+
+def env_arguments(name: str, models_dir: str | Path | None = None) -> dict[str, Any]:
+    """The env arguments model ``name`` needs on top of a scenario's (``{}`` for one command per step, no timestamps).
+
+    An agent that sends horizon packets acts only on an env made with its
+    ``horizon`` (and its ``observe_network`` if it reads the packets'
+    timestamps): ``{"horizon": 120, "observe_network": True}``. Neither draws
+    anything, so the scenario's episodes stay the same.
+    """
+    kwargs = read_metadata(name, models_dir).get("env_kwargs") or {}
+    return {key: kwargs[key] for key in INTERFACE if key in kwargs}
+
+
 def factory(name: str) -> Callable[[object], AgentPolicy]:
-    """``env -> load(name, env)``: the factory form of a shipped model."""
+    """``env -> load(name, env)``: the factory form of a shipped model.
+
+    Its ``env_arguments`` attribute is :func:`env_arguments` of the model: what to add to a scenario's env arguments.
+    """
     if name not in available():
         raise ValueError(f"name must be one of the shipped models {available()}, got {name!r}")
 
     def build(env: object) -> AgentPolicy:
         return load(name, env=env)
 
+    build.env_arguments = env_arguments(name)
     return build

@@ -3,7 +3,7 @@
 ::
 
     python -m research.per_scenario MODEL_DIR_OR_NAME ... [--seeds NAME=MODEL,MODEL,...] [--episodes 50]
-        [--jobs 1] [--out FILE]
+        [--jobs 1] [--ids ID,ID,...] [--out FILE]
 
 For each of the randomized-delay, randomized-plant and jitter ids, on held-out
 seeds (from 300000 on: apart from training, validation, the leaderboard and
@@ -23,6 +23,15 @@ their mean). Records printed before this version show a bootstrap standard
 deviation instead of the interval. A model may be a glob pattern of model
 folders, so the runs of ``sbw-train --seeds`` go in as one group:
 ``--seeds 'ppo=runs/ppo-plain-s*/model'``.
+
+``--ids`` scores other registered ids instead (``sbw_gym/SteerByWireNetwork-v1``).
+An agent acts on the id made with the interface arguments its metadata's
+``env_kwargs`` name (``horizon``, ``observe_network``: what it sends and
+sees, drawing nothing, so that its episodes are the classical controllers'
+episodes); and below the table every agent's mean error is set against the
+best classical controller's on that id (the least mean error of the
+non-privileged baselines and residual bases scored): the ratio, its 95%
+interval over the episodes and rliable's probability of improvement per episode.
 """
 
 from __future__ import annotations
@@ -37,7 +46,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from agents.training.selection import SCENARIOS, episode_errors, target_ratio
+from agents.training.selection import INTERFACE, SCENARIOS, episode_errors, target_ratio
 from leaderboard.intervals import probability_of_improvement, ratio_interval
 from sbw_gym.entry_points import load
 from sbw_gym.files import write_text_atomic
@@ -109,6 +118,14 @@ def _spread_line(env_name: str, name: str, members: list[str], errors: dict, lqr
     return line
 
 
+def interface_kwargs(name: str) -> dict:
+    """The interface arguments (:data:`INTERFACE`) of the agent ``name``'s env, from its metadata's ``env_kwargs``."""
+    from agents.registry import read_metadata
+
+    kwargs = read_metadata(name).get("env_kwargs") or {}
+    return {key: kwargs[key] for key in INTERFACE if key in kwargs}
+
+
 def _errors(env_id: str, name: str, seeds: list[int]) -> np.ndarray:
     """Per-episode errors (:func:`episode_errors`) of the baseline, residual base or model ``name`` on ``env_id``."""
     import torch
@@ -123,7 +140,7 @@ def _errors(env_id: str, name: str, seeds: list[int]) -> np.ndarray:
         return episode_errors(lambda env: make_policy(name, env), {**kwargs, **extra}, seeds)
     if name in FACTORIES:
         return episode_errors(load(FACTORIES[name]), kwargs, seeds)
-    return episode_errors(lambda env: agents.load(name, env=env), kwargs, seeds)
+    return episode_errors(lambda env: agents.load(name, env=env), {**kwargs, **interface_kwargs(name)}, seeds)
 
 
 def _all_errors(tasks: list[tuple[str, str]], seeds: list[int], jobs: int) -> dict[tuple[str, str], np.ndarray]:
@@ -136,6 +153,21 @@ def _all_errors(tasks: list[tuple[str, str]], seeds: list[int], jobs: int) -> di
     ids, names = zip(*tasks, strict=True)
     with ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
         return dict(zip(tasks, pool.map(_errors, ids, names, [seeds] * len(tasks)), strict=True))
+
+
+def _best_line(env_name: str, label: str, agent: np.ndarray, errors: dict, classical: list[str]) -> str:
+    """An agent's (or seed group's) per-episode mean errors against the best classical controller's on one id."""
+    best = min(classical, key=lambda name: errors[name][0].mean())
+    reference = errors[best][0]
+    interval = ratio_interval(agent, reference)
+    where = (
+        f"[{interval.low:.3f}, {interval.high:.3f}]" if not np.isnan(interval.low) else f"no interval ({interval.n})"
+    )
+    return (
+        f"- {env_name}, {label}: mean / `{best}`'s {agent.mean() / reference.mean():.3f}, {where} over the "
+        f"{interval.n} episodes (95% bootstrap interval), probability of improvement per episode "
+        f"{probability_of_improvement(-agent, -reference):.2f} (rliable)"
+    )
 
 
 def _expanded(models: list[str]) -> list[str]:
@@ -169,8 +201,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--episodes", type=int, default=50, help=f"held-out episodes per id (1-{MAX_EPISODES})")
     parser.add_argument("--jobs", type=int, default=1, help="processes that score the policies (default 1)")
+    parser.add_argument(
+        "--ids", help=f"registered env ids to score, comma-separated (default: {','.join(IDS)})", default=",".join(IDS)
+    )
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    ids = tuple(part.strip() for part in args.ids.split(",") if part.strip())
+    unknown = [env_id for env_id in ids if env_id not in gym.registry]
+    if not ids or unknown:
+        parser.error(f"--ids must name registered env ids, comma-separated; not registered: {unknown or args.ids!r}")
     if not 1 <= args.episodes <= MAX_EPISODES:
         parser.error(f"--episodes must be from 1 to {MAX_EPISODES}, got {args.episodes}")
     if args.jobs < 1:
@@ -196,9 +235,12 @@ def main(argv: list[str] | None = None) -> int:
         "|---|---|---:|---:|---:|---:|---:|---|---:|",
     ]
     names = [*BASELINES, *FACTORIES, *models]
-    measured = _all_errors([(env_id, name) for env_id in IDS for name in names], seeds, args.jobs)
-    spreads = []
-    for env_id in IDS:
+    measured = _all_errors([(env_id, name) for env_id in ids for name in names], seeds, args.jobs)
+    from baselines import PRIVILEGED
+
+    classical = [name for name in (*BASELINES, *FACTORIES) if name not in PRIVILEGED]
+    spreads, bests = [], []
+    for env_id in ids:
         errors = {name: measured[env_id, name] for name in names}  # name -> per-episode (mean, max) errors
         scores = {name: tuple(float(x) for x in e.mean(axis=1)) for name, e in errors.items()}
         imc, lqr, oracle = scores["imc-allpole"], scores["lqr"], scores["lqr-delay-oracle"]
@@ -209,6 +251,8 @@ def main(argv: list[str] | None = None) -> int:
             verdict = ("met" if _meets(mean, peak, imc, lqr) else "missed") if agent else None
             label = f"`{_label(name)}`"
             lines.append(_row(name_of_id, label, (mean, peak), imc, lqr, oracle, verdict))
+            if agent:
+                bests.append(_best_line(name_of_id, label, errors[name][0], errors, classical))
         for name, members in groups.items():
             mean, peak = (float(np.mean([scores[m][j] for m in members])) for j in (0, 1))
             alone = sum(_meets(*scores[m], imc, lqr) for m in members)
@@ -217,6 +261,9 @@ def main(argv: list[str] | None = None) -> int:
                 _row(name_of_id, f"`{name}` (mean of {len(members)} seeds)", (mean, peak), imc, lqr, oracle, verdict)
             )
             spreads.append(_spread_line(name_of_id, name, members, errors, errors["lqr"][0]))
+            group = np.mean([errors[m][0] for m in members], axis=0)
+            bests.append(_best_line(name_of_id, f"`{name}` (mean of {len(members)} seeds)", group, errors, classical))
+    lines += ["", "Each agent's mean error against the best classical controller's on the same episodes:", "", *bests]
     if spreads:
         lines += ["", "How precise each seed group's mean error over the LQR's is:", "", *spreads]
     text = "\n".join(lines) + "\n"

@@ -142,17 +142,21 @@ class EpisodeResult:
     trajectory: Trajectory | None = None
 
 
-def policy_actions(actions: object, num_envs: int, argument: str = "policy") -> np.ndarray:
-    """Check a policy's batch of actions: shape (N, 1) or (N,), finite; returns shape (N, 1)."""
+def policy_actions(actions: object, num_envs: int, argument: str = "policy", horizon: int = 1) -> np.ndarray:
+    """Check a policy's batch of actions: shape (N, 1) or (N,), finite; returns shape (N, 1).
+
+    On an env that takes horizon packets (``horizon`` K > 1): shape (N, K), returned as it is.
+    """
     if type(actions) is np.ndarray and actions.dtype == np.float64:
         array = actions
     else:
         array = np.asarray(actions, dtype=float)
-    if array.shape not in ((num_envs, 1), (num_envs,)):
-        raise ValueError(f"{argument} returned actions of shape {array.shape}, expected ({num_envs}, 1)")
+    shapes = ((num_envs, 1), (num_envs,)) if horizon == 1 else ((num_envs, horizon),)
+    if array.shape not in shapes:
+        raise ValueError(f"{argument} returned actions of shape {array.shape}, expected {shapes[0]}")
     if not np.isfinite(array).all():
         raise ValueError(f"{argument} returned non-finite actions {array[~np.isfinite(array)][:3].tolist()}")
-    return array.reshape(num_envs, 1)
+    return array.reshape(num_envs, 1) if horizon == 1 else array
 
 
 def hold_plan(
@@ -260,7 +264,7 @@ def evaluate(
         plan = hold(obs, episode_start) if hold is not None and not restarted.any() else None
         if plan is None:
             actions, state = predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-            actions = policy_actions(actions, n)
+            actions = policy_actions(actions, n, horizon=getattr(env, "horizon", 1))
             obs, _, terminated, truncated, infos = env.step(actions)
             taken = 1
             if recording is not None:

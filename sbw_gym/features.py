@@ -7,6 +7,9 @@ the four leading fields scaled to a few units, the slopes of the reference and
 of the measured angle over the last decision period, and the command history
 averaged over blocks of ``decision_period`` commands (exact for a policy whose
 command is constant over a block; a low-pass summary for a residual one).
+With ``network=True`` (an env made with ``observe_network=True``) two more:
+the measurement's age and the actuator's report of the last command packet's
+delay, in units of 0.1 s: what the packets' timestamps tell the controller.
 
 One function computes them for a batch (:meth:`HistoryFeatures.__call__`); the
 single-env wrapper (:class:`sbw_gym.wrappers.HistoryObservation`), the batched
@@ -43,6 +46,8 @@ _COMMANDS = _LAYOUT["commands"].start
 _ANGLE_SCALE = 0.3
 _RATE_SCALE = 3.0
 _LEADING_SCALES = np.array([_ANGLE_SCALE, _ANGLE_SCALE, _ANGLE_SCALE, _RATE_SCALE])
+# The network fields (measurement age, command delay) are up to about 0.15 s on the network ids.
+_NETWORK_SCALE = 0.1
 
 
 def _whole(name: str, value: object) -> int:
@@ -65,6 +70,9 @@ class HistoryFeatures:
         Control periods between two decisions.
     control_period
         The env's control period (s).
+    network
+        Append the network fields (``measurement_age``, ``command_delay``, the
+        observation's last two entries with ``observe_network=True``), scaled by 0.1 s.
 
     Examples
     --------
@@ -77,6 +85,7 @@ class HistoryFeatures:
     history: int = DEFAULT_HISTORY
     decision_period: int = DEFAULT_DECISION_PERIOD
     control_period: float = DEFAULT_CONTROL_PERIOD
+    network: bool = False
 
     def __post_init__(self) -> None:
         _whole("history", self.history)
@@ -87,11 +96,13 @@ class HistoryFeatures:
                 f"decision_period={self.decision_period}"
             )
         positive("control_period", self.control_period)
+        if not isinstance(self.network, bool):
+            raise ValueError(f"network must be True or False, got {self.network!r}")
 
     @property
     def size(self) -> int:
         """Number of features."""
-        return 6 + self.history // self.decision_period
+        return 6 + self.history // self.decision_period + (2 if self.network else 0)
 
     def check_layout(self, layout: ObservationLayout) -> None:
         """A ``ValueError`` unless observations of ``layout`` hold the ``history`` commands these features read."""
@@ -100,6 +111,10 @@ class HistoryFeatures:
                 f"history must be at most the env's history_length ({layout.history_length} commands), "
                 f"got {self.history}"
             )
+        if self.network and not layout.observe_network:
+            raise ValueError("network features need the network fields: make the env with observe_network=True")
+        if self.network and layout.names[-2:] != ("measurement_age", "command_delay"):
+            raise ValueError(f"network features read the observation's last two fields, got {layout.names[-2:]}")
 
     def __call__(
         self, observation: np.ndarray, previous_reference: np.ndarray, previous_angle: np.ndarray
@@ -130,6 +145,8 @@ class HistoryFeatures:
         period = self.decision_period * self.control_period
         _features(np.ascontiguousarray(obs), reference, angle, LEADING[0], _COMMANDS, self.history,
                   self.decision_period, period, _LEADING_SCALES, _RATE_SCALE, out)  # fmt: skip
+        if self.network:
+            out[:, -2:] = obs[:, -2:].astype(np.float64) / _NETWORK_SCALE
         return out
 
     def array_features(
@@ -144,7 +161,10 @@ class HistoryFeatures:
         out[:, 4] = (lead[:, 0] - previous_reference) / period / _RATE_SCALE
         out[:, 5] = (lead[:, 1] - previous_angle) / period / _RATE_SCALE
         commands = obs[:, _COMMANDS : _COMMANDS + self.history].astype(np.float64)
-        out[:, 6:] = commands.reshape(len(obs), -1, self.decision_period).mean(axis=2)
+        blocks = self.history // self.decision_period
+        out[:, 6 : 6 + blocks] = commands.reshape(len(obs), -1, self.decision_period).mean(axis=2)
+        if self.network:
+            out[:, -2:] = obs[:, -2:].astype(np.float64) / _NETWORK_SCALE
         return out
 
 

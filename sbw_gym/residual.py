@@ -54,9 +54,16 @@ def make_base(base: object, env: object | None, argument: str = "residual") -> o
 
 
 def residual_command(base_action: np.ndarray, decision: np.ndarray, scale: float) -> np.ndarray:
-    """``clip(base_action + scale * clip(decision, -1, 1), -1, 1)``, in float64 (both of shape (N,))."""
+    """``clip(base_action + scale * clip(decision, -1, 1), -1, 1)``, in float64.
+
+    ``base_action`` has shape (N,); ``decision`` (N,), or (N, K) for a horizon
+    packet of K corrections, each added to the row's one base command.
+    """
     correction = scale * np.clip(np.asarray(decision, dtype=np.float64), -1.0, 1.0)
-    return np.clip(np.asarray(base_action, dtype=np.float64) + correction, -1.0, 1.0)
+    base = np.asarray(base_action, dtype=np.float64)
+    if correction.ndim == 2:
+        base = base.reshape(-1, 1)
+    return np.clip(base + correction, -1.0, 1.0)
 
 
 class ResidualBase:
@@ -79,7 +86,11 @@ class ResidualBase:
         self.fresh |= mask
 
     def command(self, observation: np.ndarray, decision: np.ndarray) -> np.ndarray:
-        """Every row's command, the base's on ``observation`` (N, obs_dim) moved by ``decision`` (N,)."""
+        """Every row's command, the base's on ``observation`` (N, obs_dim) moved by ``decision`` (N,).
+
+        With ``decision`` of shape (N, K) (a horizon packet of corrections), every row's packet (N, K):
+        the base's command of this step moved by each correction.
+        """
         base, self.state = self.base.predict(
             observation, state=self.state, episode_start=self.fresh.copy(), deterministic=True
         )

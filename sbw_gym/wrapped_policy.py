@@ -15,7 +15,11 @@ on the raw env, one control period at a time, in batches
 
 :class:`DecisionState` is the per-episode state of such a policy (its clock,
 held decision and the angle at its last decision); the agents' batched
-training env steps the same class.
+training env steps the same class. A policy that sends horizon packets
+(``plan=``, a :class:`sbw_gym.plans.HorizonPlan`, on an env made with
+``horizon=K``) decides a plan of commands every ``decision_period`` steps and
+sends, at step ``i`` of the decision, the packet of the plan from step ``i``
+on; a residual one adds to every entry the base's command of that step.
 """
 
 from __future__ import annotations
@@ -28,21 +32,30 @@ from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.evaluation import Hold
 from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, LEADING, HistoryFeatures
 from sbw_gym.nominal import nominal_model
+from sbw_gym.plans import HorizonPlan
 from sbw_gym.residual import ResidualBase, check_scale, make_base
 
-__all__ = ["DecisionState", "WrappedPolicy"]
+__all__ = ["DecisionState", "WrappedPolicy", "check_aligned", "check_horizon", "env_horizon"]
 
 
 class DecisionState:
-    """Decision clock, held decision and last decision's reference and angle of ``num_envs`` episodes."""
+    """Decision clock, held decision and last decision's reference and angle of ``num_envs`` episodes.
 
-    def __init__(self, features: HistoryFeatures, num_envs: int) -> None:
+    ``width`` is the decision's size where it is a plan (``held`` then has shape (num_envs, width)), or None
+    for one number per row (``held`` of shape (num_envs,)).
+    """
+
+    def __init__(self, features: HistoryFeatures, num_envs: int, width: int | None = None) -> None:
         if not isinstance(num_envs, int) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if width is not None and (not isinstance(width, int) or width < 1):
+            raise ValueError(f"width must be an integer >= 1 or None, got {width!r}")
         self.features = features
         self.num_envs = num_envs
+        self.width = width
         self.clock = np.zeros(num_envs, dtype=np.int64)
-        self.held = np.zeros(num_envs)
+        self.held = np.zeros(num_envs) if width is None else np.zeros((num_envs, width))
+        self.shift = np.zeros(num_envs, dtype=np.int64)  # where an aligned plan starts (sbw_gym.plans)
         self.previous_reference = np.zeros(num_envs)
         self.previous_angle = np.zeros(num_envs)
 
@@ -52,6 +65,7 @@ class DecisionState:
             return
         self.clock[mask] = 0
         self.held[mask] = 0.0
+        self.shift[mask] = 0
         self.previous_reference[mask] = observation[mask, LEADING[0]]
         self.previous_angle[mask] = observation[mask, LEADING[1]]
 
@@ -65,7 +79,8 @@ class DecisionState:
 
     def decide(self, observation: np.ndarray, mask: np.ndarray, decisions: np.ndarray) -> None:
         """Hold ``decisions`` (one per row of ``mask``, clipped to [-1, 1]) from now on."""
-        self.held[mask] = np.clip(np.asarray(decisions, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        shape = (-1,) if self.width is None else (-1, self.width)
+        self.held[mask] = np.clip(np.asarray(decisions, dtype=np.float64).reshape(shape), -1.0, 1.0)
         self.previous_reference[mask] = observation[mask, LEADING[0]]
         self.previous_angle[mask] = observation[mask, LEADING[1]]
 
@@ -92,6 +107,13 @@ class WrappedPolicy:
         ``VecNormalize`` statistics), or None.
     name
         For messages.
+    plan
+        For a policy that sends horizon packets: how its decision (a plan of
+        ``plan.length`` entries) becomes the packets of ``plan.horizon``
+        commands (:class:`sbw_gym.plans.HorizonPlan`); ``env`` must then send
+        packets of that many (``horizon=plan.horizon``). None: one command per step.
+    network
+        The features include the network fields (the env made with ``observe_network=True``).
 
     Its state (clock, held decision, base controller) restarts for the rows
     where ``episode_start`` is True, for every row when the batch size changes,
@@ -108,14 +130,23 @@ class WrappedPolicy:
         residual_scale: float = 0.2,
         normalize: Callable[[np.ndarray], np.ndarray] | None = None,
         name: str = "policy",
+        plan: HorizonPlan | None = None,
+        network: bool = False,
     ) -> None:
         if not hasattr(model, "predict"):
             raise ValueError(f"model must have a predict(features, deterministic=...) method, got {model!r}")
+        if plan is not None and not isinstance(plan, HorizonPlan):
+            raise ValueError(f"plan must be a HorizonPlan or None, got {plan!r}")
         nominal = nominal_model(env) if env is not None else None
         control_period = nominal.control_period if nominal is not None else DEFAULT_CONTROL_PERIOD
-        self.features = HistoryFeatures(history, decision_period, control_period)
+        self.features = HistoryFeatures(history, decision_period, control_period, network)
         if nominal is not None:
             self.features.check_layout(nominal.layout)
+        if env is not None:
+            check_horizon(env, plan, name)
+        if plan is not None and plan.align and nominal is not None:
+            check_aligned(nominal.layout)
+        self.plan = plan
         self.model = model
         self.base = make_base(residual, env) if residual is not None else None
         self.residual_scale = check_scale(residual_scale) if self.base is not None else 0.0
@@ -153,19 +184,23 @@ class WrappedPolicy:
         due = decision.due()
         if due.any():
             self._decide(raw, due, starts, deterministic)
-        command = decision.held.copy() if self._residual is None else self._residual.command(raw, decision.held)
+        held = decision.held
+        if self.plan is not None:
+            held = self.plan.packets(held, decision.clock % self.features.decision_period, decision.shift)
+        command = held.copy() if self._residual is None else self._residual.command(raw, held)
         decision.clock += 1
-        actions = command.reshape(-1, 1)
+        actions = command.reshape(len(raw), -1)
         return (actions[0] if single else actions), None
 
     def hold(self, observation: np.ndarray, episode_start: np.ndarray | None = None) -> Hold | None:
         """The next ``decision_period`` steps in one compiled call (see :class:`sbw_gym.evaluation.Hold`).
 
-        None where the rows' clocks are not all at a decision, or where the base
-        controller hands the env no law it can run (no ``feedback_loop``, or it returns None).
+        None where the rows' clocks are not all at a decision, where the base
+        controller hands the env no law it can run (no ``feedback_loop``, or it returns None),
+        or where the policy sends horizon packets (each step's packet differs).
         """
         raw = np.asarray(observation)
-        if raw.ndim != 2:
+        if raw.ndim != 2 or self.plan is not None:
             return None
         if self.base is not None and not hasattr(self.base, "feedback_loop"):
             return None
@@ -204,7 +239,7 @@ class WrappedPolicy:
                     f"observation must hold at least {4 + self.features.history} entries "
                     f"(4 leading fields and {self.features.history} commands), got {raw.shape[1]}"
                 )
-            self._state = DecisionState(self.features, n)
+            self._state = DecisionState(self.features, n, None if self.plan is None else self.plan.length)
             if self.base is not None:
                 self._residual = ResidualBase(self.base, self.residual_scale, n)
             starts = np.ones(n, dtype=bool)
@@ -224,8 +259,36 @@ class WrappedPolicy:
             features = self.normalize(features)
         decisions = self._network(features, due, starts, deterministic)
         self._state.decide(raw, due, decisions)
+        if self.plan is not None:
+            self._state.shift[due] = self.plan.shifts(raw[due], self.features.control_period)
 
     def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
         """Hook: the network's decisions for ``features`` (the rows of ``due``)."""
         decisions, _ = self.model.predict(features, deterministic=deterministic)
         return np.asarray(decisions)
+
+
+def env_horizon(env: object) -> int:
+    """The commands per packet ``env`` takes (its ``horizon``; 1 for an env without one)."""
+    for candidate in (env, getattr(env, "unwrapped", None)):
+        horizon = getattr(candidate, "horizon", None)
+        if horizon is not None:
+            return int(horizon)
+    return 1
+
+
+def check_aligned(layout: object) -> None:
+    """A ``ValueError`` unless observations of ``layout`` end in the ``command_delay`` an aligned plan reads."""
+    if layout.names[-1] != "command_delay":
+        raise ValueError("an aligned plan reads the reported command delay: make the env with observe_network=True")
+
+
+def check_horizon(env: object, plan: HorizonPlan | None, name: str = "policy") -> None:
+    """A ``ValueError`` unless ``env`` takes the packets ``plan`` sends (one command per step without a plan)."""
+    horizon = env_horizon(env)
+    wanted = 1 if plan is None else plan.horizon
+    if horizon != wanted:
+        raise ValueError(
+            f"{name} sends packets of {wanted} command(s) but the env takes {horizon}: make the env with "
+            f"horizon={wanted}"
+        )

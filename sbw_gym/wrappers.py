@@ -18,6 +18,14 @@ correction of a classical controller. The same three pieces, composable with
 score such a model on the benchmark, which runs policies on the raw env, use
 :class:`sbw_gym.wrapped_policy.WrappedPolicy` with the same arguments.
 
+On an env made with ``horizon=K`` (horizon packets of K commands) the agent
+decides a plan (:class:`sbw_gym.plans.HorizonPlan`): :class:`DecisionPeriod`
+sends, at control step ``i`` of a decision, the packet of the plan from step
+``i`` on, and :class:`ResidualAction` adds the base's command of that step to
+every entry of the packet. ``wrap(..., plan_step=R)`` sets the plan's
+resolution; ``network=True`` adds the packets' timestamps to the features
+(``observe_network=True``).
+
 In rl-baselines3-zoo's YAML, the same stack is::
 
     env_wrapper:
@@ -34,7 +42,9 @@ from gymnasium import spaces
 
 from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, LEADING, HistoryFeatures
 from sbw_gym.nominal import nominal_model
+from sbw_gym.plans import HorizonPlan
 from sbw_gym.residual import check_scale, make_base, residual_command
+from sbw_gym.wrapped_policy import check_aligned, env_horizon
 
 __all__ = ["DecisionPeriod", "HistoryObservation", "ResidualAction", "wrap"]
 
@@ -45,6 +55,8 @@ class DecisionPeriod(gym.Wrapper):
     The reward is the sum of the control periods' rewards; the hold stops early
     where the episode ends, and ``info["control_steps"]`` tells how many
     periods it took. The returned observation and info are the last period's.
+    With ``plan`` the action is a plan of ``plan.length`` entries and control
+    step ``i`` of the hold sends its packet ``plan.packets(action, i)``.
 
     Parameters
     ----------
@@ -52,24 +64,53 @@ class DecisionPeriod(gym.Wrapper):
         A steer-by-wire env (or one wrapped by :class:`ResidualAction`).
     steps
         Control periods per decision (>= 1).
+    plan
+        How a plan becomes the packets of an env made with ``horizon=plan.horizon``, or None.
     """
 
-    def __init__(self, env: gym.Env, steps: int = 10) -> None:
+    def __init__(self, env: gym.Env, steps: int = 10, plan: HorizonPlan | None = None) -> None:
         if not isinstance(steps, (int, np.integer)) or isinstance(steps, bool) or steps < 1:
             raise ValueError(f"steps must be an integer >= 1, got {steps!r}")
+        if plan is not None and not isinstance(plan, HorizonPlan):
+            raise ValueError(f"plan must be a HorizonPlan or None, got {plan!r}")
         super().__init__(env)
         self.steps = int(steps)
+        self.plan = plan
+        if plan is not None:
+            if env.action_space.shape != (plan.horizon,):
+                raise ValueError(
+                    f"plan sends packets of {plan.horizon} commands; the env takes actions of shape "
+                    f"{env.action_space.shape}: make it with horizon={plan.horizon}"
+                )
+            self.action_space = spaces.Box(-1.0, 1.0, (plan.length,), np.float32)
+            model = nominal_model(env)
+            if plan.align:
+                check_aligned(model.layout)
+            self._control_period = model.control_period
+        self._observation: np.ndarray | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        observation, info = self.env.reset(seed=seed, options=options)
+        self._observation = observation
+        return observation, info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         total = 0.0
         taken = 0
+        if self.plan is not None:
+            if self._observation is None:
+                raise RuntimeError("call reset() before step()")
+            plan = np.asarray(action, dtype=np.float64).reshape(1, self.plan.length)
+            shift = self.plan.shifts(self._observation[None, :], self._control_period)
         while True:
-            observation, reward, terminated, truncated, info = self.env.step(action)
+            sent = action if self.plan is None else self.plan.packets(plan, np.array([taken]), shift)[0]
+            observation, reward, terminated, truncated, info = self.env.step(sent)
             total += float(reward)
             taken += 1
             if terminated or truncated or taken == self.steps:
                 break
         info["control_steps"] = taken
+        self._observation = observation
         return observation, total, terminated, truncated, info
 
 
@@ -86,14 +127,18 @@ class HistoryObservation(gym.Wrapper):
         Control periods per step of this wrapper, which the slopes and the
         blocks of the history are taken over (default: the steps of the
         :class:`DecisionPeriod` beneath, or 1 without one).
+    network
+        Add the network fields to the features (an env made with ``observe_network=True``).
     """
 
-    def __init__(self, env: gym.Env, history: int = DEFAULT_HISTORY, decision_period: int | None = None) -> None:
+    def __init__(
+        self, env: gym.Env, history: int = DEFAULT_HISTORY, decision_period: int | None = None, network: bool = False
+    ) -> None:
         super().__init__(env)
         if decision_period is None:
             decision_period = _decision_period(env)
         model = nominal_model(env)
-        self.features = HistoryFeatures(history, decision_period, model.control_period)
+        self.features = HistoryFeatures(history, decision_period, model.control_period, network)
         self.features.check_layout(model.layout)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
         self._previous = np.zeros(2)
@@ -116,6 +161,9 @@ class HistoryObservation(gym.Wrapper):
 class ResidualAction(gym.Wrapper):
     """Act as a bounded correction of a base controller: ``clip(base(obs) + scale * a, -1, 1)``.
 
+    On an env made with ``horizon=K`` the action is a packet of K corrections,
+    each added to the base's one command of this step.
+
     Parameters
     ----------
     env
@@ -132,6 +180,7 @@ class ResidualAction(gym.Wrapper):
         super().__init__(env)
         self.base = make_base(base, env)
         self.scale = check_scale(scale)
+        self.horizon = env_horizon(env)
         self._observation: np.ndarray | None = None
         self._start = True
 
@@ -146,8 +195,11 @@ class ResidualAction(gym.Wrapper):
             raise RuntimeError("call reset() before step()")
         base, _ = self.base.predict(self._observation[None, :], episode_start=np.array([self._start]))
         self._start = False
-        decision = np.asarray(action, dtype=np.float64).reshape(1)
+        shape = (1,) if self.horizon == 1 else (1, self.horizon)
+        decision = np.asarray(action, dtype=np.float64).reshape(shape)
         command = residual_command(np.asarray(base).reshape(1), decision, self.scale)
+        if self.horizon > 1:
+            command = command.reshape(self.horizon)
         observation, reward, terminated, truncated, info = self.env.step(command)
         self._observation = observation
         return observation, reward, terminated, truncated, info
@@ -159,6 +211,10 @@ def wrap(
     history: int = DEFAULT_HISTORY,
     residual: object | None = None,
     residual_scale: float = 0.2,
+    plan_step: int = 1,
+    network: bool = False,
+    plan_length: int | None = None,
+    plan_align: bool = False,
 ) -> gym.Env:
     """The shipped agents' view of ``env``: residual (optional), decision period, history features.
 
@@ -172,12 +228,32 @@ def wrap(
         Commands summarized by the features (150 covers the training ids' longest delay).
     residual, residual_scale
         Base controller and bound of a residual policy (see :class:`ResidualAction`), or None.
+    plan_step
+        On an env made with ``horizon=K``: control periods per entry of the plan
+        the agent decides (:meth:`sbw_gym.plans.HorizonPlan.covering`); unused with ``horizon=1``.
+    network
+        The features include the network fields (an env made with ``observe_network=True``).
+    plan_length, plan_align
+        The plan's entries (default: :meth:`~sbw_gym.plans.HorizonPlan.covering`'s) and whether it starts
+        at the reported command delay (:class:`~sbw_gym.plans.HorizonPlan`'s ``align``).
     """
-    HistoryFeatures(history, decision_period)  # the arguments' errors name them, before any wrapper is built
+    HistoryFeatures(history, decision_period, network=network)  # the arguments' errors name them first
+    plan = horizon_plan(env_horizon(env), decision_period, plan_step, plan_length, plan_align)
     if residual is not None:
         env = ResidualAction(env, residual, residual_scale)
-    env = DecisionPeriod(env, decision_period)
-    return HistoryObservation(env, history, decision_period)
+    env = DecisionPeriod(env, decision_period, plan)
+    return HistoryObservation(env, history, decision_period, network)
+
+
+def horizon_plan(
+    horizon: int, decision_period: int, step: int = 1, length: int | None = None, align: bool = False
+) -> HorizonPlan | None:
+    """The plan an agent deciding every ``decision_period`` periods sends as packets of ``horizon`` (None for 1)."""
+    if horizon == 1:
+        return None
+    if length is None:
+        return HorizonPlan(horizon, HorizonPlan.covering(decision_period, horizon, step).length, step, align)
+    return HorizonPlan(horizon, length, step, align)
 
 
 def _decision_period(env: gym.Env) -> int:

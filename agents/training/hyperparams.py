@@ -54,7 +54,16 @@ HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
 ALGOS = ("ppo", "sac", "td3", "tqc", "recurrentppo")
 WRAPPER = "sbw_gym.wrappers.wrap"
 """The one ``env_wrapper`` entry a YAML may name: the agents' wrapper stack."""
-_WRAPPER_KEYS = ("decision_period", "history", "residual", "residual_scale")
+_WRAPPER_KEYS = (
+    "decision_period",
+    "history",
+    "residual",
+    "residual_scale",
+    "plan_step",
+    "plan_length",
+    "plan_align",
+    "network",
+)
 _ENTRY_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper")
 """The zoo's keys of an entry that are not the algorithm's keyword arguments."""
 _NOT_HYPERPARAMS = ("self", "policy", "env", "policy_kwargs", "verbose", "seed", "device", "tensorboard_log")

@@ -2,7 +2,8 @@
 
 ::
 
-    python -m agents.training.selection RUN_DIR [RUN_DIR ...] [--every 250000] [--episodes 50] [--out FILE]
+    python -m agents.training.selection RUN_DIR [RUN_DIR ...] [--every 250000] [--episodes 50] [--ids ID,...]
+        [--out FILE]
     python -m agents.training.selection runs/ppo-plain-s*    # the runs of sbw-train --seeds, each on its own
 
 A PPO run's error swings from one checkpoint to the next, and its final
@@ -19,6 +20,10 @@ against the paper's IMC and the LQR on the same episodes. It keeps the
 checkpoint whose worst :func:`target_ratio` over the scenarios is least, as
 ``RUN_DIR/selected-model``: a model folder like the final one, whose metadata
 records the selection and the check episode of the selected network.
+``--ids`` scores other registered ids instead (the network's,
+``sbw_gym/SteerByWireNetwork-v1``); a run's checkpoints act on each id made
+with the interface arguments of the run's ``env_kwargs`` (``horizon``,
+``observe_network``), the IMC and the LQR on the id as registered: the same episodes.
 """
 
 from __future__ import annotations
@@ -61,6 +66,9 @@ SCENARIOS = ("sbw_gym/SteerByWireRandom-v1", "sbw_gym/SteerByWireRandomPlant-v1"
 LQR_MEAN, IMC_MEAN, IMC_MAX = 0.8, 0.5, 0.9
 """The agents' targets per scenario: mean error at most 0.8x the (non-oracle) LQR's and 0.5x the IMC's,
 mean max error at most 0.9x the IMC's."""
+
+INTERFACE = ("horizon", "observe_network")
+"""The env arguments of a run's ``env_kwargs`` that change only what the agent sends and sees (no draw)."""
 
 SELECTION_SEEDS = tuple(range(VALIDATION_SEEDS[0], VALIDATION_SEEDS[0] + 200))
 """The episodes a selection may score, 200 per scenario: the training's 50 validation seeds, then the next 150."""
@@ -196,6 +204,8 @@ def select(
     seeds = SELECTION_SEEDS[:episodes]
     reference = reference if reference is not None else _baselines(scenarios, seeds)
     metadata = json.loads((run / "model" / "metadata.json").read_text())
+    trained = metadata.get("env_kwargs") or {}
+    interface = {key: trained[key] for key in INTERFACE if key in trained}
     scored = []
     with tempfile.TemporaryDirectory() as scratch:
         for candidate in found:
@@ -203,7 +213,8 @@ def select(
             _model_folder(candidate, {**metadata, "name": run.name, "timesteps": candidate.timesteps}, folder)
             ratios = {}
             for env_id, kwargs in scenarios.items():
-                score = scenario_score(lambda env, path=str(folder): agents.load(path, env=env), kwargs, seeds)
+                build = lambda env, path=str(folder): agents.load(path, env=env)  # noqa: E731
+                score = scenario_score(build, {**kwargs, **interface}, seeds)
                 ratios[env_id] = target_ratio(score, *reference[env_id])
             scored.append((max(ratios.values()), candidate, ratios))
             cells = " | ".join(f"{r:.3f}" for r in ratios.values())
@@ -237,8 +248,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--episodes", type=int, default=50, help="validation episodes per scenario (1-200; default 50, the training's)"
     )
+    parser.add_argument(
+        "--ids",
+        default=",".join(SCENARIOS),
+        help=f"registered env ids, comma-separated (default: {','.join(SCENARIOS)})",
+    )
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    ids = tuple(part.strip() for part in args.ids.split(",") if part.strip())
+    unknown = [env_id for env_id in ids if env_id not in gym.registry]
+    if not ids or unknown:
+        parser.error(f"--ids must name registered env ids, comma-separated; not registered: {unknown or args.ids!r}")
     try:
         for run in args.runs:
             candidates(run, args.every)
@@ -246,13 +266,13 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--episodes must be from 1 to {len(SELECTION_SEEDS)}, got {args.episodes}")
     except ValueError as error:
         parser.error(str(error))
-    names = " | ".join(f"{e.split('/')[1]} worst ratio" for e in SCENARIOS)
+    names = " | ".join(f"{e.split('/')[1]} worst ratio" for e in ids)
     lines = [
         f"`python -m agents.training.selection {' '.join(sys.argv[1:] if argv is None else argv)}`: each checkpoint's "
         f"worst target ratio per scenario on {args.episodes} validation episodes (at most 1: every target met).",
         "",
         f"| run | decisions | {names} | worst |",
-        "|---|---:|" + "---:|" * len(SCENARIOS) + "---:|",
+        "|---|---:|" + "---:|" * len(ids) + "---:|",
     ]
 
     def report(line: str) -> None:
@@ -260,10 +280,11 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(line)
 
     seeds = SELECTION_SEEDS[: args.episodes]
-    reference = _baselines(_registered(SCENARIOS), seeds)
+    scenarios = _registered(ids)
+    reference = _baselines(scenarios, seeds)
     chosen = []
     for run in args.runs:
-        selection = select(run, args.every, args.episodes, reference=reference, report=report)
+        selection = select(run, args.every, args.episodes, scenarios, reference=reference, report=report)
         chosen.append(
             f"- `{run / 'selected-model'}`: {selection['timesteps']} decisions, worst target ratio "
             f"{selection['worst_target_ratio']:.3f}"

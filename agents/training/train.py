@@ -47,6 +47,8 @@ from agents.training.vec_env import SB3VecEnv
 from sbw_gym.evaluation import evaluate
 from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
 from sbw_gym.files import atomic_path, write_text_atomic
+from sbw_gym.plans import HorizonPlan
+from sbw_gym.wrappers import horizon_plan
 
 __all__ = [
     "CHECK_SEED",
@@ -91,13 +93,15 @@ def build_env(
     base: str | None = None,
     seed: int | None = None,
     action_rate_weight: float = 0.0,
+    plan: HorizonPlan | None = None,
 ) -> Any:
-    """The training env: the project's vector env behind the SB3 adapter."""
+    """The training env: the project's vector env behind the SB3 adapter (``plan`` for horizon packets)."""
     venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     controller = base_controller(venv, base) if base else None
     env = SB3VecEnv(
-        venv, features, base=controller, residual_scale=residual_scale, action_rate_weight=action_rate_weight
-    )
+        venv, features, base=controller, residual_scale=residual_scale, action_rate_weight=action_rate_weight,
+        plan=plan,
+    )  # fmt: skip
     if seed is not None:
         env.seed(seed)
     return env
@@ -162,7 +166,9 @@ def train(config: TrainConfig) -> TrainResult:
     features = HistoryFeatures(
         history=int(wrapper.get("history", DEFAULT_HISTORY)),
         decision_period=config.decision_period or int(wrapper.get("decision_period", DEFAULT_DECISION_PERIOD)),
+        network=bool(wrapper.get("network", False)),
     )
+    plan = training_plan(config.env_id, hp.env_kwargs, features, wrapper)
     base = _base_name(config.base or wrapper.get("residual"))
     scale = config.residual_scale if config.residual_scale is not None else wrapper.get("residual_scale", 0.2)
     residual_scale = float(scale) if base else 0.0
@@ -181,9 +187,11 @@ def train(config: TrainConfig) -> TrainResult:
         "action_rate_weight": config.action_rate_weight,
         "normalize_obs": bool(hp.normalize and hp.normalize.get("norm_obs", True)),
     }
+    if plan is not None:
+        agent["plan"] = plan.as_dict()
     env = build_env(
         config.env_id, n_envs, features, hp.env_kwargs, residual_scale, base,
-        action_rate_weight=config.action_rate_weight,
+        action_rate_weight=config.action_rate_weight, plan=plan,
     )  # fmt: skip
     if hp.normalize:
         env = VecNormalize(env, gamma=float(hp.algo_kwargs.get("gamma", 0.99)), **hp.normalize)
@@ -205,7 +213,7 @@ def train(config: TrainConfig) -> TrainResult:
 
     def make_policy(network: object, normalize: tuple | None) -> AgentPolicy:
         controller = base_controller(design, base) if base else None
-        return AgentPolicy(network, features, normalize, design, controller, residual_scale, name)
+        return AgentPolicy(network, features, normalize, design, controller, residual_scale, name, plan=plan)
 
     seeds = VALIDATION_SEEDS[: config.eval_episodes]
     reference = None
@@ -292,6 +300,22 @@ def record_shipped(out: Path, meta: dict[str, Any], env_kwargs: dict, seeds: tup
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
 
 
+def training_plan(
+    env_id: str, env_kwargs: dict[str, Any], features: HistoryFeatures, wrapper: dict[str, Any]
+) -> HorizonPlan | None:
+    """The plan an agent decides on ``env_id`` made with ``env_kwargs`` (None unless its ``horizon`` exceeds 1).
+
+    ``wrapper`` holds the plan's arguments of :func:`sbw_gym.wrappers.wrap` (``plan_step``, ``plan_length``,
+    ``plan_align``).
+    """
+    horizon = int({**gym.spec(env_id).kwargs, **env_kwargs}.get("horizon", 1))
+    length = wrapper.get("plan_length")
+    return horizon_plan(
+        horizon, features.decision_period, int(wrapper.get("plan_step", 1)), None if length is None else int(length),
+        bool(wrapper.get("plan_align", False)),
+    )  # fmt: skip
+
+
 def run_name(config: TrainConfig, hp: Any | None = None) -> str:
     """The run's name: ``config.name``, the ``out`` folder's name, or ``<algo>-<plain|residual>-s<seed>``.
 
@@ -317,12 +341,15 @@ def _base_name(base: str | None) -> str | None:
 
 def _design_block(features: HistoryFeatures) -> dict[str, Any]:
     """The metadata's ``agent.design`` block (the form :func:`agents.registry.design_features` reads)."""
-    return {
+    design = {
         "name": "subsampled",
         "history": features.history,
         "action_repeat": features.decision_period,
         "control_period": features.control_period,
     }
+    if features.network:
+        design["network"] = True
+    return design
 
 
 class _WallClockLimit(BaseCallback):

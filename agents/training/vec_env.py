@@ -18,6 +18,10 @@ adapter provides that, plus what the agents need on top:
   control period (:func:`sbw_gym.residual.residual_command`, stepped by
   :class:`sbw_gym.residual.ResidualBase`);
 * the history features (:class:`sbw_gym.features.HistoryFeatures`) as observations;
+* horizon packets: with ``plan`` (a :class:`sbw_gym.plans.HorizonPlan`, on an
+  env made with ``horizon=K``) the decision is a plan and each control step
+  sends its packet (the base's command of the step added to every entry for a
+  residual agent), one control step at a time;
 * an optional penalty on changes of the decision, ``action_rate_weight *
   (a_j - a_{j-1})^2`` subtracted from each decision's reward (reward shaping for
   training only: the scores are the paper's metrics, which never see it).
@@ -48,8 +52,9 @@ from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
 from sbw_gym.features import HistoryFeatures
+from sbw_gym.plans import HorizonPlan
 from sbw_gym.residual import ResidualBase, check_scale
-from sbw_gym.wrapped_policy import DecisionState
+from sbw_gym.wrapped_policy import DecisionState, check_horizon
 
 __all__ = ["SB3VecEnv"]
 
@@ -69,7 +74,9 @@ class SB3VecEnv(VecEnv):
         Bound of the residual correction (fraction of the current limit).
     action_rate_weight
         Weight (>= 0) of the penalty on the change of the decision from the last one
-        (the first decision of an episode counts from 0).
+        (the first decision of an episode counts from 0; for a plan, the squares summed over its entries).
+    plan
+        How a decision (a plan) becomes the packets of an env made with ``horizon=plan.horizon``, or None.
     """
 
     def __init__(
@@ -79,6 +86,7 @@ class SB3VecEnv(VecEnv):
         base: object | None = None,
         residual_scale: float = 0.0,
         action_rate_weight: float = 0.0,
+        plan: HorizonPlan | None = None,
     ) -> None:
         if (
             not (isinstance(action_rate_weight, (int, float)) and np.isfinite(action_rate_weight))
@@ -88,16 +96,20 @@ class SB3VecEnv(VecEnv):
         self.action_rate_weight = float(action_rate_weight)
         self.venv = venv
         self.features = features if features is not None else HistoryFeatures()
+        check_horizon(venv, plan, "the agent")
+        self.plan = plan
         n = venv.num_envs
-        self.state = DecisionState(self.features, n)
+        width = None if plan is None else plan.length
+        self.state = DecisionState(self.features, n, width)
         self.residual_scale = check_scale(residual_scale) if base is not None else 0.0
         self._residual = ResidualBase(base, self.residual_scale, n) if base is not None else None
         observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
-        action_space = spaces.Box(-1.0, 1.0, (1,), np.float32)
+        action_space = spaces.Box(-1.0, 1.0, (1 if plan is None else plan.length,), np.float32)
         super().__init__(n, observation_space, action_space)
         self._raw: np.ndarray | None = None
         self._actions: np.ndarray | None = None
         self._sent = np.zeros((self.features.decision_period, n))
+        self._since = np.zeros(n, dtype=np.int64)  # control steps since each row's decision (for a plan's packets)
         self._returns = np.zeros(n)
         self._lengths = np.zeros(n, dtype=np.int64)
         self._start_time = time.time()
@@ -121,7 +133,8 @@ class SB3VecEnv(VecEnv):
         return self.state.observe(raw)
 
     def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 1)
+        width = 1 if self.plan is None else self.plan.length
+        self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, width)
 
     def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
         if self._raw is None or self._actions is None:
@@ -130,12 +143,16 @@ class SB3VecEnv(VecEnv):
         state = self.state
         previous = state.held.copy()
         state.decide(self._raw, np.ones(n, dtype=bool), self._actions)
-        rewards = -self.action_rate_weight * (state.held - previous) ** 2
+        self._since[:] = 0
+        if self.plan is not None:
+            state.shift[:] = self.plan.shifts(self._raw, self.features.control_period)
+        change = (state.held - previous) ** 2
+        rewards = -self.action_rate_weight * (change if self.plan is None else change.sum(axis=1))
         dones = np.zeros(n, dtype=bool)
         infos: list[dict[str, Any]] = [{} for _ in range(n)]
         raw = self._raw
         repeats = self.features.decision_period
-        hold = self._step_hold(repeats) if hasattr(self.venv, "step_held") else None
+        hold = self._step_hold(repeats) if hasattr(self.venv, "step_held") and self.plan is None else None
         if hold is not None:
             raw, reward, terminated, truncated, vinfos, steps = hold
             rewards += reward
@@ -180,11 +197,14 @@ class SB3VecEnv(VecEnv):
             self._residual.start(mask)
 
     def _command(self, raw: np.ndarray) -> np.ndarray:
-        """Every row's command at this control step, shape (N, 1); advances the decision clocks."""
+        """Every row's command at this control step, shape (N, 1) (N, K for a plan); advances the decision clocks."""
         held = self.state.held
+        if self.plan is not None:
+            held = self.plan.packets(held, self._since, self.state.shift)
         command = held.copy() if self._residual is None else self._residual.command(raw, held)
         self.state.clock += 1
-        return command.reshape(self.num_envs, 1)
+        self._since += 1
+        return command.reshape(self.num_envs, -1)
 
     def _step_hold(self, repeats: int) -> tuple | None:
         """The whole hold in one compiled call of the env, or None where the commands need Python each step.

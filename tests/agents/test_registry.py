@@ -94,7 +94,11 @@ def test_acting_settings_are_what_the_policy_uses_and_nothing_else(model_dir):
         "base": None,
         "residual_scale": 0.0,
         "normalize_obs": True,
+        "plan": None,
     }
+    # A plan of horizon packets counts: it decides what a decision sends.
+    planned = {**meta, "agent": {**meta["agent"], "plan": {"horizon": 120, "length": 4, "step": 10, "align": True}}}
+    assert acting_settings(planned)["plan"] == planned["agent"]["plan"]
     # A training-only setting does not count; a plain model written without a bound has bound 0.
     shaped = {**meta, "agent": {**meta["agent"], "action_rate_weight": 0.1}}
     assert acting_settings(shaped) == settings

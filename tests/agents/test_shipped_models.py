@@ -39,8 +39,23 @@ def test_factory_form_builds_the_same_policy_for_an_env():
     names = agents.available()
     if not names:
         pytest.skip("no shipped model")
-    env = gym.make_vec("sbw_gym/SteerByWireRandom-v1", num_envs=2, vectorization_mode="vector_entry_point")
-    policy = agents.factory(names[0])(env)
-    a = evaluate(policy, env=env, seeds=(1, 2))
-    b = evaluate(agents.make(env, name=names[0]), env=env, seeds=(1, 2))
-    assert [r.metrics for r in a] == [r.metrics for r in b]
+    for name in names:
+        build = agents.factory(name)
+        assert build.env_arguments == agents.env_arguments(name)
+        env = gym.make_vec(
+            "sbw_gym/SteerByWireRandom-v1", num_envs=2, vectorization_mode="vector_entry_point", **build.env_arguments
+        )
+        a = evaluate(build(env), env=env, seeds=(1, 2))
+        b = evaluate(agents.make(env, name=name), env=env, seeds=(1, 2))
+        assert [r.metrics for r in a] == [r.metrics for r in b]
+
+
+def test_an_agent_sending_horizon_packets_names_the_env_arguments_it_needs():
+    """Only the interface arguments of a model's env_kwargs (what it sends and sees) are env arguments it needs."""
+    meta = {"env_kwargs": {"horizon": 120, "observe_network": True, "delay": 0.05}}
+    from unittest import mock
+
+    with mock.patch("agents.registry.read_metadata", return_value=meta):
+        assert agents.env_arguments("any") == {"horizon": 120, "observe_network": True}
+    with mock.patch("agents.registry.read_metadata", return_value={"env_kwargs": {}}):
+        assert agents.env_arguments("any") == {}

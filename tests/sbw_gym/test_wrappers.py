@@ -163,3 +163,167 @@ def test_plain_sb3_trained_through_gym_make_acts_on_every_registered_id():
         assert np.isfinite(reward)
         reward, _ = evaluate_policy(wrapped, Monitor(wrap(gym.make(env_id, **SHORT))), n_eval_episodes=1)
         assert np.isfinite(reward)
+
+
+# Horizon packets: the agent decides a plan, each control step sends the plan's packet from that step on.
+
+NETWORK = "sbw_gym/SteerByWireNetwork-v1"
+
+
+class LinearPlan:
+    """A stand-in network deciding plans: a fixed linear map of the features to ``length`` entries, squashed."""
+
+    def __init__(self, size: int, length: int, seed: int = 0) -> None:
+        self.w = np.random.default_rng(seed).normal(0.0, 0.3, (size, length))
+        self.decided: list[np.ndarray] = []
+
+    def predict(self, features, state=None, episode_start=None, deterministic=True):
+        plans = np.tanh(np.asarray(features, np.float64) @ self.w)
+        self.decided.append(plans.copy())
+        return plans, None
+
+
+class Recorder(gym.Wrapper):
+    """Records every action the env beneath it is stepped with."""
+
+    def __init__(self, env):
+        super().__init__(env)
+        self.sent = []
+
+    def step(self, action):
+        self.sent.append(np.array(action, np.float64))
+        return self.env.step(action)
+
+
+def test_a_plan_gives_each_step_the_packet_from_that_step_on():
+    from sbw_gym.plans import HorizonPlan
+
+    rng = np.random.default_rng(0)
+    for horizon, length, step in ((3, 12, 1), (5, 4, 3), (1, 2, 1), (7, 1, 2)):
+        plan = HorizonPlan(horizon, length, step)
+        plans = rng.uniform(-1, 1, (4, length))
+        offsets = rng.integers(0, 15, 4)
+        expected = [[plans[n, min((offsets[n] + j) // step, length - 1)] for j in range(horizon)] for n in range(4)]
+        np.testing.assert_array_equal(plan.packets(plans, offsets), expected)
+    # Step 1, D + K - 1 entries: the packet at step i is plan[i : i + K], never padded.
+    plan = HorizonPlan.covering(decision_period=4, horizon=3)
+    plans = np.arange(6.0)[None, :]
+    assert plan.length == 6
+    for i in range(4):
+        np.testing.assert_array_equal(plan.packets(plans, np.array([i]))[0], plans[0, i : i + 3])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"horizon": 0, "length": 3}, r"horizon must be an integer >= 1, got 0"),
+        ({"horizon": 3, "length": 2.5}, r"length must be an integer >= 1, got 2.5"),
+        ({"horizon": 3, "length": 2, "step": True}, r"step must be an integer >= 1, got True"),
+    ],
+)
+def test_bad_plan_arguments_are_named(kwargs, message):
+    from sbw_gym.plans import HorizonPlan
+
+    with pytest.raises(ValueError, match=message):
+        HorizonPlan(**kwargs)
+
+
+@pytest.mark.parametrize(
+    ("residual", "plan_step", "align"), [(None, 1, False), ("baselines.factories:lqr", 3, False), (None, 4, True)]
+)
+def test_the_wrappers_send_the_plans_packets_as_a_replay_does(residual, plan_step, align):
+    """The packets wrap() sends on a horizon env, against a replay that builds each one by hand from the plans.
+
+    An aligned plan starts at the command delay the observation reports at the decision, in whole periods.
+    """
+    from baselines.factories import lqr
+
+    horizon, period, scale = 120 if align else 6, 10, 0.2
+    kwargs = {"horizon": horizon, "observe_network": True, **SHORT}
+    recorder = Recorder(gym.make(NETWORK, **kwargs))
+    length = 3 if align else -(-(period + horizon - 1) // plan_step)
+    env = wrap(recorder, decision_period=period, residual=residual, residual_scale=scale, plan_step=plan_step,
+               network=True, plan_length=length if align else None, plan_align=align)  # fmt: skip
+    assert env.action_space.shape == (length,)
+    model = LinearPlan(env.observation_space.shape[0], length)
+    obs, _ = env.reset(seed=4)
+    done = False
+    while not done:
+        action, _ = model.predict(obs[None, :])
+        obs, _, terminated, truncated, info = env.step(action[0])
+        done = terminated or truncated
+
+    replay = gym.make(NETWORK, **kwargs)
+    raw, _ = replay.reset(seed=4)
+    base = lqr(replay) if residual else None
+    sent, shifts = [], []
+    for plans in model.decided:
+        plan = np.clip(plans[0], -1, 1)
+        shift = round(float(raw[-1]) / 1e-3) if align else 0  # the reported command delay, in periods
+        shifts.append(shift)
+        for i in range(period):
+            entries = np.array([plan[min(max((i + j - shift) // plan_step, 0), length - 1)] for j in range(horizon)])
+            if base is not None:
+                command, _ = base.predict(raw[None, :], episode_start=np.array([not sent]))
+                entries = np.clip(float(np.asarray(command).reshape(-1)[0]) + scale * entries, -1, 1)
+            sent.append(entries)
+            raw, _, terminated, truncated, last = replay.step(entries)
+            if terminated or truncated:
+                break
+    np.testing.assert_array_equal(np.array(recorder.sent), np.array(sent))
+    assert last["episode_metrics"] == info["episode_metrics"]
+    assert max(shifts) > 20 if align else not any(shifts)  # the aligned plans did move with the delay
+
+
+@pytest.mark.parametrize(("residual", "align"), [(None, False), ("baselines.factories:lqr", False), (None, True)])
+def test_the_wrapped_policy_sends_the_wrappers_packets_bit_for_bit(residual, align):
+    horizon = 110 if align else 8
+    kwargs = {**gym.spec(NETWORK).kwargs, "horizon": horizon, "observe_network": True, **SHORT}
+    env = wrap(gym.make(NETWORK, **{"horizon": horizon, "observe_network": True, **SHORT}), residual=residual,
+               plan_step=5, network=True, plan_length=4 if align else None, plan_align=align)  # fmt: skip
+    model = LinearPlan(env.observation_space.shape[0], env.action_space.shape[0], seed=1)
+    obs, _ = env.reset(seed=8)
+    done = False
+    while not done:
+        action, _ = model.predict(obs[None, :])
+        obs, _, terminated, truncated, info = env.step(action[0])
+        done = terminated or truncated
+    venv = SteerByWireVectorEnv(num_envs=1, **kwargs)
+    from sbw_gym.plans import HorizonPlan
+
+    plan = HorizonPlan(horizon, 4, 5, align=True) if align else HorizonPlan.covering(10, horizon, 5)
+    policy = WrappedPolicy(model, env=venv, residual=residual, plan=plan, network=True)
+    assert policy.hold(venv.reset(seed=8)[0]) is None  # each step's packet differs: no hold in one call
+    policy.reset()
+    scored = evaluate(policy, env=venv, seeds=[8])[0]
+    assert scored.metrics._asdict() == info["episode_metrics"]
+
+
+def test_a_plan_on_an_env_without_its_horizon_is_refused():
+    from sbw_gym.plans import HorizonPlan
+
+    venv = SteerByWireVectorEnv(num_envs=1, horizon=4, **SHORT)
+    with pytest.raises(ValueError, match=r"policy sends packets of 1 command\(s\) but the env takes 4"):
+        WrappedPolicy(Linear(21), env=venv)
+    with pytest.raises(ValueError, match=r"sends packets of 5 command\(s\) but the env takes 4: .*horizon=5"):
+        WrappedPolicy(Linear(21), env=venv, plan=HorizonPlan(5, 14))
+    with pytest.raises(ValueError, match=r"the env takes actions of shape \(1,\): make it with horizon=4"):
+        DecisionPeriod(gym.make("sbw_gym/SteerByWire-v1"), 10, HorizonPlan(4, 13))
+
+
+def test_network_features_are_the_packets_timestamps_in_tenths_of_a_second():
+    env = gym.make(NETWORK, observe_network=True, **SHORT)
+    obs, _ = env.reset(seed=1)
+    for _ in range(150):  # past the longest actuator latency (100 ms): a command packet has arrived
+        obs, *_ = env.step(np.zeros(1, np.float32))
+    layout = env.unwrapped.nominal_model.layout
+    age, delay = obs[layout.index("measurement_age")], obs[layout.index("command_delay")]
+    assert age > 0 and delay > 0
+    previous = (np.array([0.01]), np.array([0.02]))
+    plain = HistoryFeatures(200, 10)(obs[None, : layout["commands"].stop], *previous)[0]
+    both = HistoryFeatures(200, 10, network=True)
+    for out in (both(obs[None, :], *previous)[0], both.array_features(obs[None, :], *previous)[0]):
+        np.testing.assert_array_equal(out[:-2], plain)
+        np.testing.assert_allclose(out[-2:], [age / 0.1, delay / 0.1], rtol=1e-6)
+    with pytest.raises(ValueError, match=r"network features need the network fields: .*observe_network=True"):
+        wrap(gym.make(NETWORK, **SHORT), network=True)

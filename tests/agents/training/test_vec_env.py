@@ -143,3 +143,62 @@ def test_the_action_rate_penalty_is_subtracted_from_each_decision_reward():
     for bad in (-0.1, np.nan):
         with pytest.raises(ValueError, match="action_rate_weight must be a finite number >= 0"):
             SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), design, action_rate_weight=bad)
+
+
+@pytest.mark.parametrize(("residual", "align"), [(None, False), ("lqr", False), ("lqr", True)])
+def test_a_plan_sends_each_steps_packet_as_a_replay_of_the_raw_env(residual, align):
+    """Horizon packets in the batched training env, against a raw env stepped with packets built by hand.
+
+    Across an episode end (the 8th hold of 10 ends after 5 steps), rewards summed per decision; an aligned
+    plan starts at the command delay reported at the decision, in whole periods.
+    """
+    from sbw_gym.plans import HorizonPlan
+
+    horizon = 40 if align else 4
+    kwargs = {**KWARGS, "episode_duration": 0.075, "horizon": horizon, "packet_loss": 0.3, "observe_network": True}
+    kwargs["delay"] = (0.01, 0.03)  # command packets arrive within the 75 ms episode
+    period, step, scale = 10, 2, 0.2
+    plan = HorizonPlan(horizon, 7, step, align=True) if align else HorizonPlan.covering(period, horizon, step)
+    venv = SteerByWireVectorEnv(num_envs=3, **kwargs)
+    raw = SteerByWireVectorEnv(num_envs=3, **kwargs)
+    base = PredictorLQR.from_env(venv) if residual else None
+    replay_base = PredictorLQR.from_env(raw) if residual else None
+    features = HistoryFeatures(decision_period=period, network=True)
+    env = SB3VecEnv(venv, features, base=base, residual_scale=scale, plan=plan)
+    assert env.action_space.shape == (plan.length,) == (7,)
+    env.seed(3)
+    env.reset()
+    obs, _ = raw.reset(seed=[3, 4, 5])
+    rng = np.random.default_rng(2)
+    fresh = np.ones(3, bool)
+    shifts = []
+    for decision in range(8):
+        plans = rng.uniform(-1.5, 1.5, (3, plan.length))
+        _, reward, done, _ = env.step(plans)
+        expected = np.zeros(3)
+        clipped = np.clip(plans, -1, 1)
+        shift = np.rint(obs[:, -1] / 1e-3).astype(int) if align else np.zeros(3, int)  # the reported delay
+        shifts.append(shift)
+        for i in range(period):
+            packets = np.array([[clipped[n, min(max((i + j - shift[n]) // step, 0), plan.length - 1)]
+                                 for j in range(horizon)] for n in range(3)])  # fmt: skip
+            if replay_base is not None:
+                command, _ = replay_base.predict(obs, episode_start=fresh)
+                packets = np.clip(np.asarray(command).reshape(3, 1) + scale * packets, -1, 1)
+                fresh = np.zeros(3, bool)
+            obs, r, terminated, truncated, _ = raw.step(packets)
+            expected += r
+            if (terminated | truncated).any():
+                break
+        np.testing.assert_allclose(reward, expected, rtol=1e-6)  # SB3 rewards are float32
+        assert done.all() == (decision == 7)
+    assert np.max(shifts) >= 10 if align else not np.any(shifts)
+
+
+def test_a_plan_needs_the_envs_horizon():
+    from sbw_gym.plans import HorizonPlan
+
+    with pytest.raises(ValueError, match=r"the agent sends packets of 1 command\(s\) but the env takes 4"):
+        SB3VecEnv(SteerByWireVectorEnv(num_envs=2, horizon=4, **KWARGS))
+    with pytest.raises(ValueError, match=r"the agent sends packets of 4 command\(s\) but the env takes 1"):
+        SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), plan=HorizonPlan(4, 13))
