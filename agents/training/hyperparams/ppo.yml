@@ -47,3 +47,18 @@ sbw_gym/SteerByWireRandomAll-v1:
   env_wrapper:
     - sbw_gym.wrappers.wrap:
         {decision_period: 10, history: 200, residual: baselines.factories:lqr_gentle_delay_estimate, residual_scale: 0.2}
+
+# The network (docs/network.md): both links on a loaded CAN bus, burst losses, actuator latency 20-100 ms and
+# sensor latency 5-20 ms drawn per episode. ppo-residual-network's settings: ppo-residual-all's (a residual on
+# lqr-gentle scheduled on the online delay estimate, 128 x 128 networks, the learning rate annealed to 0) on the
+# network id, for the 3M decisions the machine could give it (agents/README.md). The agent that sends horizon
+# packets on the same id (ppo-horizon-network: horizon=120, observe_network, an aligned plan) has its own file,
+# research/network_agents/ppo_horizon.yml, as a YAML holds one entry per id.
+sbw_gym/SteerByWireNetwork-v1:
+  <<: *random
+  n_timesteps: !!float 3e6
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-1.0)"
+  learning_rate: lin_3e-4
+  env_wrapper:
+    - sbw_gym.wrappers.wrap:
+        {decision_period: 10, history: 200, residual: baselines.factories:lqr_gentle_delay_estimate, residual_scale: 0.2}
