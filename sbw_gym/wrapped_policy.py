@@ -140,10 +140,10 @@ class WrappedPolicy:
         nominal = nominal_model(env) if env is not None else None
         control_period = nominal.control_period if nominal is not None else DEFAULT_CONTROL_PERIOD
         self.features = HistoryFeatures(history, decision_period, control_period, network)
-        if nominal is not None:
-            self.features.check_layout(nominal.layout)
         if env is not None:
             check_horizon(env, plan, name)
+        if nominal is not None:
+            self.features.check_layout(nominal.layout)
         if plan is not None and plan.align and nominal is not None:
             check_aligned(nominal.layout)
         self.plan = plan

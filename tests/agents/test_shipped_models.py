@@ -59,3 +59,16 @@ def test_an_agent_sending_horizon_packets_names_the_env_arguments_it_needs():
         assert agents.env_arguments("any") == {"horizon": 120, "observe_network": True}
     with mock.patch("agents.registry.read_metadata", return_value={"env_kwargs": {}}):
         assert agents.env_arguments("any") == {}
+
+
+@pytest.mark.parametrize("name", [n for n in agents.available() if agents.env_arguments(n)])
+def test_a_model_needing_env_arguments_refuses_an_env_without_them(name):
+    """Made on a scenario's env alone, an agent that sends horizon packets says which argument it needs."""
+    arguments = agents.env_arguments(name)
+    env = gym.make_vec("sbw_gym/SteerByWireNetwork-v1", num_envs=1, vectorization_mode="vector_entry_point")
+    with pytest.raises(ValueError, match=rf"sends packets of {arguments['horizon']} command\(s\) but the env takes 1"):
+        agents.load(name, env)
+    env = gym.make_vec(
+        "sbw_gym/SteerByWireNetwork-v1", num_envs=1, vectorization_mode="vector_entry_point", **arguments
+    )
+    assert agents.load(name, env).plan.horizon == arguments["horizon"]
