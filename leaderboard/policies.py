@@ -145,6 +145,9 @@ def _agent_factory(model: str) -> Callable[[object], PolicyPredictor]:
     def factory(env: object) -> PolicyPredictor:
         return load(model, env=env) if takes_env else load(model)
 
+    # What the model needs of its env beyond the scenario (horizon packets, the packets' timestamps).
+    arguments = getattr(agents, "env_arguments", None)
+    factory.env_arguments = arguments(model) if callable(arguments) else {}
     return factory
 
 
