@@ -49,6 +49,7 @@ def test_a_trained_agent_scores_through_policy_as_in_its_training_evaluation(tmp
 
     from agents.training.train import CHECK_SEED, TrainConfig, train
     from leaderboard.precision import stored
+    from leaderboard.results import METRICS
     from leaderboard.runner import run_suite
     from leaderboard.suite import Scenario, Suite
 
@@ -75,5 +76,7 @@ def test_a_trained_agent_scores_through_policy_as_in_its_training_evaluation(tmp
     policies = {"mine": "tests.leaderboard.policies:trained_agent"}
     document = run_suite(Suite("one", "t1", (scenario,)), policies, tmp_path / "board", progress=False).document
     (episode,) = document["episodes"]
-    # the leaderboard stores 9 significant digits (leaderboard/precision.py); the check episode keeps them all
-    assert episode["metrics"] == {k: v if k == "steps" else stored(v) for k, v in meta["check"]["metrics"].items()}
+    # the leaderboard stores the paper's metrics (leaderboard.results.METRICS) with 9 significant digits
+    # (leaderboard/precision.py); the check episode keeps them all, and the packet counts beside them
+    check = meta["check"]["metrics"]
+    assert episode["metrics"] == {k: check[k] if k == "steps" else stored(check[k]) for k in METRICS}
