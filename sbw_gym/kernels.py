@@ -224,19 +224,18 @@ def _write_observation(
 
 
 @njit(cache=True, inline="always", _nrt=False)
-def _play(packets, held_packet, i, held, sent, k, horizon, slots):
-    """The horizon packet sent at step ``sent`` reaches row ``i``'s actuator in step ``k``: what it then applies.
+def _receive(packets, held_packet, i, held, sent, slots):
+    """The horizon packet sent at step ``sent`` reaches row ``i``'s actuator: the packet it then plays.
 
-    A packet newer than the one played (``held``) replaces it (its commands
-    are copied out of the slot they wait in, which a later packet reuses);
-    returns the packet played and its entry for step ``k``.
+    A packet newer than the one played (``held``) replaces it: its commands
+    are copied out of the slot they wait in, which a later packet reuses.
     """
     if sent != held:
         slot = int(sent) & (slots - 1)
-        for j in range(horizon):
+        for j in range(held_packet.shape[1]):
             held_packet[i, j] = packets[i, slot, j]
         held = sent
-    return held, held_packet[i, min(k - int(held), horizon - 1)]
+    return held
 
 
 @njit(cache=True, inline="always", _nrt=False)
@@ -345,7 +344,8 @@ def _compile_step(fingerprint: int) -> tuple:
                 if start + s >= arrival:
                     if horizon > 1:
                         head, length, sent, echo = pop_arrived(queue, i, head, length, start + s, held, echo)
-                        held, applied = _play(packets, held_packet, i, held, sent, k, horizon, slots)
+                        held = _receive(packets, held_packet, i, held, sent, slots)
+                        applied = held_packet[i, min(k - int(held), horizon - 1)]
                     else:
                         head, length, applied, echo = pop_arrived(queue, i, head, length, start + s, applied, echo)
                     arrival = next_arrival(queue, i, head, length, _NEVER)
@@ -358,7 +358,7 @@ def _compile_step(fingerprint: int) -> tuple:
             if start + substeps >= arrival:
                 if horizon > 1:
                     head, length, sent, echo = pop_arrived(queue, i, head, length, start + substeps, held, echo)
-                    held, applied = _play(packets, held_packet, i, held, sent, k, horizon, slots)
+                    held = _receive(packets, held_packet, i, held, sent, slots)
                 else:
                     head, length, applied, echo = pop_arrived(queue, i, head, length, start + substeps, applied, echo)
             if horizon > 1 and held >= 0.0:
