@@ -73,6 +73,9 @@ ENV_KWARGS: dict[str, dict] = {
     },
     # The bench (section 5): 45 ms transport delay, a noisy sensor behind a 35 ms low-pass.
     "SteerByWireBench-v1": {"params": "bench", "delay": 0.045, "reference": "bench-sine"},
+    # Training on the bench's plant and sensor (section 5's parameters, a noisy sensor behind a 35 ms low-pass) with
+    # the random references and a delay drawn per episode (20-100 ms): the bench's own references stay held out.
+    "SteerByWireBenchRandom-v1": {"params": "bench", "delay": (0.02, 0.10), "reference": "random"},
     # Network-like time-varying delay: 90 ms +- 30 ms per command.
     "SteerByWireJitter-v1": {"params": "sim", "delay": 0.09, "delay_jitter": 0.03, "reference": "random"},
     # Networked steer-by-wire (sbw_gym/links.py, docs/network.md): both links on one CAN bus at 1 Mbit/s,

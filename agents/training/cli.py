@@ -134,6 +134,13 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--action-rate-weight", type=float, help="reward penalty on changes of the decision (training only; default 0)"
     )
+    parser.add_argument(
+        "--init",
+        type=Path,
+        metavar="MODEL_DIR",
+        help="start from the network (and normalization statistics) of this model folder, e.g. "
+        "agents/models/ppo-residual-all: fine-tuning (default: fresh networks)",
+    )
     parser.add_argument("--eval-freq", type=_whole(1), default=20_000, help="decisions between validations")
     parser.add_argument(
         "--eval-episodes",
@@ -190,6 +197,7 @@ def _config(args: argparse.Namespace, argv: list[str]) -> Any:
         progress_bar=not args.no_progress_bar,
         device=args.device,
         threads=args.threads,
+        init=args.init,
         command=" ".join(["sbw-train", *(shlex.quote(a) for a in argv)]),
     )
 
@@ -226,6 +234,10 @@ def check(config: Any) -> None:
             close = difflib.get_close_matches(str(base), list(POLICIES), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else f"; it takes {', '.join(sorted(POLICIES))}"
             raise ValueError(f"--base must be a baselines policy name or a module:factory, got {base!r}{hint}")
+    if hp.mixture and config.n_envs is not None and config.n_envs != hp.n_envs:
+        raise ValueError(f"--n-envs must be the env_mixture's rows summed, {hp.n_envs}, got {config.n_envs}")
+    if config.init is not None and not (Path(config.init) / "model.zip").is_file():
+        raise ValueError(f"--init must be a model folder with model.zip, got {str(config.init)!r}")
 
 
 def _without(argv: list[str], options: tuple[str, ...]) -> list[str]:

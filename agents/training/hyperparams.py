@@ -39,6 +39,7 @@ __all__ = [
     "ALGOS",
     "HYPERPARAMS_DIR",
     "WRAPPER",
+    "Component",
     "Hyperparams",
     "HyperparamsError",
     "accepted_keys",
@@ -136,6 +137,41 @@ class Hyperparams:
     wrapper: dict[str, Any] = field(default_factory=dict)
     """Keyword arguments of :func:`sbw_gym.wrappers.wrap` (decision period, history, residual)."""
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    mixture: tuple[Component, ...] = ()
+    """The envs of an ``env_mixture`` entry (sbw-train's own key; empty for a single env)."""
+
+
+@dataclass(frozen=True)
+class Component:
+    """One env of a mixture: its registered id, its rows and the arguments on top of the id's."""
+
+    env_id: str
+    n_envs: int
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+def _mixture(value: object, where: str) -> tuple[Component, ...]:
+    """The components of a YAML ``env_mixture`` list, or a ``ValueError`` naming ``where`` and what is accepted."""
+    import gymnasium as gym
+
+    import sbw_gym  # noqa: F401  (registers the ids)
+
+    accepted = "a list of {env: REGISTERED_ID, n_envs: N >= 1, env_kwargs: {...}} mappings"
+    if not isinstance(value, list) or not value:
+        raise HyperparamsError(f"{where}: env_mixture must be {accepted}, got {value!r}")
+    components = []
+    for i, item in enumerate(value):
+        if not isinstance(item, dict) or set(item) - {"env", "n_envs", "env_kwargs"} or "env" not in item:
+            raise HyperparamsError(f"{where}: env_mixture[{i}] must be one of {accepted}, got {item!r}")
+        env_id, n_envs, kwargs = item["env"], item.get("n_envs", 1), item.get("env_kwargs") or {}
+        if not isinstance(env_id, str) or env_id not in gym.registry:
+            raise HyperparamsError(f"{where}: env_mixture[{i}].env must be a registered env id, got {env_id!r}")
+        if isinstance(n_envs, bool) or not isinstance(n_envs, int) or n_envs < 1:
+            raise HyperparamsError(f"{where}: env_mixture[{i}].n_envs must be a whole number >= 1, got {n_envs!r}")
+        if not isinstance(kwargs, dict):
+            raise HyperparamsError(f"{where}: env_mixture[{i}].env_kwargs must be a mapping, got {kwargs!r}")
+        components.append(Component(env_id, n_envs, dict(kwargs)))
+    return tuple(components)
 
 
 def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> Hyperparams:
@@ -184,7 +220,13 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     except ValueError as error:
         raise HyperparamsError(str(error)) from None
     n_timesteps = _whole(entry.pop("n_timesteps", None), f"{where}: n_timesteps", required=True)
-    n_envs = _whole(entry.pop("n_envs", 1), f"{where}: n_envs")
+    mixture = _mixture(entry.pop("env_mixture"), where) if "env_mixture" in entry else ()
+    rows = sum(component.n_envs for component in mixture)
+    n_envs = _whole(entry.pop("n_envs", rows or 1), f"{where}: n_envs")
+    if mixture and n_envs != rows:
+        raise HyperparamsError(f"{where}: n_envs must be the env_mixture's rows summed, {rows}, got {n_envs}")
+    if mixture and env_kwargs:
+        raise HyperparamsError(f"{where}: give env_kwargs per env_mixture component, not beside env_mixture")
     policy = entry.pop("policy", "MlpPolicy")
     if not isinstance(policy, str):
         raise HyperparamsError(f"{where}: policy must be an SB3 policy name such as 'MlpPolicy', got {policy!r}")
@@ -200,6 +242,7 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
         env_kwargs=dict(env_kwargs),
         wrapper=wrapper,
         algo_kwargs=entry,
+        mixture=mixture,
     )
 
 

@@ -42,6 +42,7 @@ from agents.policy import AgentPolicy
 from agents.registry import load
 from agents.residual import DEFAULT_BASE, base_controller, design_env
 from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
+from agents.training.mixture import MixtureVecEnv
 from agents.training.validation import VALIDATION_SEEDS, ValidationCallback, summarize
 from agents.training.vec_env import SB3VecEnv
 from sbw_gym.evaluation import evaluate
@@ -60,6 +61,7 @@ __all__ = [
     "record_shipped",
     "run_name",
     "seed_training_env",
+    "start_from",
     "train",
 ]
 
@@ -148,6 +150,8 @@ class TrainConfig:
     """torch's intra-op threads (``torch.set_num_threads``): one measured fastest on a 2-core machine."""
     command: str = ""
     """The command line recorded in the metadata (how to make the model again)."""
+    init: Path | None = None
+    """A model folder (``model.zip``, ``vecnormalize.pkl``) whose network and statistics training starts from."""
 
 
 @dataclass(frozen=True)
@@ -173,6 +177,8 @@ def train(config: TrainConfig) -> TrainResult:
     scale = config.residual_scale if config.residual_scale is not None else wrapper.get("residual_scale", 0.2)
     residual_scale = float(scale) if base else 0.0
     n_envs = config.n_envs or hp.n_envs
+    if hp.mixture and n_envs != hp.n_envs:
+        raise ValueError(f"n_envs must be the env_mixture's rows, {hp.n_envs}, for this entry; got {n_envs}")
     decisions = config.decisions or hp.n_timesteps
     rollout = int(hp.algo_kwargs.get("n_steps", 1)) * n_envs if config.algo in ("ppo", "recurrentppo") else 1
     decisions = -(-decisions // rollout) * rollout  # whole rollouts: the progress bar ends at its total
@@ -189,10 +195,21 @@ def train(config: TrainConfig) -> TrainResult:
     }
     if plan is not None:
         agent["plan"] = plan.as_dict()
-    env = build_env(
-        config.env_id, n_envs, features, hp.env_kwargs, residual_scale, base,
-        action_rate_weight=config.action_rate_weight, plan=plan,
-    )  # fmt: skip
+    parts = [(c.env_id, c.n_envs, c.env_kwargs) for c in hp.mixture] or [(config.env_id, n_envs, hp.env_kwargs)]
+    envs = [
+        build_env(
+            env_id,
+            rows,
+            features,
+            kwargs,
+            residual_scale,
+            base,
+            action_rate_weight=config.action_rate_weight,
+            plan=plan,
+        )
+        for env_id, rows, kwargs in parts
+    ]
+    env = envs[0] if len(envs) == 1 else MixtureVecEnv(envs)
     if hp.normalize:
         env = VecNormalize(env, gamma=float(hp.algo_kwargs.get("gamma", 0.99)), **hp.normalize)
     model = algorithm_class(config.algo)(
@@ -205,6 +222,8 @@ def train(config: TrainConfig) -> TrainResult:
         **algorithm_kwargs(hp),
     )
     seed_training_env(model, config.seed)
+    if config.init is not None:
+        start_from(model, config.init)
     log_dir.mkdir(parents=True, exist_ok=True)  # only once the model is built: a bad setting leaves no folder
     model.set_logger(configure(str(log_dir), ["csv", "tensorboard", "log"]))
 
@@ -276,6 +295,8 @@ def train(config: TrainConfig) -> TrainResult:
             "normalize": hp.normalize,
             **{k: v for k, v in hp.algo_kwargs.items()},
         },
+        **({"env_mixture": [vars(c) for c in hp.mixture]} if hp.mixture else {}),
+        **({"initialized_from": _initial(config.init)} if config.init is not None else {}),
         "validation": {
             "seeds": [seeds[0], seeds[-1]],
             "imc_mean_abs_error": reference,
@@ -285,6 +306,41 @@ def train(config: TrainConfig) -> TrainResult:
     write_text_atomic(out / "metadata.json", json.dumps(meta, indent=2) + "\n")
     record_shipped(out, meta, env_kwargs, seeds)
     return TrainResult(out, meta)
+
+
+def start_from(model: Any, folder: Path) -> None:
+    """Give ``model`` the network of the model folder ``folder`` and its env the folder's normalization statistics.
+
+    Raises ``ValueError`` naming ``folder`` if it holds no ``model.zip`` or one whose network has other shapes.
+    """
+    folder = Path(folder)
+    network = folder / "model.zip"
+    if not network.is_file():
+        raise ValueError(f"init must be a model folder with model.zip, got {str(folder)!r}")
+    try:
+        model.set_parameters(str(network), exact_match=True, device=model.device)
+    except (RuntimeError, ValueError, KeyError) as error:
+        first = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ValueError(f"init {str(network)!r} does not fit this run's network: {first}") from None
+    env = model.get_env()
+    statistics = folder / "vecnormalize.pkl"
+    if isinstance(env, VecNormalize) and statistics.is_file():
+        saved = VecNormalize.load(str(statistics), env.venv)
+        if saved.obs_rms.mean.shape != env.obs_rms.mean.shape:
+            raise ValueError(f"init {str(statistics)!r} normalizes {saved.obs_rms.mean.shape} observations, this run's "
+                             f"are {env.obs_rms.mean.shape}")  # fmt: skip
+        env.obs_rms, env.ret_rms = saved.obs_rms, saved.ret_rms
+
+
+def _initial(folder: Path) -> dict[str, Any]:
+    """The metadata's record of the model folder a run started from."""
+    recorded = {"path": str(folder)}
+    try:
+        meta = json.loads((Path(folder) / "metadata.json").read_text())
+        recorded.update({k: meta[k] for k in ("name", "command", "seed", "timesteps") if k in meta})
+    except (OSError, ValueError):
+        pass
+    return recorded
 
 
 def record_shipped(out: Path, meta: dict[str, Any], env_kwargs: dict, seeds: tuple[int, ...]) -> None:
