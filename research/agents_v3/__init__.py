@@ -1,0 +1,1 @@
+"""Agents v3: one agent for every leaderboard group (issue 31)."""
