@@ -9,13 +9,15 @@ the tables and CSV, the figures, the web page and the exit. Wall times are
 the main process's; CPU times are those of the tasks in the workers (each
 task's own, :class:`leaderboard.workers.TaskTime`) or of the main process.
 
-*Simulation* is the jobs' own episode time: the wall seconds of every job
-in its worker, summed (their episodes, policies' actions included). The
-figure the target is set on is
+*Simulation* is the jobs' episodes, the policies' actions included (a
+policy's own cost is part of scoring it, not of the runner); the jobs'
+seconds in the workers, summed, are printed too. The figure the target is
+set on compares wall with wall:
 
-    ratio = (total wall - interpreter and imports) / simulation   (target <= 5)
+    ratio = (total wall - interpreter and imports) / the jobs' wall   (target <= 5)
 
-measured in the same run. For reference it also prints the batched
+measured in the same run; everything else after the imports (listing, the
+workers' start-up, the probes, the outputs) is the fixed cost. For reference it also prints the batched
 simulator alone on the same episodes with zero actions held
 (``benchmarks/leaderboard_time.py``), the floor no policy can go under.
 Not a test: the times depend on the machine and what else runs on it (the
@@ -111,6 +113,7 @@ def main() -> None:
     simulation = sum(wall for _, wall, _ in jobs)
     imports = t["interpreter"] + t["imports"]
     after = total - imports
+    ratio = after / phases["jobs"]
     lines = [
         f"sbw-leaderboard{' --quick' * args.quick} --no-cache --jobs {args.jobs}: exit status {t['status']}, "
         f"{t['episodes']} episodes; load average at start {load:.1f}",
@@ -145,8 +148,8 @@ def main() -> None:
         _row("total", total, None, f"main process CPU {t['main_cpu']:.2f} s"),
         _row("total after imports", after),
         "",
-        f"ratio (total after imports) / simulation: {after:.2f} / {simulation:.2f} = {after / simulation:.2f} "
-        f"(target <= {TARGET_RATIO:g}: {'met' if after / simulation <= TARGET_RATIO else 'NOT met'}); "
+        f"ratio (total after imports) / the jobs' wall: {after:.2f} / {phases['jobs']:.2f} = {ratio:.2f} "
+        f"(target <= {TARGET_RATIO:g}: {'met' if ratio <= TARGET_RATIO else 'NOT met'}); "
         f"fixed cost (total after imports - jobs' wall): {after - phases['jobs']:.2f} s",
     ]
     print("\n".join(lines))
