@@ -55,6 +55,7 @@ __all__ = [
     "candidates",
     "episode_errors",
     "main",
+    "model_folder",
     "scenario_score",
     "select",
     "target_ratio",
@@ -137,7 +138,7 @@ def candidates(run: str | Path, every: int) -> list[Candidate]:
     return sorted(found, key=lambda c: c.timesteps)
 
 
-def _model_folder(candidate: Candidate, metadata: dict, out: Path) -> None:
+def model_folder(candidate: Candidate, metadata: dict, out: Path) -> None:
     """Write ``candidate`` as a model folder ``out`` with ``metadata`` (each file atomically)."""
     out.mkdir(parents=True, exist_ok=True)
     with atomic_path(out / "model.zip") as tmp:
@@ -210,7 +211,7 @@ def select(
     with tempfile.TemporaryDirectory() as scratch:
         for candidate in found:
             folder = Path(scratch) / f"{run.name}-{candidate.timesteps}"  # (networks load cached by path)
-            _model_folder(candidate, {**metadata, "name": run.name, "timesteps": candidate.timesteps}, folder)
+            model_folder(candidate, {**metadata, "name": run.name, "timesteps": candidate.timesteps}, folder)
             ratios = {}
             for env_id, kwargs in scenarios.items():
                 build = lambda env, path=str(folder): agents.load(path, env=env)  # noqa: E731
@@ -230,7 +231,7 @@ def select(
     }
     out = run / "selected-model"
     meta = {**metadata, "name": out.name, "timesteps": best.timesteps, "kept": "selected", "selection": selection}
-    _model_folder(best, meta, out)
+    model_folder(best, meta, out)
     env_kwargs = {**gym.spec(meta["env_id"]).kwargs, **meta.get("env_kwargs", {})}
     first, last = meta["validation"]["seeds"]
     record_shipped(out, meta, env_kwargs, tuple(range(first, last + 1)))
