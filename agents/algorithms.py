@@ -16,8 +16,8 @@ def algorithm_class(algo: str) -> type[BaseAlgorithm]:
         return SAC
     if algo == "td3":
         return TD3
-    if algo in ("tqc", "recurrentppo"):
-        from sb3_contrib import TQC, RecurrentPPO
+    if algo in ("tqc", "crossq", "recurrentppo"):
+        from sb3_contrib import TQC, CrossQ, RecurrentPPO
 
-        return TQC if algo == "tqc" else RecurrentPPO
-    raise ValueError(f"algo must be one of ('ppo', 'sac', 'td3', 'tqc', 'recurrentppo'), got {algo!r}")
+        return {"tqc": TQC, "crossq": CrossQ, "recurrentppo": RecurrentPPO}[algo]
+    raise ValueError(f"algo must be one of ('ppo', 'sac', 'td3', 'tqc', 'crossq', 'recurrentppo'), got {algo!r}")

@@ -166,7 +166,7 @@ def _algorithm(path: Path) -> str:
         module = str(data["policy_class"]["__module__"])
     except Exception as error:  # no data, not JSON, another layout
         raise ModelFileError(f"model file {path} is corrupt: no SB3 model data ({type(error).__name__})") from error
-    for algo in ("sac", "td3", "tqc"):
+    for algo in ("sac", "td3", "tqc", "crossq"):
         if f".{algo}." in module:
             return algo
     return "recurrentppo" if "recurrent" in module else "ppo"

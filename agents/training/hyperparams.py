@@ -52,7 +52,7 @@ __all__ = [
 ]
 
 HYPERPARAMS_DIR = Path(__file__).with_name("hyperparams")
-ALGOS = ("ppo", "sac", "td3", "tqc", "recurrentppo")
+ALGOS = ("ppo", "sac", "td3", "tqc", "crossq", "recurrentppo")
 WRAPPER = "sbw_gym.wrappers.wrap"
 """The one ``env_wrapper`` entry a YAML may name: the agents' wrapper stack."""
 _WRAPPER_KEYS = (

@@ -42,9 +42,10 @@ def sample_params(trial: Any, algo: str) -> dict[str, Any]:
         "learning_rate": trial.suggest_float("learning_rate", 1e-4, 3e-3, log=True),
         "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
     }
-    if algo in ("sac", "td3", "tqc"):
+    if algo in ("sac", "td3", "tqc", "crossq"):
         params["batch_size"] = trial.suggest_categorical("batch_size", [128, 256, 512])
-        params["tau"] = trial.suggest_categorical("tau", [0.005, 0.01, 0.02])
+        if algo != "crossq":  # CrossQ has no target networks (batch normalization instead)
+            params["tau"] = trial.suggest_categorical("tau", [0.005, 0.01, 0.02])
         params["gradient_steps"] = trial.suggest_categorical("gradient_steps", [1, 2, 4])
     else:
         params["n_epochs"] = trial.suggest_categorical("n_epochs", [5, 10, 20])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from agents.training import cli, tune
-from agents.training.hyperparams import HyperparamsError, load_hyperparams
+from agents.training.hyperparams import ALGOS, HyperparamsError, load_hyperparams
 
 ENTRY = "sbw_gym/SteerByWireRandom-v1:\n  n_timesteps: 600\n  n_envs: 4\n"
 
@@ -102,7 +102,7 @@ def test_a_bad_tune_option_is_one_line(tmp_path, monkeypatch, capsys, args, expe
 
 
 def test_the_shipped_yamls_pass_the_checks():
-    for algo in ("ppo", "sac", "td3", "tqc", "recurrentppo"):
+    for algo in ALGOS:
         load_hyperparams(algo, "sbw_gym/SteerByWireRandom-v1")
 
 

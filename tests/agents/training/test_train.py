@@ -13,6 +13,7 @@ TINY = {
     "sac": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000\n  gradient_steps: 1\n  train_freq: 1",
     "td3": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000\n  noise_type: normal\n  noise_std: 0.1",
     "tqc": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000",
+    "crossq": "learning_starts: 100\n  batch_size: 64\n  buffer_size: 5000",
     "ppo": "n_steps: 32\n  batch_size: 64\n  n_epochs: 2",
     "recurrentppo": "n_steps: 32\n  batch_size: 64\n  n_epochs: 2",
 }
@@ -36,7 +37,7 @@ def write_yaml(tmp_path, algo, extra=""):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("algo", ["sac", "td3", "tqc", "ppo", "recurrentppo"])
+@pytest.mark.parametrize("algo", ["sac", "td3", "tqc", "crossq", "ppo", "recurrentppo"])
 def test_training_smoke_writes_a_loadable_model_whose_check_replays(tmp_path, algo):
     out = tmp_path / "model"
     args = [

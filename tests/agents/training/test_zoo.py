@@ -22,6 +22,7 @@ TINY = {
     "sac": ["n_envs:2", "learning_starts:64", "batch_size:32", "buffer_size:1000"],
     "td3": ["n_envs:2", "learning_starts:64", "batch_size:32", "buffer_size:1000"],
     "tqc": ["n_envs:2", "learning_starts:64", "batch_size:32", "buffer_size:1000"],
+    "crossq": ["n_envs:2", "learning_starts:64", "batch_size:32", "buffer_size:1000"],
 }
 
 
