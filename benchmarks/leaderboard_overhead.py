@@ -9,17 +9,17 @@ the tables and CSV, the figures, the web page and the exit. Wall times are
 the main process's; CPU times are those of the tasks in the workers (each
 task's own, :class:`leaderboard.workers.TaskTime`) or of the main process.
 
-*Simulation* is the jobs' episodes, the policies' actions included (a
-policy's own cost is part of scoring it, not of the runner); the jobs'
-seconds in the workers, summed, are printed too. The figure the target is
-set on compares wall with wall:
+Two ratios are printed, measured in the same run. Against the jobs: the
+wall time after the imports over the jobs' wall time (their episodes, the
+policies' own actions included; everything else after the imports, the
+listing, the workers' start-up, the probes and the outputs, is the fixed
+cost). Against the simulation, the figure the target is set on:
 
-    ratio = (total wall - interpreter and imports) / the jobs' wall   (target <= 5)
+    ratio = (total wall - interpreter and imports) / simulation   (target <= 5)
 
-measured in the same run; everything else after the imports (listing, the
-workers' start-up, the probes, the outputs) is the fixed cost. For reference it also prints the batched
-simulator alone on the same episodes with zero actions held
-(``benchmarks/leaderboard_time.py``), the floor no policy can go under.
+where *simulation* is the batched simulator alone on the same episodes with
+zero actions held (``benchmarks/leaderboard_time.py``), the floor no policy
+can go under; what lies between the two ratios is the policies' own work.
 Not a test: the times depend on the machine and what else runs on it (the
 load average is printed with them).
 
@@ -110,7 +110,7 @@ def main() -> None:
         by_function.setdefault(function, []).append((label, wall, cpu))
     phases = dict(t["phases"])
     jobs = by_function.get("run_job", [])
-    simulation = sum(wall for _, wall, _ in jobs)
+    jobs_time = sum(wall for _, wall, _ in jobs)
     imports = t["interpreter"] + t["imports"]
     after = total - imports
     ratio = after / phases["jobs"]
@@ -138,7 +138,7 @@ def main() -> None:
                 lines.append(_row(f"  {label}", wall, cpu))
     lines += [
         _row("jobs", phases["jobs"], sum(cpu for *_, cpu in jobs), f"{len(jobs)} jobs"),
-        _row("  simulation (the jobs' own time)", simulation, None, "summed over the workers"),
+        _row("  the jobs' own time", jobs_time, None, "summed over the workers"),
         _row("results.json (aggregation)", phases["results.json"]),
         _row("closing the pool", t["pool close"]),
     ]
@@ -148,8 +148,7 @@ def main() -> None:
         _row("total", total, None, f"main process CPU {t['main_cpu']:.2f} s"),
         _row("total after imports", after),
         "",
-        f"ratio (total after imports) / the jobs' wall: {after:.2f} / {phases['jobs']:.2f} = {ratio:.2f} "
-        f"(target <= {TARGET_RATIO:g}: {'met' if ratio <= TARGET_RATIO else 'NOT met'}); "
+        f"total after imports / the jobs' wall: {after:.2f} / {phases['jobs']:.2f} = {ratio:.2f}; "
         f"fixed cost (total after imports - jobs' wall): {after - phases['jobs']:.2f} s",
     ]
     print("\n".join(lines))
@@ -161,8 +160,9 @@ def main() -> None:
     suite = QUICK_SUITE if args.quick else DEFAULT_SUITE
     alone = simulator_seconds(suite, len(registered_policies()))
     print(
-        f"the batched simulator alone, the same episodes with zero actions held: {alone:.2f} s (one process); "
-        f"total after imports is {after / alone:.0f}x that; load average now {_load():.1f}"
+        f"simulation, the batched simulator alone on the same episodes with zero actions held: {alone:.2f} s (one "
+        f"process); ratio (total after imports) / simulation: {after / alone:.0f} (target <= {TARGET_RATIO:g}: "
+        f"{'met' if after / alone <= TARGET_RATIO else 'NOT met'}); load average now {_load():.1f}"
     )
 
 
