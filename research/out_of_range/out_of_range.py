@@ -66,6 +66,7 @@ import numpy as np
 
 from leaderboard.intervals import ratio_interval
 from leaderboard.suite import PLANTS, Plant, Scenario
+from research.per_scenario import _label
 from sbw_gym.files import atomic_path, write_text_atomic
 from sbw_gym.params import PRESETS
 from sbw_gym.registration import ENV_KWARGS, PLANT_RANDOMIZATION
@@ -260,13 +261,6 @@ def _agent_kwargs(name: str) -> dict:
     from agents.registry import env_arguments
 
     return env_arguments(name)
-
-
-def _label(model: str) -> str:
-    path = Path(model)
-    if len(path.parts) < 2:
-        return model
-    return path.parent.name if path.name == "model" else path.name
 
 
 def score(

@@ -6,7 +6,16 @@ import math
 
 import pytest
 
-from research.out_of_range.out_of_range import MULTIPLES, NEAR_HISTORY, Condition, Row, conditions, losses, range_value
+from research.out_of_range.out_of_range import (
+    MULTIPLES,
+    NEAR_HISTORY,
+    Condition,
+    Row,
+    conditions,
+    losses,
+    main,
+    range_value,
+)
 
 
 @pytest.mark.parametrize(
@@ -100,3 +109,17 @@ def test_the_verdict_is_the_losses_within_one_and_a_half_ranges():
     assert [r.condition.multiple for r in losses(rows, "b")] == [1.25]
     assert losses(rows, "a", inside=3.0)[-1].condition.multiple == 2.0
     assert losses([_row("mass", 1.0, 0.99)], "a") == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (["--factors", "mass,stiffness"], "--factors"),
+        (["--seeds", "0"], "--seeds"),
+        (["--agents", "no-such-model"], "--agents"),
+    ],
+)
+def test_bad_options_stop_before_scoring_with_the_option_named(argv, named, capsys):
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert named in capsys.readouterr().err
