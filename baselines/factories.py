@@ -42,6 +42,7 @@ __all__ = [
     "lqr_gentle",
     "lqr_gentle_delay_estimate",
     "lqr_gentle_delay_estimate_ahead",
+    "lqr_gentle_delay_estimate_wide",
     "lqr_packets",
     "lqr_timestamps",
     "pid",
@@ -123,6 +124,22 @@ def lqr_delay_estimate(env: object) -> Controller:
 def lqr_gentle_delay_estimate(env: object) -> Controller:
     """``lqr-gentle`` scheduled on the online delay estimate of ``lqr-delay-estimate`` (a residual base, ours)."""
     return _scheduled(env, "estimate", "lqr-gentle")
+
+
+#: The candidate delays (s) of :func:`lqr_gentle_delay_estimate_wide`'s estimate: every delay 5 ms apart that the
+#: observation's 200 ms command history leaves room for.
+WIDE_ESTIMATE = (0.005, 0.195)
+
+
+def lqr_gentle_delay_estimate_wide(env: object) -> Controller:
+    """``lqr_gentle_delay_estimate`` with its estimate's candidates over :data:`WIDE_ESTIMATE` (a residual base, ours).
+
+    The same law and estimator; only the candidates reach past the randomized ids' 20-150 ms. At a delay past the
+    last candidate the estimate stops at it, and a residual agent corrects a base that plans for too short a delay
+    (``research/out_of_range/out-of-range.md``: ``ppo-residual-all`` at 166-183 ms, 1.09-1.21 times the best
+    classical error on its base, 0.96-0.98 on this one, inside 20-150 ms within 0.03 mrad of it).
+    """
+    return _scheduled(env, "estimate", "lqr-gentle", delay_range=WIDE_ESTIMATE)
 
 
 def lqr_gentle_delay_estimate_ahead(env: object) -> Controller:

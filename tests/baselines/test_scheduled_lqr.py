@@ -90,3 +90,20 @@ def test_the_ahead_base_runs_20_ms_past_the_estimate_and_at_most_the_longest(del
     evaluate(policy, env=env, seeds=[3, 4])
     np.testing.assert_array_equal(policy._state["chosen"][:, 0], round(delay / 1e-3))
     np.testing.assert_array_equal(policy._state["lag"][:, 0], used)
+
+
+@pytest.mark.parametrize(("delay", "narrow", "wide"), [(0.18, 150, 180), (0.01, 20, 10)])
+def test_the_wide_base_finds_delays_past_the_randomized_ids(delay, narrow, wide):
+    """``lqr_gentle_delay_estimate_wide``: candidates 5-195 ms find a delay the 20-150 ms estimate stops short of."""
+    from baselines.factories import WIDE_ESTIMATE, lqr_gentle_delay_estimate, lqr_gentle_delay_estimate_wide
+
+    kwargs = {**SHORT, "friction": False, "aligning": "linear", "delay": delay, "history_length": 200}
+    found = {}
+    for name, factory in (("narrow", lqr_gentle_delay_estimate), ("wide", lqr_gentle_delay_estimate_wide)):
+        env = SteerByWireVectorEnv(num_envs=2, **kwargs)
+        policy = factory(env)
+        evaluate(policy, env=env, seeds=[3, 4])
+        found[name] = policy._state["lag"][:, 0]
+    np.testing.assert_array_equal(found["narrow"], narrow)  # the edge of 20-150 ms
+    np.testing.assert_array_equal(found["wide"], wide)
+    assert round(WIDE_ESTIMATE[1] / 1e-3) + 2 <= 200  # inside the 200 ms history it reads
