@@ -61,8 +61,13 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(1)
     argv = sys.argv[1:] if argv is None else argv
     parser = argparse.ArgumentParser(prog="python -m research.agents_v3.hold", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--policies", default="lqr,ppo-residual-all,ppo-residual-every,ppo-residual-network")
-    parser.add_argument("--delays", default="0.12,0.15")
+    parser.add_argument(
+        "--policies",
+        default="lqr,baselines.factories:lqr_gentle_delay_estimate,baselines.factories:lqr_gentle_delay_estimate_wide,"
+        "ppo-residual-all,ppo-residual-every,ppo-residual-network",
+        help="comma-separated: agents, baselines names or module:factory strings",
+    )
+    parser.add_argument("--delays", default="0.12,0.15", help="comma-separated delays (s)")
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.policies.split(",") if n.strip()]
     delays = [float(d) for d in args.delays.split(",")]
