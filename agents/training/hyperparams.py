@@ -15,7 +15,9 @@ arguments of one wrapper, :func:`sbw_gym.wrappers.wrap`, in the zoo's
       - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
 
 ``sbw-train`` reads the same arguments (:attr:`Hyperparams.wrapper`) and applies
-them to its batched training env.
+them to its batched training env. One key is ``sbw-train``'s own, which the zoo
+does not read: ``env_mixture``, the envs of a mixture
+(:mod:`agents.training.mixture`); an entry with it lives in its own file.
 
 :func:`load_hyperparams` checks the whole entry before anything is built: a
 YAML syntax error names the file and line, a key the algorithm does not take
