@@ -26,6 +26,8 @@ from leaderboard.plots import (
     _OTHERS_COLOR,
     FAMILIES,
     HIGHLIGHT,
+    _error_bars,
+    _log_error_axis,
     _place_end_labels,
     _pyplot,
     _save,
@@ -96,7 +98,6 @@ def draw_network_figure(document: Mapping[str, Any], order: Sequence[str], highl
     styles = policy_styles(highlighted_policies(families, order, highlight))
     panels = [f for f in FAMILIES if any(families[p] == f for p in drawn)]
     plt = _pyplot()
-    from matplotlib import ticker
 
     figure, axes = plt.subplots(
         1, len(panels), figsize=(6.2 * len(panels) + 0.4, 5.4), squeeze=False, sharey=True, layout="constrained"
@@ -129,10 +130,7 @@ def draw_network_figure(document: Mapping[str, Any], order: Sequence[str], highl
             if np.all(np.isfinite(low)):
                 bars.append((axis, x, mean, low, high, style.color))
             labels.append((axis, x[-1], mean[-1], label, style.color))
-        axis.set_yscale("log")
-        axis.yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
-        axis.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
-        axis.yaxis.set_minor_formatter(ticker.NullFormatter())
+        _log_error_axis(axis)
         axis.tick_params(labelleft=True)
         axis.set_xticks(x_all)
         span = x_all[-1] - x_all[0]
@@ -142,16 +140,7 @@ def draw_network_figure(document: Mapping[str, Any], order: Sequence[str], highl
         interval = f"; mean and 95% interval over {seeds} seeds" if seeds > 1 else ""
         axis.set_title(f"{family}{interval}", fontsize=9, loc="left")
         axis.grid(True, which="major", alpha=0.3)
-    positive = [m for m in means_all if m > 0]
-    if positive:
-        lows = [v for *_, low, _, _ in bars for v in low if v > 0]
-        highs = [v for *_, high, _ in bars for v in high]
-        bottom = max(min([*positive, *lows]) / 1.3, min(positive) / 10)
-        axes[0][0].set_ylim(bottom, max([*positive, *highs]) * 1.3)
-        for axis, x, mean, low, high, color in bars:
-            shown = np.maximum(low, bottom)
-            axis.errorbar(x, mean, yerr=[mean - shown, high - mean], fmt="none", ecolor=color, elinewidth=1.0,
-                          capsize=2.5, zorder=2)  # fmt: skip
+    _error_bars(axes[0][0], means_all, bars)
     bus = "no bus" if load is None else f"CAN bus {load:.0%} loaded"
     first = next(s for s in document["suite"]["scenarios"] if s["name"] in names)
     figure.suptitle(

@@ -271,7 +271,6 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
     if not rows:
         return None
     plt = _pyplot()
-    from matplotlib import ticker
 
     # each row tall enough for its family's line labels to fit beside one another
     heights = [max(3.2, 0.9 + 1.25 * _LABEL_POINTS / 72 * sum(families[p] == f for p in order)) for f in rows]
@@ -333,10 +332,7 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
                 if np.all(np.isfinite(low)):
                     bars.append((axis, x, mean, low, high, style.color))
                 labels.append((axis, x[-1], mean[-1], label, style.color))
-            axis.set_yscale("log")
-            axis.yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
-            axis.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
-            axis.yaxis.set_minor_formatter(ticker.NullFormatter())
+            _log_error_axis(axis)
             axis.tick_params(labelbottom=True)
             axis.set_xlabel("delay τ (ms)")
             axis.set_ylabel("mean |r − δ| (mrad)")
@@ -348,23 +344,7 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
         span = delays_ms[-1] - delays_ms[0]
         # room on the right of each panel for the labels at the lines' ends
         axes[0][column].set_xlim(delays_ms[0] - 0.3 * step, delays_ms[-1] + 0.6 * span)
-        positive = [m for m in column_means if m > 0]
-        if positive:
-            # the axis holds every mean and interval, except lower ends far below the smallest mean (at or below
-            # zero, say): those are cut at the floor, a tenth of the smallest mean, and marked there
-            lows = [v for *_, low, _, _ in bars for v in low if v > 0]
-            highs = [v for *_, high, _ in bars for v in high]
-            floor = min(positive) / 10
-            bottom = max(min([*positive, *lows]) / 1.3, floor)
-            top = max([*positive, *highs]) * 1.3
-            axes[0][column].set_ylim(bottom, top)
-            for axis, x, mean, low, high, color in bars:
-                cut = low < bottom
-                shown = np.where(cut, bottom, low)
-                axis.errorbar(x, mean, yerr=[mean - shown, high - mean], fmt="none", ecolor=color, elinewidth=1.0,
-                              capsize=2.5, zorder=2)  # fmt: skip
-                if cut.any():
-                    axis.plot(x[cut], np.full(cut.sum(), bottom), "v", color=color, ms=5, clip_on=False, zorder=2)
+        _error_bars(axes[0][column], column_means, bars)
     handles = [
         plt.Line2D([], [], color=s.color, marker=s.marker, lw=1.8, ms=5, label=f"{order.index(p) + 1}  {p}")
         for p, s in styles.items()
@@ -386,6 +366,40 @@ def draw_delay_figure(document: Mapping[str, Any], order: Sequence[str], highlig
     )
     _place_end_labels(figure, labels)
     return figure
+
+
+def _log_error_axis(axis: Any) -> None:
+    """Make ``axis``'s y a log scale of errors, ticked at 1, 2 and 5 of each decade."""
+    from matplotlib import ticker
+
+    axis.set_yscale("log")
+    axis.yaxis.set_major_locator(ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+    axis.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+    axis.yaxis.set_minor_formatter(ticker.NullFormatter())
+
+
+def _error_bars(limits: Any, means: Sequence[float], bars: Sequence[tuple]) -> None:
+    """Set the y range of ``limits`` (an axis; those sharing its y follow) and draw the interval ``bars``.
+
+    The range holds every mean and interval, except lower ends far below the smallest mean (at or below zero,
+    say): those are cut at the floor, a tenth of the smallest mean, and marked there. ``bars`` holds
+    ``(axis, x, mean, low, high, color)``.
+    """
+    positive = [m for m in means if m > 0]
+    if not positive:
+        return
+    lows = [v for *_, low, _, _ in bars for v in low if v > 0]
+    highs = [v for *_, high, _ in bars for v in high]
+    floor = min(positive) / 10
+    bottom = max(min([*positive, *lows]) / 1.3, floor)
+    limits.set_ylim(bottom, max([*positive, *highs]) * 1.3)
+    for axis, x, mean, low, high, color in bars:
+        cut = low < bottom
+        shown = np.where(cut, bottom, low)
+        axis.errorbar(x, mean, yerr=[mean - shown, high - mean], fmt="none", ecolor=color, elinewidth=1.0,
+                      capsize=2.5, zorder=2)  # fmt: skip
+        if cut.any():
+            axis.plot(x[cut], np.full(cut.sum(), bottom), "v", color=color, ms=5, clip_on=False, zorder=2)
 
 
 def _place_end_labels(figure: Figure, labels: Sequence[tuple[Any, float, float, str, str]]) -> None:
