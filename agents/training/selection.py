@@ -48,6 +48,7 @@ from sbw_gym.files import atomic_path, write_text_atomic
 __all__ = [
     "IMC_MAX",
     "IMC_MEAN",
+    "INTERFACE",
     "LQR_MEAN",
     "SCENARIOS",
     "SELECTION_SEEDS",

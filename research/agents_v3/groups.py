@@ -69,6 +69,7 @@ def compare(results: dict, agents: list[str]) -> tuple[list[dict], list[str]]:
         mean = per_agent.mean(axis=0)
         target = RANDOMIZED_TARGET if group in RANDOMIZED else TARGET
         ratios = [ratio_interval(errors_, base) for errors_ in per_agent]
+        together = ratio_interval(mean, base)
         rows.append(
             {
                 "group": group,
@@ -76,11 +77,11 @@ def compare(results: dict, agents: list[str]) -> tuple[list[dict], list[str]]:
                 "best": best,
                 "best_error": float(base.mean()),
                 "ratios": ratios,
-                "mean": ratio_interval(mean, base),
+                "mean": together,
                 "spread": (min(r.mean for r in ratios), max(r.mean for r in ratios)),
                 "improvement": probability_of_improvement(-mean, -base),
                 "target": target,
-                "met": ratio_interval(mean, base).mean <= target,
+                "met": together.mean <= target,
                 "seeds_met": sum(r.mean <= target for r in ratios),
             }
         )

@@ -31,7 +31,14 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from agents.training.selection import SCENARIOS, SELECTION_SEEDS, candidates, episode_errors, model_folder
+from agents.training.selection import (
+    INTERFACE,
+    SCENARIOS,
+    SELECTION_SEEDS,
+    candidates,
+    episode_errors,
+    model_folder,
+)
 from leaderboard.intervals import ratio_interval
 from sbw_gym.files import atomic_path, write_text_atomic
 
@@ -48,7 +55,7 @@ def _errors(folder: str, scenarios: dict, seeds: tuple[int, ...], interface: dic
 def run_curve(run: Path, every: int, scenarios: dict, seeds: tuple[int, ...]) -> dict[int, dict[str, list[float]]]:
     """Decisions -> id -> the per-episode mean errors of ``run``'s checkpoint there."""
     metadata = json.loads((run / "model" / "metadata.json").read_text())
-    interface = {k: v for k, v in (metadata.get("env_kwargs") or {}).items() if k in ("horizon", "observe_network")}
+    interface = {k: v for k, v in (metadata.get("env_kwargs") or {}).items() if k in INTERFACE}
     curve = {}
     with tempfile.TemporaryDirectory() as scratch:
         for candidate in candidates(run, every):
