@@ -30,7 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from sbw_gym.features import HistoryFeatures
+from agents.supervisor import HoldSupervisor, SupervisorState
+from sbw_gym.features import LEADING, HistoryFeatures
 from sbw_gym.plans import HorizonPlan
 from sbw_gym.wrapped_policy import WrappedPolicy
 
@@ -182,6 +183,9 @@ class AgentPolicy(WrappedPolicy):
     plan
         For an agent that sends horizon packets, how its decision becomes them (see
         :class:`~sbw_gym.wrapped_policy.WrappedPolicy`); None for one command per step.
+    supervisor
+        For a residual agent, when to freeze its correction on a held reference
+        (:class:`agents.supervisor.HoldSupervisor`); None never freezes it.
     """
 
     def __init__(
@@ -194,7 +198,16 @@ class AgentPolicy(WrappedPolicy):
         residual_scale: float = 0.2,
         name: str = "agent",
         plan: HorizonPlan | None = None,
+        supervisor: HoldSupervisor | None = None,
     ) -> None:
+        if supervisor is not None:
+            if not isinstance(supervisor, HoldSupervisor):
+                raise ValueError(f"supervisor must be a HoldSupervisor or None, got {supervisor!r}")
+            if base is None or plan is not None:
+                raise ValueError(
+                    f"supervisor: {name!r} must be a residual agent that sends one command per step to be "
+                    "supervised (a base controller, no plan)"
+                )
         super().__init__(
             network,
             env=env,
@@ -222,13 +235,24 @@ class AgentPolicy(WrappedPolicy):
         self._recurrent = hasattr(network, "lstm_hidden_state_shape")
         self._lstm: tuple[np.ndarray, np.ndarray] | None = None
         self._first = np.zeros(0, dtype=bool)
+        self.supervisor = supervisor
+        self.supervision: SupervisorState | None = None
 
     def _started(self, num_envs: int) -> None:
+        if self.supervisor is not None:
+            decision_time = self.features.decision_period * self.features.control_period
+            self.supervision = self.supervisor.state(num_envs, decision_time)
         if self._recurrent:
             layers, _, hidden = self.network.lstm_hidden_state_shape
             shape = (layers, num_envs, hidden)
             self._lstm = (np.zeros(shape, np.float32), np.zeros(shape, np.float32))
             self._first = np.ones(num_envs, dtype=bool)
+
+    def _decide(self, raw: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> None:
+        super()._decide(raw, due, starts, deterministic)
+        if self.supervision is not None:
+            self.supervision.start(starts)
+            self.supervision.supervise(raw[:, LEADING[0]].astype(np.float64), due, self._state.held)
 
     def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
         if not self._recurrent:

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from agents.policy import AgentPolicy
+from agents.supervisor import HoldSupervisor
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.features import DEFAULT_HISTORY, HistoryFeatures
 from sbw_gym.plans import HorizonPlan
@@ -102,6 +103,7 @@ def acting_settings(meta: dict[str, Any]) -> dict[str, Any]:
         "residual_scale": float(agent.get("residual_scale") or 0.0),
         "normalize_obs": bool(agent.get("normalize_obs")),
         "plan": agent.get("plan"),
+        "supervisor": agent.get("supervisor"),
     }
 
 
@@ -257,7 +259,8 @@ def agent_policy(
         normalize = _normalization(normalization)
     scale = float(agent.get("residual_scale") or 0.0)
     plan = HorizonPlan(**agent["plan"]) if agent.get("plan") else None
-    return AgentPolicy(network, features, normalize, env, base, scale, name, plan=plan)
+    supervisor = HoldSupervisor.from_dict(agent["supervisor"]) if agent.get("supervisor") is not None else None
+    return AgentPolicy(network, features, normalize, env, base, scale, name, plan=plan, supervisor=supervisor)
 
 
 def make(env: object, name: str) -> AgentPolicy:

@@ -95,7 +95,11 @@ def test_acting_settings_are_what_the_policy_uses_and_nothing_else(model_dir):
         "residual_scale": 0.0,
         "normalize_obs": True,
         "plan": None,
+        "supervisor": None,
     }
+    # A hold supervisor counts: it changes what a decision sends on a held reference.
+    supervised = {**meta, "agent": {**meta["agent"], "supervisor": {"threshold": 0.1}}}
+    assert acting_settings(supervised)["supervisor"] == {"threshold": 0.1}
     # A plan of horizon packets counts: it decides what a decision sends.
     planned = {**meta, "agent": {**meta["agent"], "plan": {"horizon": 120, "length": 4, "step": 10, "align": True}}}
     assert acting_settings(planned)["plan"] == planned["agent"]["plan"]
