@@ -5,7 +5,10 @@ r"""Learning curves: decisions against the validation ratio to the LQR, over the
     python -m research.agents_v3.learning_curves --recipe NAME=RUN[,RUN ...] [--recipe ...] \\
         [--reference MODEL_DIR] [--every 250000] [--episodes 20] [--ids ID,...] [--out DIR]
 
-Each recipe is the ``sbw-train`` log folders of its seeds. Every checkpoint
+Each recipe is the ``sbw-train`` log folders of its seeds. A seed trained in
+stages (``sbw-train --init`` from the stage before) is its stages' folders
+joined by ``+``, ``STAGE1+STAGE2``: a later stage's checkpoints count the
+decisions of the stages before it (their saved models' ``timesteps``). Every checkpoint
 at a multiple of ``every`` decisions of every seed acts on the first
 ``episodes`` validation episodes of each id (the selection's seeds,
 :data:`agents.training.selection.SELECTION_SEEDS`: apart from training, the
@@ -63,6 +66,16 @@ def run_curve(run: Path, every: int, scenarios: dict, seeds: tuple[int, ...]) ->
             model_folder(candidate, {**metadata, "name": run.name, "timesteps": candidate.timesteps}, folder)
             curve[candidate.timesteps] = _errors(str(folder), scenarios, seeds, interface)
             print(f"{run.name} {candidate.timesteps}", flush=True)
+    return curve
+
+
+def staged_curve(stages: list[Path], every: int, scenarios: dict, seeds: tuple[int, ...]) -> dict:
+    """:func:`run_curve` of a seed trained in ``stages``, each stage's decisions after those of the stages before."""
+    curve: dict[int, dict[str, list[float]]] = {}
+    before = 0
+    for stage in stages:
+        curve.update({before + k: v for k, v in run_curve(stage, every, scenarios, seeds).items()})
+        before += int(json.loads((stage / "model" / "metadata.json").read_text())["timesteps"])
     return curve
 
 
@@ -176,12 +189,13 @@ def main(argv: list[str] | None = None) -> int:
         name, _, runs = text.partition("=")
         if not name or not runs:
             parser.error(f"--recipe must be NAME=RUN[,RUN...], got {text!r}")
-        recipes[name] = [Path(r) for r in runs.split(",")]
-        for run in recipes[name]:
-            try:
-                candidates(run, args.every)
-            except ValueError as error:
-                parser.error(f"--recipe {name}: {error}")
+        recipes[name] = [[Path(stage) for stage in r.split("+")] for r in runs.split(",")]
+        for stages in recipes[name]:
+            for run in stages:
+                try:
+                    candidates(run, args.every)
+                except ValueError as error:
+                    parser.error(f"--recipe {name}: {error}")
     seeds = SELECTION_SEEDS[: args.episodes]
     scenarios = {env_id: dict(gym.spec(env_id).kwargs) for env_id in ids}
     from baselines import make_policy
@@ -200,8 +214,9 @@ def main(argv: list[str] | None = None) -> int:
             "ids": {i: float(np.mean(errors[i]) / np.mean(lqr[i])) for i in ids},
         }
     for name, runs in recipes.items():
-        curves = [run_curve(run, args.every, scenarios, seeds) for run in runs]
-        result["recipes"][name] = {"runs": [str(r) for r in runs], "curves": curves, "points": points(curves, lqr)}
+        curves = [staged_curve(stages, args.every, scenarios, seeds) for stages in runs]
+        labels = ["+".join(str(stage) for stage in stages) for stages in runs]
+        result["recipes"][name] = {"runs": labels, "curves": curves, "points": points(curves, lqr)}
     args.out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out / "learning-curves.json", json.dumps(result, indent=1) + "\n")
     text = _report(result, " ".join(["python -m research.agents_v3.learning_curves", *argv]))
