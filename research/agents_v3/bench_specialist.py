@@ -24,15 +24,14 @@ shipped: it says what the network can reach on the bench, not what to ship.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-import tempfile
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
-from agents.training.selection import SELECTION_SEEDS, candidates, episode_errors, model_folder
+from agents.training.selection import SELECTION_SEEDS, episode_errors
+from research.agents_v3.learning_curves import staged_curve
 
 HELD_OUT = 500_000
 #: The bench group's best classical controller that reads nothing privileged (research/agents_v3/groups.md).
@@ -72,16 +71,17 @@ def main(argv: list[str] | None = None) -> int:
     lqr = row(lambda env: make_policy(BEST, env))
     rows = {f"`{BEST}`": lqr, "`ppo-residual-every` (shipped, supervised)": row(
         lambda env: agents.load("ppo-residual-every", env=env))}  # fmt: skip
-    before = 0
-    for run in (Path(stage) for stage in args.run.split("+")):
-        metadata = json.loads((run / "model" / "metadata.json").read_text())
-        with tempfile.TemporaryDirectory() as scratch:
-            for candidate in candidates(run, args.every):
-                folder = Path(scratch) / f"{run.name}-{candidate.timesteps}"
-                model_folder(candidate, {**metadata, "timesteps": candidate.timesteps}, folder)
-                decisions = before + candidate.timesteps
-                rows[f"bench alone, {decisions:,} decisions"] = row(lambda env, f=str(folder): agents.load(f, env=env))
-        before += int(metadata["timesteps"])
+    stages = [Path(stage) for stage in args.run.split("+")]
+    held = {case: kwargs for case, kwargs in CASES.items() if "validation" not in case}
+    valid = {case: kwargs for case, kwargs in CASES.items() if "validation" in case}
+    curves = (
+        staged_curve(stages, args.every, held, tuple(fixed)),
+        staged_curve(stages, args.every, valid, tuple(validation)),
+    )
+    for decisions in sorted(curves[0]):
+        rows[f"bench alone, {decisions:,} decisions"] = {
+            case: float(np.mean(errors)) for curve in curves for case, errors in curve[decisions].items()
+        }
     print(f"Mean error in mrad (ratio to `{BEST}`); bench references on seeds {fixed[0]}-{fixed[-1]}, "
           f"bench-random on validation seeds {validation[0]}-{validation[-1]}.\n")  # fmt: skip
     print("| policy | " + " | ".join(CASES) + " | bench references' mean |")

@@ -65,7 +65,7 @@ def run_curve(run: Path, every: int, scenarios: dict, seeds: tuple[int, ...]) ->
             folder = Path(scratch) / f"{run.name}-{candidate.timesteps}"
             model_folder(candidate, {**metadata, "name": run.name, "timesteps": candidate.timesteps}, folder)
             curve[candidate.timesteps] = _errors(str(folder), scenarios, seeds, interface)
-            print(f"{run.name} {candidate.timesteps}", flush=True)
+            print(f"{run.name} {candidate.timesteps}", file=sys.stderr, flush=True)
     return curve
 
 
