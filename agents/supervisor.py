@@ -103,7 +103,6 @@ class SupervisorState:
         self.mean = np.zeros(num_envs)
         self.square = np.zeros(num_envs)
         self.total = np.zeros(num_envs)  # of the decisions since the hold began
-        self.count = np.zeros(num_envs)
         self.frozen = np.zeros(num_envs, dtype=bool)
         self.value = np.zeros(num_envs)
         self.freezes = np.zeros(num_envs, dtype=np.int64)  # per row, since the row's episode began
@@ -129,18 +128,17 @@ class SupervisorState:
         self.mean[begin] = decisions[begin]
         self.square[begin] = decisions[begin] ** 2
         self.total[begin] = decisions[begin]
-        self.count[begin] = 1.0
         self.frozen[begin] = False
         self.held_for[still] += self.decision_time
         w = self.weight
         self.mean[still] += w * (decisions[still] - self.mean[still])
         self.square[still] += w * (decisions[still] ** 2 - self.square[still])
         self.total[still] += decisions[still]
-        self.count[still] += 1.0
         spread = np.sqrt(np.maximum(self.square - self.mean**2, 0.0))
         trip = still & ~self.frozen & (self.held_for > s.arm) & (spread > s.threshold)
         self.frozen |= trip
-        self.value[trip] = self.total[trip] / self.count[trip]
+        decided = np.rint(self.held_for[trip] / self.decision_time) + 1.0  # the hold's decisions so far
+        self.value[trip] = self.total[trip] / decided
         self.freezes += trip
         hold = due & self.frozen
         decisions[hold] = self.value[hold]
