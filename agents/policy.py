@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from agents.smoothing import CorrectionFilter, FilterState
 from agents.supervisor import HoldSupervisor, SupervisorState
 from sbw_gym.features import LEADING, HistoryFeatures
 from sbw_gym.plans import HorizonPlan
@@ -186,6 +187,9 @@ class AgentPolicy(WrappedPolicy):
     supervisor
         For a residual agent, when to freeze its correction on a held reference
         (:class:`agents.supervisor.HoldSupervisor`); None never freezes it.
+    correction_filter
+        For a residual agent, the low-pass its decisions pass after the supervisor
+        (:class:`agents.smoothing.CorrectionFilter`); None passes them as decided.
     """
 
     def __init__(
@@ -199,14 +203,20 @@ class AgentPolicy(WrappedPolicy):
         name: str = "agent",
         plan: HorizonPlan | None = None,
         supervisor: HoldSupervisor | None = None,
+        correction_filter: CorrectionFilter | None = None,
     ) -> None:
-        if supervisor is not None:
-            if not isinstance(supervisor, HoldSupervisor):
-                raise ValueError(f"supervisor must be a HoldSupervisor or None, got {supervisor!r}")
+        for argument, value, kind in (
+            ("supervisor", supervisor, HoldSupervisor),
+            ("correction_filter", correction_filter, CorrectionFilter),
+        ):
+            if value is None:
+                continue
+            if not isinstance(value, kind):
+                raise ValueError(f"{argument} must be a {kind.__name__} or None, got {value!r}")
             if base is None or plan is not None:
                 raise ValueError(
-                    f"supervisor: {name!r} must be a residual agent that sends one command per step to be "
-                    "supervised (a base controller, no plan)"
+                    f"{argument}: {name!r} must be a residual agent that sends one command per step to have one "
+                    "(a base controller, no plan)"
                 )
         super().__init__(
             network,
@@ -237,11 +247,15 @@ class AgentPolicy(WrappedPolicy):
         self._first = np.zeros(0, dtype=bool)
         self.supervisor = supervisor
         self.supervision: SupervisorState | None = None
+        self.correction_filter = correction_filter
+        self.smoothing: FilterState | None = None
 
     def _started(self, num_envs: int) -> None:
+        decision_time = self.features.decision_period * self.features.control_period
         if self.supervisor is not None:
-            decision_time = self.features.decision_period * self.features.control_period
             self.supervision = self.supervisor.state(num_envs, decision_time)
+        if self.correction_filter is not None:
+            self.smoothing = self.correction_filter.state(num_envs, decision_time)
         if self._recurrent:
             layers, _, hidden = self.network.lstm_hidden_state_shape
             shape = (layers, num_envs, hidden)
@@ -253,6 +267,9 @@ class AgentPolicy(WrappedPolicy):
         if self.supervision is not None:
             self.supervision.start(starts)
             self.supervision.supervise(raw[:, LEADING[0]].astype(np.float64), due, self._state.held)
+        if self.smoothing is not None:
+            self.smoothing.start(starts)
+            self.smoothing.smooth(due, self._state.held)
 
     def _network(self, features: np.ndarray, due: np.ndarray, starts: np.ndarray, deterministic: bool) -> np.ndarray:
         if not self._recurrent:

@@ -28,7 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from agents.plants import plant_network
 from agents.policy import AgentPolicy
+from agents.smoothing import CorrectionFilter
 from agents.supervisor import HoldSupervisor
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.features import DEFAULT_HISTORY, HistoryFeatures
@@ -38,6 +40,7 @@ __all__ = [
     "INTERFACE",
     "MODELS_DIR",
     "ModelFileError",
+    "acting_model",
     "acting_settings",
     "agent_policy",
     "available",
@@ -104,6 +107,7 @@ def acting_settings(meta: dict[str, Any]) -> dict[str, Any]:
         "normalize_obs": bool(agent.get("normalize_obs")),
         "plan": agent.get("plan"),
         "supervisor": agent.get("supervisor"),
+        "correction_filter": agent.get("correction_filter"),
     }
 
 
@@ -227,8 +231,22 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
         When ``name`` is a residual agent and ``env`` is None.
     """
     folder = _model_dir(name, models_dir)
-    meta = read_metadata(name, models_dir)
-    return agent_policy(meta, folder / "model.zip", folder / "vecnormalize.pkl", env, folder.name)
+    acting, meta = acting_model(folder, read_metadata(name, models_dir), env)
+    return agent_policy(meta, acting / "model.zip", acting / "vecnormalize.pkl", env, folder.name)
+
+
+def acting_model(folder: Path, meta: dict[str, Any], env: object | None) -> tuple[Path, dict[str, Any]]:
+    """The folder and metadata of the network of model ``folder`` (metadata ``meta``) that acts on ``env``.
+
+    The model's own, or the network it ships for the env's plant (``agent.plants``, :mod:`agents.plants`).
+    """
+    sub = plant_network(meta, env, str(folder / "metadata.json"))
+    if sub is None:
+        return folder, meta
+    path = folder / sub
+    if not (path / "metadata.json").is_file():
+        raise ModelFileError(f"model file {path / 'metadata.json'} is missing")
+    return path, read_metadata(str(path))
 
 
 def agent_policy(
@@ -260,7 +278,12 @@ def agent_policy(
     scale = float(agent.get("residual_scale") or 0.0)
     plan = HorizonPlan(**agent["plan"]) if agent.get("plan") else None
     supervisor = HoldSupervisor.from_dict(agent["supervisor"]) if agent.get("supervisor") is not None else None
-    return AgentPolicy(network, features, normalize, env, base, scale, name, plan=plan, supervisor=supervisor)
+    smoothing = agent.get("correction_filter")
+    smoothing = CorrectionFilter.from_dict(smoothing) if smoothing is not None else None
+    return AgentPolicy(
+        network, features, normalize, env, base, scale, name, plan=plan, supervisor=supervisor,
+        correction_filter=smoothing,
+    )  # fmt: skip
 
 
 def make(env: object, name: str) -> AgentPolicy:

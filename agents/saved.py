@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.registry import ModelFileError, agent_policy, load_network, read_metadata
+from agents.registry import ModelFileError, acting_model, agent_policy, load_network, read_metadata
 from sbw_gym.config import DEFAULT_CONTROL_PERIOD
 from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY
 from sbw_gym.files import atomic_path
@@ -147,8 +147,9 @@ def _trained(folder: Path, env: object) -> object:
     meta = read_metadata(str(folder.resolve()))
     if "agent" not in meta:
         raise ModelFileError(f"model file {folder / 'metadata.json'} has no 'agent' block (not an sbw-train model)")
-    policy = agent_policy(meta, folder / "model.zip", folder / "vecnormalize.pkl", env, folder.name)
-    return _checked(policy, env, folder / "model.zip")
+    acting, meta = acting_model(folder, meta, env)
+    policy = agent_policy(meta, acting / "model.zip", acting / "vecnormalize.pkl", env, folder.name)
+    return _checked(policy, env, acting / "model.zip")
 
 
 def _check_zip(path: Path) -> None:

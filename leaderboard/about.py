@@ -74,6 +74,11 @@ def _tuning(name: str) -> list[dict[str, Any]]:
     return found
 
 
+def _plants(agent: dict[str, Any]) -> str:
+    plants = agent.get("plants") or {}
+    return "".join(f", with a network of its own for the {plant} plant" for plant in plants)
+
+
 def _agent(model: str) -> dict[str, Any]:
     try:
         agents = importlib.import_module("agents")
@@ -85,7 +90,7 @@ def _agent(model: str) -> dict[str, Any]:
     algo = _ALGORITHMS.get(str(meta.get("algo")), str(meta.get("algo", "?")))
     what = f"{algo} agent" + (f", a residual correction on {base}" if base else "")
     block: dict[str, Any] = {
-        "description": f"{what}, trained on {meta.get('env_id', '?')}.",
+        "description": f"{what}, trained on {meta.get('env_id', '?')}{_plants(agent)}.",
         "source": f"agents/models/{model}/metadata.json",
         "training": {k: meta[k] for k in _AGENT_KEYS if k in meta},
     }

@@ -15,9 +15,12 @@ arguments of one wrapper, :func:`sbw_gym.wrappers.wrap`, in the zoo's
       - sbw_gym.wrappers.wrap: {decision_period: 10, history: 150}
 
 ``sbw-train`` reads the same arguments (:attr:`Hyperparams.wrapper`) and applies
-them to its batched training env. One key is ``sbw-train``'s own, which the zoo
+them to its batched training env. Two keys are ``sbw-train``'s own, which the zoo
 does not read: ``env_mixture``, the envs of a mixture
-(:mod:`agents.training.mixture`); an entry with it lives in its own file.
+(:mod:`agents.training.mixture`), and ``correction_filter``, the time constant (s)
+of the low-pass a residual agent's decisions pass (:mod:`agents.smoothing`), in
+training and, recorded in the model's metadata, when it acts; an entry with
+either lives in its own file.
 
 :func:`load_hyperparams` checks the whole entry before anything is built: a
 YAML syntax error names the file and line, a key the algorithm does not take
@@ -36,6 +39,8 @@ from typing import Any
 
 import numpy as np
 import yaml
+
+from agents.smoothing import CorrectionFilter
 
 __all__ = [
     "ALGOS",
@@ -141,6 +146,8 @@ class Hyperparams:
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     mixture: tuple[Component, ...] = ()
     """The envs of an ``env_mixture`` entry (sbw-train's own key; empty for a single env)."""
+    correction_filter: float | None = None
+    """The ``correction_filter`` time constant (s; sbw-train's own key), or None for none."""
 
 
 @dataclass(frozen=True)
@@ -229,6 +236,14 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
         raise HyperparamsError(f"{where}: n_envs must be the env_mixture's rows summed, {rows}, got {n_envs}")
     if mixture and env_kwargs:
         raise HyperparamsError(f"{where}: give env_kwargs per env_mixture component, not beside env_mixture")
+    correction_filter = entry.pop("correction_filter", None)
+    if correction_filter is not None:
+        try:
+            CorrectionFilter(correction_filter)
+        except ValueError as error:
+            raise HyperparamsError(f"{where}: {error}") from None
+        if not wrapper.get("residual"):
+            raise HyperparamsError(f"{where}: correction_filter filters a residual agent's decisions; give a residual")
     policy = entry.pop("policy", "MlpPolicy")
     if not isinstance(policy, str):
         raise HyperparamsError(f"{where}: policy must be an SB3 policy name such as 'MlpPolicy', got {policy!r}")
@@ -245,6 +260,7 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
         wrapper=wrapper,
         algo_kwargs=entry,
         mixture=mixture,
+        correction_filter=None if correction_filter is None else float(correction_filter),
     )
 
 

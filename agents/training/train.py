@@ -41,6 +41,7 @@ from agents.algorithms import algorithm_class
 from agents.policy import AgentPolicy
 from agents.registry import load
 from agents.residual import DEFAULT_BASE, base_controller, design_env
+from agents.smoothing import CorrectionFilter
 from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
 from agents.training.mixture import MixtureVecEnv
 from agents.training.validation import VALIDATION_SEEDS, ValidationCallback, summarize
@@ -96,13 +97,14 @@ def build_env(
     seed: int | None = None,
     action_rate_weight: float = 0.0,
     plan: HorizonPlan | None = None,
+    correction_filter: CorrectionFilter | None = None,
 ) -> Any:
     """The training env: the project's vector env behind the SB3 adapter (``plan`` for horizon packets)."""
     venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
     controller = base_controller(venv, base) if base else None
     env = SB3VecEnv(
         venv, features, base=controller, residual_scale=residual_scale, action_rate_weight=action_rate_weight,
-        plan=plan,
+        plan=plan, correction_filter=correction_filter,
     )  # fmt: skip
     if seed is not None:
         env.seed(seed)
@@ -195,6 +197,9 @@ def train(config: TrainConfig) -> TrainResult:
     }
     if plan is not None:
         agent["plan"] = plan.as_dict()
+    smoothing = CorrectionFilter(hp.correction_filter) if hp.correction_filter is not None else None
+    if smoothing is not None:
+        agent["correction_filter"] = smoothing.to_dict()
     parts = [(c.env_id, c.n_envs, c.env_kwargs) for c in hp.mixture] or [(config.env_id, n_envs, hp.env_kwargs)]
     envs = [
         build_env(
@@ -206,6 +211,7 @@ def train(config: TrainConfig) -> TrainResult:
             base,
             action_rate_weight=config.action_rate_weight,
             plan=plan,
+            correction_filter=smoothing,
         )
         for env_id, rows, kwargs in parts
     ]
@@ -232,7 +238,10 @@ def train(config: TrainConfig) -> TrainResult:
 
     def make_policy(network: object, normalize: tuple | None) -> AgentPolicy:
         controller = base_controller(design, base) if base else None
-        return AgentPolicy(network, features, normalize, design, controller, residual_scale, name, plan=plan)
+        return AgentPolicy(
+            network, features, normalize, design, controller, residual_scale, name, plan=plan,
+            correction_filter=smoothing,
+        )  # fmt: skip
 
     seeds = VALIDATION_SEEDS[: config.eval_episodes]
     reference = None

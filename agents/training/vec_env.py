@@ -51,6 +51,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
+from agents.smoothing import CorrectionFilter
 from sbw_gym.features import HistoryFeatures
 from sbw_gym.plans import HorizonPlan
 from sbw_gym.residual import ResidualBase, check_scale
@@ -77,6 +78,9 @@ class SB3VecEnv(VecEnv):
         (the first decision of an episode counts from 0; for a plan, the squares summed over its entries).
     plan
         How a decision (a plan) becomes the packets of an env made with ``horizon=plan.horizon``, or None.
+    correction_filter
+        The low-pass a residual agent's decisions pass before they are held
+        (:class:`agents.smoothing.CorrectionFilter`, as the loaded agent applies it), or None.
     """
 
     def __init__(
@@ -87,7 +91,10 @@ class SB3VecEnv(VecEnv):
         residual_scale: float = 0.0,
         action_rate_weight: float = 0.0,
         plan: HorizonPlan | None = None,
+        correction_filter: CorrectionFilter | None = None,
     ) -> None:
+        if correction_filter is not None and (base is None or plan is not None):
+            raise ValueError("correction_filter: only a residual agent that sends one command per step has one")
         if (
             not (isinstance(action_rate_weight, (int, float)) and np.isfinite(action_rate_weight))
             or action_rate_weight < 0
@@ -103,6 +110,8 @@ class SB3VecEnv(VecEnv):
         self.state = DecisionState(self.features, n, width)
         self.residual_scale = check_scale(residual_scale) if base is not None else 0.0
         self._residual = ResidualBase(base, self.residual_scale, n) if base is not None else None
+        decision_time = self.features.decision_period * self.features.control_period
+        self._smoothing = correction_filter.state(n, decision_time) if correction_filter is not None else None
         observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
         action_space = spaces.Box(-1.0, 1.0, (1 if plan is None else plan.length,), np.float32)
         super().__init__(n, observation_space, action_space)
@@ -143,6 +152,8 @@ class SB3VecEnv(VecEnv):
         state = self.state
         previous = state.held.copy()
         state.decide(self._raw, np.ones(n, dtype=bool), self._actions)
+        if self._smoothing is not None:
+            self._smoothing.smooth(np.ones(n, dtype=bool), state.held)
         self._since[:] = 0
         if self.plan is not None:
             state.shift[:] = self.plan.shifts(self._raw, self.features.control_period)
@@ -195,6 +206,8 @@ class SB3VecEnv(VecEnv):
         self.state.start(raw, mask)
         if self._residual is not None:
             self._residual.start(mask)
+        if self._smoothing is not None:
+            self._smoothing.start(mask)
 
     def _command(self, raw: np.ndarray) -> np.ndarray:
         """Every row's command at this control step, shape (N, 1) (N, K for a plan); advances the decision clocks."""

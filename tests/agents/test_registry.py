@@ -96,7 +96,11 @@ def test_acting_settings_are_what_the_policy_uses_and_nothing_else(model_dir):
         "normalize_obs": True,
         "plan": None,
         "supervisor": None,
+        "correction_filter": None,
     }
+    # A correction filter counts: it changes what every decision sends.
+    smoothed = {**meta, "agent": {**meta["agent"], "correction_filter": {"time_constant": 0.05}}}
+    assert acting_settings(smoothed)["correction_filter"] == {"time_constant": 0.05}
     # A hold supervisor counts: it changes what a decision sends on a held reference.
     supervised = {**meta, "agent": {**meta["agent"], "supervisor": {"threshold": 0.1}}}
     assert acting_settings(supervised)["supervisor"] == {"threshold": 0.1}

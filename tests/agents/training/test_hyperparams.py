@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from agents.training.hyperparams import ALGOS, load_hyperparams, parse_expression
@@ -51,3 +53,30 @@ def test_a_bad_schedule_is_named(tmp_path, bad):
     path.write_text(f"env:\n  n_timesteps: 10\n  learning_rate: {bad}\n")
     with pytest.raises(ValueError, match=r"learning_rate must be a number or 'lin_<number>'"):
         algorithm_kwargs(load_hyperparams("ppo", "env", path))
+
+
+_RESIDUAL = "  env_wrapper:\n    - sbw_gym.wrappers.wrap: {residual: lqr}\n"
+
+
+def test_the_correction_filter_is_sbw_trains_own_key_and_reaches_the_model(tmp_path):
+    path = tmp_path / "ppo.yml"
+    path.write_text("env:\n  n_timesteps: 10\n  correction_filter: 0.05\n" + _RESIDUAL)
+    hp = load_hyperparams("ppo", "env", path)
+    assert hp.correction_filter == 0.05 and "correction_filter" not in hp.algo_kwargs
+    path.write_text("env:\n  n_timesteps: 10\n" + _RESIDUAL)
+    assert load_hyperparams("ppo", "env", path).correction_filter is None
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ("  correction_filter: 0\n" + _RESIDUAL, "env: correction_filter time_constant must be a finite number > 0 s"),
+        ("  correction_filter: fast\n" + _RESIDUAL, "correction_filter time_constant must be a finite number > 0 s"),
+        ("  correction_filter: 0.05\n", "correction_filter filters a residual agent's decisions; give a residual"),
+    ],
+)
+def test_a_bad_correction_filter_is_one_line_naming_the_key(tmp_path, entry, message):
+    path = tmp_path / "ppo.yml"
+    path.write_text("env:\n  n_timesteps: 10\n" + entry)
+    with pytest.raises(ValueError, match=re.escape(message)):
+        load_hyperparams("ppo", "env", path)

@@ -202,3 +202,41 @@ def test_a_plan_needs_the_envs_horizon():
         SB3VecEnv(SteerByWireVectorEnv(num_envs=2, horizon=4, **KWARGS))
     with pytest.raises(ValueError, match=r"the agent sends packets of 4 command\(s\) but the env takes 1"):
         SB3VecEnv(SteerByWireVectorEnv(num_envs=2, **KWARGS), plan=HorizonPlan(4, 13))
+
+
+def test_a_filtered_env_acts_as_an_unfiltered_one_given_the_filtered_decisions_by_hand():
+    """The correction filter in training: a first-order lag over the decisions, restarted with each episode."""
+    from agents.smoothing import CorrectionFilter
+
+    kwargs = {**KWARGS, "episode_duration": 0.08}  # 80 steps: 8 decisions an episode
+    envs = []
+    for smoothing in (CorrectionFilter(0.03), None):
+        venv = SteerByWireVectorEnv(num_envs=2, **kwargs)
+        envs.append(SB3VecEnv(venv, HistoryFeatures(decision_period=10), PredictorLQR.from_env(venv), 0.2,
+                              correction_filter=smoothing))  # fmt: skip
+    for env in envs:
+        env.seed(6)
+    filtered, by_hand = envs
+    np.testing.assert_array_equal(filtered.reset(), by_hand.reset())
+    w = 0.01 / (0.03 + 0.01)
+    value = np.zeros(2)
+    rng = np.random.default_rng(7)
+    ends = 0
+    for k in range(20):
+        if k % 8 == 0:
+            value[:] = 0.0  # a new episode: the filter restarts from 0
+        action = rng.uniform(-1, 1, (2, 1))
+        value += w * (action[:, 0] - value)
+        a, b = filtered.step(action), by_hand.step(value[:, None].copy())
+        np.testing.assert_allclose(a[0], b[0], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(a[1], b[1], rtol=0, atol=1e-6)
+        np.testing.assert_array_equal(a[2], b[2])
+        ends += int(a[2].sum())
+    assert ends == 4  # the run crossed the episode ends after 8 and 16 decisions, in both rows
+
+
+def test_only_a_residual_training_env_has_a_correction_filter():
+    from agents.smoothing import CorrectionFilter
+
+    with pytest.raises(ValueError, match="correction_filter: only a residual agent that sends one command per step"):
+        SB3VecEnv(SteerByWireVectorEnv(num_envs=1, **KWARGS), correction_filter=CorrectionFilter(0.05))
