@@ -277,9 +277,12 @@ def agent_policy(
         normalize = _normalization(normalization)
     scale = float(agent.get("residual_scale") or 0.0)
     plan = HorizonPlan(**agent["plan"]) if agent.get("plan") else None
-    supervisor = HoldSupervisor.from_dict(agent["supervisor"]) if agent.get("supervisor") is not None else None
-    smoothing = agent.get("correction_filter")
-    smoothing = CorrectionFilter.from_dict(smoothing) if smoothing is not None else None
+    try:
+        supervisor = HoldSupervisor.from_dict(agent["supervisor"]) if agent.get("supervisor") is not None else None
+        smoothing = agent.get("correction_filter")
+        smoothing = CorrectionFilter.from_dict(smoothing) if smoothing is not None else None
+    except ValueError as error:  # the acting settings' own message, with the file they are in
+        raise ValueError(f"{model.parent / 'metadata.json'}: {error}") from None
     return AgentPolicy(
         network, features, normalize, env, base, scale, name, plan=plan, supervisor=supervisor,
         correction_filter=smoothing,

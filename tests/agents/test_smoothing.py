@@ -106,3 +106,20 @@ def test_only_a_residual_agent_with_one_command_per_step_has_a_filter():
         AgentPolicy(Sequence([0.0]), HistoryFeatures(), correction_filter=CorrectionFilter(0.05))
     with pytest.raises(ValueError, match=re.escape("correction_filter must be a CorrectionFilter or None, got 0.05")):
         AgentPolicy(Sequence([0.0]), HistoryFeatures(), correction_filter=0.05)
+
+
+def test_a_bad_filter_block_in_a_model_folder_names_its_file(tmp_path):
+    import json
+    import shutil
+
+    import agents
+    from agents.registry import MODELS_DIR
+
+    folder = tmp_path / "model"
+    shutil.copytree(MODELS_DIR / "ppo-residual-lqr", folder)
+    meta = json.loads((folder / "metadata.json").read_text())
+    meta["agent"]["correction_filter"] = {"tau": 1}
+    (folder / "metadata.json").write_text(json.dumps(meta))
+    message = f"{folder / 'metadata.json'}: correction_filter must have exactly the keys ['time_constant'], got ['tau']"
+    with pytest.raises(ValueError, match=re.escape(message)):
+        agents.load(str(folder), gym.make("sbw_gym/SteerByWireRandom-v1"))
