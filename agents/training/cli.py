@@ -234,6 +234,11 @@ def check(config: Any) -> None:
             close = difflib.get_close_matches(str(base), list(POLICIES), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else f"; it takes {', '.join(sorted(POLICIES))}"
             raise ValueError(f"--base must be a baselines policy name or a module:factory, got {base!r}{hint}")
+    if hp.correction_filter is not None and not base:
+        raise ValueError(
+            f"{config.hyperparams or config.algo}: correction_filter filters a residual agent's decisions; "
+            "give a residual (env_wrapper's residual or --base)"
+        )
     if hp.mixture and config.n_envs is not None and config.n_envs != hp.n_envs:
         raise ValueError(f"--n-envs must be the env_mixture's rows summed, {hp.n_envs}, got {config.n_envs}")
     if config.init is not None and not (Path(config.init) / "model.zip").is_file():

@@ -242,8 +242,6 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
             CorrectionFilter(correction_filter)
         except ValueError as error:
             raise HyperparamsError(f"{where}: {error}") from None
-        if not wrapper.get("residual"):
-            raise HyperparamsError(f"{where}: correction_filter filters a residual agent's decisions; give a residual")
     policy = entry.pop("policy", "MlpPolicy")
     if not isinstance(policy, str):
         raise HyperparamsError(f"{where}: policy must be an SB3 policy name such as 'MlpPolicy', got {policy!r}")

@@ -110,3 +110,14 @@ def test_a_yaml_that_is_not_a_mapping_is_named(tmp_path):
     path = yaml_file(tmp_path, "- just\n- a list\n")
     with pytest.raises(HyperparamsError, match="must map env ids to settings"):
         load_hyperparams("ppo", "sbw_gym/SteerByWireRandom-v1", path)
+
+
+def test_a_correction_filter_without_a_residual_is_one_line_and_base_gives_one(tmp_path, monkeypatch, capsys):
+    yaml_file(tmp_path, ENTRY + "  correction_filter: 0.05\n")
+    line = run(cli.main, ["--algo", "ppo", "--hyperparams", "hp.yml"], tmp_path, monkeypatch, capsys)
+    assert line.endswith(
+        "hp.yml: correction_filter filters a residual agent's decisions; give a residual (env_wrapper's residual or "
+        "--base)"
+    )
+    monkeypatch.chdir(tmp_path)
+    cli.check(cli._config(cli._parser().parse_args(["--algo", "ppo", "--hyperparams", "hp.yml", "--base", "lqr"]), []))

@@ -72,7 +72,6 @@ def test_the_correction_filter_is_sbw_trains_own_key_and_reaches_the_model(tmp_p
     [
         ("  correction_filter: 0\n" + _RESIDUAL, "env: correction_filter time_constant must be a finite number > 0 s"),
         ("  correction_filter: fast\n" + _RESIDUAL, "correction_filter time_constant must be a finite number > 0 s"),
-        ("  correction_filter: 0.05\n", "correction_filter filters a residual agent's decisions; give a residual"),
     ],
 )
 def test_a_bad_correction_filter_is_one_line_naming_the_key(tmp_path, entry, message):
