@@ -49,6 +49,7 @@ __all__ = [
     "factory",
     "load",
     "load_network",
+    "load_own",
     "make",
     "read_metadata",
 ]
@@ -233,6 +234,20 @@ def load(name: str, env: object | None = None, models_dir: str | Path | None = N
     folder = _model_dir(name, models_dir)
     acting, meta = acting_model(folder, read_metadata(name, models_dir), env)
     return agent_policy(meta, acting / "model.zip", acting / "vecnormalize.pkl", env, folder.name)
+
+
+def load_own(
+    name: str, env: object | None = None, models_dir: str | Path | None = None, **settings: Any
+) -> AgentPolicy:
+    """Model ``name``'s own network (on every plant: no ``agent.plants``) with ``settings`` in its ``agent`` block.
+
+    What a study of its acting settings needs: ``load_own(name, env, supervisor=None)`` is the network without its
+    hold supervisor, ``correction_filter={"time_constant": 0.05}`` with a correction filter. See :func:`load`.
+    """
+    folder = _model_dir(name, models_dir)
+    meta = read_metadata(name, models_dir)
+    meta = {**meta, "agent": {**meta["agent"], **settings}}
+    return agent_policy(meta, folder / "model.zip", folder / "vecnormalize.pkl", env, folder.name)
 
 
 def acting_model(folder: Path, meta: dict[str, Any], env: object | None) -> tuple[Path, dict[str, Any]]:

@@ -15,11 +15,12 @@ randomized-delay, jitter, network and bench-random ids, as a ratio to
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 import gymnasium as gym
 
-from agents.registry import MODELS_DIR, agent_policy, read_metadata
+from agents.registry import load_own
 from agents.smoothing import CorrectionFilter
 from agents.training.selection import SELECTION_SEEDS, episode_errors
 
@@ -43,8 +44,6 @@ def main(argv: list[str] | None = None) -> int:
     if not 1 <= args.episodes <= len(SELECTION_SEEDS):
         parser.error(f"--episodes must be 1-{len(SELECTION_SEEDS)}, got {args.episodes}")
     seeds = list(SELECTION_SEEDS[: args.episodes])
-    meta = read_metadata(AGENT)
-    folder = MODELS_DIR / AGENT
     lags = [float(f) for f in args.filters.split(",")]
     print(f"`python -m research.agents_v3.filter_cost {' '.join(argv)}`".replace(" `", "`"))
     print()
@@ -59,11 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         cells = []
         for lag in lags:
             smoothing = CorrectionFilter(lag).to_dict() if lag > 0 else None
-            acting = {**meta, "agent": {**meta["agent"], "plants": None, "correction_filter": smoothing}}
-
-            def build(env: object, acting: dict = acting) -> object:
-                return agent_policy(acting, folder / "model.zip", folder / "vecnormalize.pkl", env, AGENT)
-
+            build = functools.partial(load_own, AGENT, correction_filter=smoothing)
             cells.append(f"{episode_errors(build, kwargs, seeds)[0].mean() / best:.3f}")
         print(f"| `{env_id}` | " + " | ".join(cells) + " |")
     return 0

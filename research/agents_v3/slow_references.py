@@ -40,17 +40,12 @@ SEED = 500_000
 def builder(policy: str, own: bool = False) -> object:
     """``env -> policy`` of a baselines name or a shipped agent; ``own``: the agent's own network on every plant."""
     import agents
-    from agents.registry import MODELS_DIR, agent_policy, read_metadata
+    from agents.registry import load_own
     from baselines import POLICIES, make_policy
 
     if policy in POLICIES:
         return functools.partial(make_policy, policy)
-    if not own:
-        return functools.partial(agents.load, policy)
-    folder = MODELS_DIR / policy
-    return functools.partial(
-        agent_policy, read_metadata(policy), folder / "model.zip", folder / "vecnormalize.pkl", name=policy
-    )
+    return functools.partial(load_own if own else agents.load, policy)
 
 
 def ratios(build: object, env_id: str, delay: float) -> np.ndarray:

@@ -29,7 +29,7 @@ import sys
 import gymnasium as gym
 import numpy as np
 
-from agents.registry import _model_dir, agent_policy, read_metadata
+from agents.registry import load_own
 from agents.training.selection import SELECTION_SEEDS
 from sbw_gym.evaluation import evaluate
 from sbw_gym.references import RandomReference
@@ -54,11 +54,8 @@ TOLERANCE = 1.005
 
 def errors(agent: str, supervisor: dict | None, kwargs: dict, seeds: list[int]) -> np.ndarray:
     """Mean errors (mrad) of ``agent`` with ``supervisor`` (None: without one) on the episodes ``seeds``."""
-    meta = read_metadata(agent)
-    meta = {**meta, "agent": {**meta["agent"], "supervisor": supervisor}}
-    folder = _model_dir(agent, None)
     env = SteerByWireVectorEnv(num_envs=len(seeds), **kwargs)
-    policy = agent_policy(meta, folder / "model.zip", folder / "vecnormalize.pkl", env, folder.name)
+    policy = load_own(agent, env, supervisor=supervisor)
     return 1e3 * np.array([r.metrics.mean_abs_error for r in evaluate(policy, env=env, seeds=seeds)])
 
 

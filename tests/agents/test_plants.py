@@ -94,3 +94,19 @@ def test_a_missing_bench_network_is_a_model_file_error_naming_its_file(tmp_path)
     with pytest.raises(ModelFileError, match=re.escape(f"model file {folder / 'bench' / 'metadata.json'} is missing")):
         agents.load(str(folder), gym.make("sbw_gym/SteerByWireBench-v1"))
     agents.load(str(folder), gym.make("sbw_gym/SteerByWire-v2"))  # the paper's plant never reads it
+
+
+def test_load_own_acts_with_the_model_s_own_network_on_every_plant_and_the_settings_given(tmp_path):
+    from agents.registry import load_own
+
+    bench = gym.make("sbw_gym/SteerByWireBench-v1")
+    own = tmp_path / "own"
+    shutil.copytree(MODELS_DIR / "ppo-residual-every", own, ignore=shutil.ignore_patterns("bench"))
+    meta = json.loads((own / "metadata.json").read_text())
+    del meta["agent"]["plants"]
+    (own / "metadata.json").write_text(json.dumps(meta))
+    np.testing.assert_array_equal(
+        _actions(load_own("ppo-residual-every", bench), bench), _actions(agents.load(str(own), bench), bench)
+    )
+    policy = load_own("ppo-residual-every", bench, supervisor=None, correction_filter={"time_constant": 0.05})
+    assert policy.supervisor is None and policy.correction_filter.time_constant == 0.05
