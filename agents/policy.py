@@ -229,6 +229,7 @@ class AgentPolicy(WrappedPolicy):
             name=name,
             plan=plan,
             network=features.network,
+            past=features.past,
         )
         self.network = network
         self.statistics = normalize

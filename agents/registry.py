@@ -127,6 +127,7 @@ def design_features(design: dict[str, Any]) -> HistoryFeatures:
         decision_period=int(design["action_repeat"]),
         control_period=float(design.get("control_period", DEFAULT_CONTROL_PERIOD)),
         network=bool(design.get("network", False)),
+        past=design.get("past", 0),
     )
 
 

@@ -239,6 +239,7 @@ def _zoo_policy(folder: Path, env_name: str, model: Path, env: object) -> object
                 "history": int(kwargs.get("history", DEFAULT_HISTORY)),
                 "action_repeat": int(kwargs.get("decision_period", DEFAULT_DECISION_PERIOD)),
                 "control_period": DEFAULT_CONTROL_PERIOD,
+                **({"past": kwargs["past"]} if kwargs.get("past") else {}),
             },
             "base": kwargs.get("residual"),
             "residual_scale": float(kwargs.get("residual_scale", 0.2)) if kwargs.get("residual") else 0.0,

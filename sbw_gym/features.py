@@ -7,9 +7,13 @@ the four leading fields scaled to a few units, the slopes of the reference and
 of the measured angle over the last decision period, and the command history
 averaged over blocks of ``decision_period`` commands (exact for a policy whose
 command is constant over a block; a low-pass summary for a residual one).
-With ``network=True`` (an env made with ``observe_network=True``) two more:
-the measurement's age and the actuator's report of the last command packet's
-delay, in units of 0.1 s: what the packets' timestamps tell the controller.
+With ``past=P``, 2P more: the reference's and the measured angle's mean
+slopes over the last 2, 3, ..., P + 1 decisions, so that a network can see a
+sine's curvature and how the angle answered its commands (what a history-based
+adaptation reads the plant from). With ``network=True`` (an env made with
+``observe_network=True``) two more, last: the measurement's age and the
+actuator's report of the last command packet's delay, in units of 0.1 s: what
+the packets' timestamps tell the controller.
 
 One function computes them for a batch (:meth:`HistoryFeatures.__call__`); the
 single-env wrapper (:class:`sbw_gym.wrappers.HistoryObservation`), the batched
@@ -73,6 +77,10 @@ class HistoryFeatures:
     network
         Append the network fields (``measurement_age``, ``command_delay``, the
         observation's last two entries with ``observe_network=True``), scaled by 0.1 s.
+    past
+        Earlier decisions whose reference and angle the features' longer slopes
+        reach back to (>= 0); the callers then keep ``past + 1`` decisions of
+        both (:meth:`__call__`).
 
     Examples
     --------
@@ -86,6 +94,7 @@ class HistoryFeatures:
     decision_period: int = DEFAULT_DECISION_PERIOD
     control_period: float = DEFAULT_CONTROL_PERIOD
     network: bool = False
+    past: int = 0
 
     def __post_init__(self) -> None:
         _whole("history", self.history)
@@ -98,11 +107,18 @@ class HistoryFeatures:
         positive("control_period", self.control_period)
         if not isinstance(self.network, bool):
             raise ValueError(f"network must be True or False, got {self.network!r}")
+        if isinstance(self.past, bool) or not isinstance(self.past, (int, np.integer)) or self.past < 0:
+            raise ValueError(f"past must be an integer >= 0, got {self.past!r}")
 
     @property
     def size(self) -> int:
         """Number of features."""
-        return 6 + self.history // self.decision_period + (2 if self.network else 0)
+        return 6 + self.history // self.decision_period + 2 * self.past + (2 if self.network else 0)
+
+    @property
+    def memory(self) -> int:
+        """Decisions of reference and angle the callers keep per row: ``past + 1``."""
+        return self.past + 1
 
     def check_layout(self, layout: ObservationLayout) -> None:
         """A ``ValueError`` unless observations of ``layout`` hold the ``history`` commands these features read."""
@@ -127,10 +143,13 @@ class HistoryFeatures:
             The env's observations, shape (N, obs_dim).
         previous_reference, previous_angle
             Reference and measured angle at the previous decision, shape (N,)
-            (the current ones at the first decision of an episode).
+            (the current ones at the first decision of an episode); with
+            ``past > 0``, at the last :attr:`memory` decisions, shape (N, memory),
+            the latest first (an episode's first observation fills the columns
+            it has no decision for).
         """
         obs = np.asarray(observation)
-        previous = (np.asarray(previous_reference), np.asarray(previous_angle))
+        previous = self._latest(previous_reference, previous_angle)
         n = len(obs)
         compiled = (
             obs.ndim == 2
@@ -139,30 +158,59 @@ class HistoryFeatures:
             and all(p.shape == (n,) and p.dtype.kind == "f" for p in previous)
         )
         if not compiled:
-            return self.array_features(obs, *previous)
+            return self.array_features(obs, previous_reference, previous_angle)
         out = np.empty((n, self.size), dtype=np.float32)
-        reference, angle = (p.astype(np.float64, copy=False) for p in previous)
+        reference, angle = (np.ascontiguousarray(p, dtype=np.float64) for p in previous)
         period = self.decision_period * self.control_period
         _features(np.ascontiguousarray(obs), reference, angle, LEADING[0], _COMMANDS, self.history,
                   self.decision_period, period, _LEADING_SCALES, _RATE_SCALE, out)  # fmt: skip
+        self._longer_slopes(obs, previous_reference, previous_angle, out)
         if self.network:
             out[:, -2:] = obs[:, -2:].astype(np.float64) / _NETWORK_SCALE
         return out
+
+    def _latest(self, previous_reference: object, previous_angle: object) -> tuple[np.ndarray, np.ndarray]:
+        """The previous decision's reference and angle: column 0 of (N, memory) arrays, or the (N,) arrays given."""
+        latest = []
+        for name, value in (("previous_reference", previous_reference), ("previous_angle", previous_angle)):
+            value = np.asarray(value)
+            if value.ndim == 2 and value.shape[1] == self.memory:
+                value = value[:, 0]
+            elif self.past:
+                raise ValueError(f"{name} must have shape (N, {self.memory}) with past={self.past}, got {value.shape}")
+            latest.append(value)
+        return latest[0], latest[1]
+
+    def _longer_slopes(
+        self, obs: np.ndarray, previous_reference: object, previous_angle: object, out: np.ndarray
+    ) -> None:
+        """Write the ``past`` features, after the blocks: the mean slopes over the last 2 .. past + 1 decisions."""
+        if not self.past:
+            return
+        start = 6 + self.history // self.decision_period
+        period = self.decision_period * self.control_period
+        spans = period * np.arange(2, self.past + 2)
+        for k, (field, previous) in enumerate(((0, previous_reference), (1, previous_angle))):
+            now = obs[:, LEADING[field]].astype(np.float64)[:, None]
+            slopes = (now - np.asarray(previous, dtype=np.float64)[:, 1:]) / spans / _RATE_SCALE
+            out[:, start + k * self.past : start + (k + 1) * self.past] = slopes
 
     def array_features(
         self, observation: np.ndarray, previous_reference: np.ndarray, previous_angle: np.ndarray
     ) -> np.ndarray:
         """:meth:`__call__` in array code: the readable definition, which the compiled path equals bit for bit."""
         obs = np.asarray(observation)
+        latest = self._latest(previous_reference, previous_angle)
         lead = obs[:, LEADING[0] : LEADING[0] + 4].astype(np.float64)
         out = np.empty((len(obs), self.size), dtype=np.float32)
         out[:, :4] = lead / _LEADING_SCALES
         period = self.decision_period * self.control_period
-        out[:, 4] = (lead[:, 0] - previous_reference) / period / _RATE_SCALE
-        out[:, 5] = (lead[:, 1] - previous_angle) / period / _RATE_SCALE
+        out[:, 4] = (lead[:, 0] - latest[0]) / period / _RATE_SCALE
+        out[:, 5] = (lead[:, 1] - latest[1]) / period / _RATE_SCALE
         commands = obs[:, _COMMANDS : _COMMANDS + self.history].astype(np.float64)
         blocks = self.history // self.decision_period
         out[:, 6 : 6 + blocks] = commands.reshape(len(obs), -1, self.decision_period).mean(axis=2)
+        self._longer_slopes(obs, previous_reference, previous_angle, out)
         if self.network:
             out[:, -2:] = obs[:, -2:].astype(np.float64) / _NETWORK_SCALE
         return out

@@ -39,7 +39,9 @@ __all__ = ["DecisionState", "WrappedPolicy", "check_aligned", "check_horizon", "
 
 
 class DecisionState:
-    """Decision clock, held decision and last decision's reference and angle of ``num_envs`` episodes.
+    """Decision clock, held decision and the last decisions' references and angles of ``num_envs`` episodes.
+
+    ``previous_reference`` and ``previous_angle`` have shape (num_envs, features.memory), the latest decision first.
 
     ``width`` is the decision's size where it is a plan (``held`` then has shape (num_envs, width)), or None
     for one number per row (``held`` of shape (num_envs,)).
@@ -56,8 +58,8 @@ class DecisionState:
         self.clock = np.zeros(num_envs, dtype=np.int64)
         self.held = np.zeros(num_envs) if width is None else np.zeros((num_envs, width))
         self.shift = np.zeros(num_envs, dtype=np.int64)  # where an aligned plan starts (sbw_gym.plans)
-        self.previous_reference = np.zeros(num_envs)
-        self.previous_angle = np.zeros(num_envs)
+        self.previous_reference = np.zeros((num_envs, features.memory))
+        self.previous_angle = np.zeros((num_envs, features.memory))
 
     def start(self, observation: np.ndarray, mask: np.ndarray) -> None:
         """Begin new episodes in the rows of ``mask``, whose first observations are in ``observation``."""
@@ -66,8 +68,8 @@ class DecisionState:
         self.clock[mask] = 0
         self.held[mask] = 0.0
         self.shift[mask] = 0
-        self.previous_reference[mask] = observation[mask, LEADING[0]]
-        self.previous_angle[mask] = observation[mask, LEADING[1]]
+        self.previous_reference[mask] = observation[mask, LEADING[0], None]
+        self.previous_angle[mask] = observation[mask, LEADING[1], None]
 
     def due(self) -> np.ndarray:
         """Rows that decide at this control step."""
@@ -81,8 +83,9 @@ class DecisionState:
         """Hold ``decisions`` (one per row of ``mask``, clipped to [-1, 1]) from now on."""
         shape = (-1,) if self.width is None else (-1, self.width)
         self.held[mask] = np.clip(np.asarray(decisions, dtype=np.float64).reshape(shape), -1.0, 1.0)
-        self.previous_reference[mask] = observation[mask, LEADING[0]]
-        self.previous_angle[mask] = observation[mask, LEADING[1]]
+        for kept, field in ((self.previous_reference, LEADING[0]), (self.previous_angle, LEADING[1])):
+            kept[mask, 1:] = kept[mask, :-1]
+            kept[mask, 0] = observation[mask, field]
 
 
 class WrappedPolicy:
@@ -114,6 +117,8 @@ class WrappedPolicy:
         packets of that many (``horizon=plan.horizon``). None: one command per step.
     network
         The features include the network fields (the env made with ``observe_network=True``).
+    past
+        Earlier decisions the features' longer slopes reach back to, as given to :func:`~sbw_gym.wrappers.wrap`.
 
     Its state (clock, held decision, base controller) restarts for the rows
     where ``episode_start`` is True, for every row when the batch size changes,
@@ -132,6 +137,7 @@ class WrappedPolicy:
         name: str = "policy",
         plan: HorizonPlan | None = None,
         network: bool = False,
+        past: int = 0,
     ) -> None:
         if not hasattr(model, "predict"):
             raise ValueError(f"model must have a predict(features, deterministic=...) method, got {model!r}")
@@ -139,7 +145,7 @@ class WrappedPolicy:
             raise ValueError(f"plan must be a HorizonPlan or None, got {plan!r}")
         nominal = nominal_model(env) if env is not None else None
         control_period = nominal.control_period if nominal is not None else DEFAULT_CONTROL_PERIOD
-        self.features = HistoryFeatures(history, decision_period, control_period, network)
+        self.features = HistoryFeatures(history, decision_period, control_period, network, past)
         if env is not None:
             check_horizon(env, plan, name)
         if nominal is not None:

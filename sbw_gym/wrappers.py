@@ -129,23 +129,32 @@ class HistoryObservation(gym.Wrapper):
         :class:`DecisionPeriod` beneath, or 1 without one).
     network
         Add the network fields to the features (an env made with ``observe_network=True``).
+    past
+        Earlier decisions the features' longer slopes reach back to (:class:`~sbw_gym.features.HistoryFeatures`).
     """
 
     def __init__(
-        self, env: gym.Env, history: int = DEFAULT_HISTORY, decision_period: int | None = None, network: bool = False
+        self,
+        env: gym.Env,
+        history: int = DEFAULT_HISTORY,
+        decision_period: int | None = None,
+        network: bool = False,
+        past: int = 0,
     ) -> None:
         super().__init__(env)
         if decision_period is None:
             decision_period = _decision_period(env)
         model = nominal_model(env)
-        self.features = HistoryFeatures(history, decision_period, model.control_period, network)
+        self.features = HistoryFeatures(history, decision_period, model.control_period, network, past)
         self.features.check_layout(model.layout)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.features.size,), np.float32)
-        self._previous = np.zeros(2)
+        self._previous = np.zeros((2, 1, self.features.memory))  # reference, angle at the last decisions
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         observation, info = self.env.reset(seed=seed, options=options)
-        self._previous = np.array([observation[LEADING[0]], observation[LEADING[1]]], dtype=np.float64)
+        self._previous[:] = np.array([observation[LEADING[0]], observation[LEADING[1]]], dtype=np.float64)[
+            :, None, None
+        ]
         return self._observe(observation), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -153,8 +162,9 @@ class HistoryObservation(gym.Wrapper):
         return self._observe(observation), reward, terminated, truncated, info
 
     def _observe(self, observation: np.ndarray) -> np.ndarray:
-        features = self.features(observation[None, :], self._previous[:1], self._previous[1:])[0]
-        self._previous = np.array([observation[LEADING[0]], observation[LEADING[1]]], dtype=np.float64)
+        features = self.features(observation[None, :], self._previous[0], self._previous[1])[0]
+        self._previous[:, :, 1:] = self._previous[:, :, :-1]
+        self._previous[:, 0, 0] = observation[LEADING[0]], observation[LEADING[1]]
         return features
 
 
@@ -215,6 +225,7 @@ def wrap(
     network: bool = False,
     plan_length: int | None = None,
     plan_align: bool = False,
+    past: int = 0,
 ) -> gym.Env:
     """The shipped agents' view of ``env``: residual (optional), decision period, history features.
 
@@ -236,13 +247,15 @@ def wrap(
     plan_length, plan_align
         The plan's entries (default: :meth:`~sbw_gym.plans.HorizonPlan.covering`'s) and whether it starts
         at the reported command delay (:class:`~sbw_gym.plans.HorizonPlan`'s ``align``).
+    past
+        Earlier decisions the features' longer slopes of the reference and the angle reach back to (0: none).
     """
-    HistoryFeatures(history, decision_period, network=network)  # the arguments' errors name them first
+    HistoryFeatures(history, decision_period, network=network, past=past)  # the arguments' errors name them first
     plan = horizon_plan(env_horizon(env), decision_period, plan_step, plan_length, plan_align)
     if residual is not None:
         env = ResidualAction(env, residual, residual_scale)
     env = DecisionPeriod(env, decision_period, plan)
-    return HistoryObservation(env, history, decision_period, network)
+    return HistoryObservation(env, history, decision_period, network, past)
 
 
 def horizon_plan(

@@ -211,13 +211,14 @@ def check(config: Any) -> None:
     """Raise ``ValueError`` (or ``FileNotFoundError``) naming what ``config`` gets wrong, before anything is built.
 
     The env id must be registered, the hyperparameter file must exist and check
-    (:func:`~agents.training.hyperparams.load_hyperparams`), and a residual base must be a
-    baselines policy name or a ``module:factory``.
+    (:func:`~agents.training.hyperparams.load_hyperparams`), its wrapper's feature settings must
+    make features, and a residual base must be a baselines policy name or a ``module:factory``.
     """
     import gymnasium as gym
 
     import sbw_gym  # noqa: F401  (registers the env ids)
     from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
+    from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
 
     if config.env_id not in gym.registry:
         ids = [i for i in gym.registry if i.startswith("sbw_gym/")]
@@ -226,7 +227,17 @@ def check(config: Any) -> None:
         raise ValueError(f"--env {config.env_id!r} is not a registered env id{hint}")
     hp = load_hyperparams(config.algo, config.env_id, config.hyperparams)
     algorithm_kwargs(hp)
-    base = config.base or hp.wrapper.get("residual")
+    wrapper = hp.wrapper
+    try:  # the features the env_wrapper block describes, as train() will build them
+        HistoryFeatures(
+            history=wrapper.get("history", DEFAULT_HISTORY),
+            decision_period=config.decision_period or wrapper.get("decision_period", DEFAULT_DECISION_PERIOD),
+            network=wrapper.get("network", False),
+            past=wrapper.get("past", 0),
+        )
+    except ValueError as error:
+        raise ValueError(f"{config.hyperparams or config.algo}: env_wrapper: {error}") from None
+    base = config.base or wrapper.get("residual")
     if base:
         from baselines import POLICIES
 

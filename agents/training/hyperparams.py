@@ -71,6 +71,7 @@ _WRAPPER_KEYS = (
     "plan_length",
     "plan_align",
     "network",
+    "past",
 )
 _ENTRY_KEYS = ("n_timesteps", "policy", "n_envs", "normalize", "policy_kwargs", "env_kwargs", "env_wrapper")
 """The zoo's keys of an entry that are not the algorithm's keyword arguments."""

@@ -173,6 +173,7 @@ def train(config: TrainConfig) -> TrainResult:
         history=int(wrapper.get("history", DEFAULT_HISTORY)),
         decision_period=config.decision_period or int(wrapper.get("decision_period", DEFAULT_DECISION_PERIOD)),
         network=bool(wrapper.get("network", False)),
+        past=wrapper.get("past", 0),
     )
     plan = training_plan(config.env_id, hp.env_kwargs, features, wrapper)
     base = _base_name(config.base or wrapper.get("residual"))
@@ -414,6 +415,8 @@ def _design_block(features: HistoryFeatures) -> dict[str, Any]:
     }
     if features.network:
         design["network"] = True
+    if features.past:
+        design["past"] = features.past
     return design
 
 

@@ -87,11 +87,14 @@ def test_the_wrapped_env_passes_the_checkers():
     assert isinstance(env, HistoryObservation) and env.observation_space.shape == (21,)
 
 
-@pytest.mark.parametrize("residual", [None, "baselines.factories:lqr", "baselines.factories:imc_allpole"])
-def test_the_wrapped_policy_acts_as_the_wrappers_do_bit_for_bit(residual):
+@pytest.mark.parametrize(
+    ("residual", "past"),
+    [(None, 0), ("baselines.factories:lqr", 0), ("baselines.factories:imc_allpole", 0), ("baselines.factories:lqr", 3)],
+)
+def test_the_wrapped_policy_acts_as_the_wrappers_do_bit_for_bit(residual, past):
     """One episode through wrap(gym.make(id)) and through WrappedPolicy on the raw vector env: the same metrics."""
     env_id = "sbw_gym/SteerByWireRandom-v1"
-    env = wrap(gym.make(env_id, **SHORT), residual=residual)
+    env = wrap(gym.make(env_id, **SHORT), residual=residual, past=past)
     model = Linear(env.observation_space.shape[0])
     obs, _ = env.reset(seed=3)
     done = False
@@ -100,8 +103,9 @@ def test_the_wrapped_policy_acts_as_the_wrappers_do_bit_for_bit(residual):
         obs, _, terminated, truncated, info = env.step(action[0])
         done = terminated or truncated
     venv = SteerByWireVectorEnv(num_envs=1, **{**gym.spec(env_id).kwargs, **SHORT})
-    scored = evaluate(WrappedPolicy(model, env=venv, residual=residual), env=venv, seeds=[3])[0]
+    scored = evaluate(WrappedPolicy(model, env=venv, residual=residual, past=past), env=venv, seeds=[3])[0]
     assert scored.metrics._asdict() == info["episode_metrics"]
+    assert env.observation_space.shape == (21 + 2 * past,)
 
 
 @pytest.mark.parametrize("residual", [None, "baselines.factories:imc_allpole", "baselines.factories:lqr"])

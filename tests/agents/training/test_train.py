@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import pytest
 
@@ -165,3 +166,41 @@ def test_the_same_command_trains_the_same_network(tmp_path):
 
 def torch_equal(a, b):
     return bool((a == b).all())
+
+
+def test_a_model_with_longer_slopes_records_them_and_replays_its_check(tmp_path):
+    """``past`` in the YAML's wrapper: the features grow by 2 * past, the design records it, the loader acts on it."""
+    yaml = write_yaml(tmp_path, "ppo")
+    yaml.write_text(yaml.read_text().replace("history: 150}", "history: 150, past: 2}"))
+    out = tmp_path / "model"
+    args = ["--algo", "ppo", "--hyperparams", str(yaml), "--out", str(out), "--log-dir", str(tmp_path / "logs")]
+    assert main([*args, "--eval-freq", "10000", "--eval-episodes", "1", "--no-progress-bar"]) == 0
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["agent"]["design"]["past"] == 2
+    from sbw_gym.evaluation import evaluate
+
+    policy = agents.load(str(out), design_env(meta["env_id"], meta["env_kwargs"]))
+    assert policy.features.past == 2 and policy.features.size == 6 + 15 + 4
+    result = evaluate(
+        policy, seeds=(CHECK_SEED,), env_kwargs={"delay": (0.02, 0.15), "reference": "random", "episode_duration": 0.2}
+    )[0]
+    assert result.metrics._asdict() == pytest.approx(meta["check"]["metrics"], rel=1e-9)
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [("past: -1", r"env_wrapper: past must be an integer >= 0, got -1"),
+     ("decision_period: 0", r"env_wrapper: decision_period must be an integer >= 1, got 0")],
+)  # fmt: skip
+def test_bad_feature_settings_in_the_yaml_are_one_line_errors(tmp_path, capsys, setting, message):
+    yaml = write_yaml(tmp_path, "ppo")
+    yaml.write_text(
+        yaml.read_text().replace(
+            "decision_period: 10", setting if "decision" in setting else f"decision_period: 10, {setting}"
+        )
+    )
+    with pytest.raises(SystemExit) as exit_:
+        main(["--algo", "ppo", "--hyperparams", str(yaml), "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and re.search(f"{yaml.name}: {message}", err) and "Traceback" not in err
+    assert not (tmp_path / "m").exists()

@@ -240,3 +240,26 @@ def test_only_a_residual_training_env_has_a_correction_filter():
 
     with pytest.raises(ValueError, match="correction_filter: only a residual agent that sends one command per step"):
         SB3VecEnv(SteerByWireVectorEnv(num_envs=1, **KWARGS), correction_filter=CorrectionFilter(0.05))
+
+
+def test_the_training_env_sees_the_wrappers_longer_slopes_to_the_episodes_end():
+    """SB3VecEnv with past=3 observes what wrap(gym.make(id), past=3) does, decision by decision."""
+    import gymnasium as gym
+
+    from sbw_gym.wrappers import wrap
+
+    kwargs = {**KWARGS, "episode_duration": 0.05}  # 5 decisions an episode
+    env = SB3VecEnv(SteerByWireVectorEnv(num_envs=1, **kwargs), HistoryFeatures(decision_period=10, past=3))
+    single = wrap(gym.make("sbw_gym/SteerByWireRandom-v1", **kwargs), history=150, past=3)
+    env.seed(7)
+    ours = [env.reset()[0]]
+    theirs = [single.reset(seed=7)[0]]
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        action = rng.uniform(-1, 1, (1, 1))
+        obs, _, done, infos = env.step(action)
+        ours.append(infos[0]["terminal_observation"] if done[0] else obs[0])
+        theirs.append(single.step(action[0].astype(np.float32))[0])
+    np.testing.assert_allclose(np.array(ours), np.array(theirs), rtol=1e-6, atol=1e-7)
+    assert np.abs(np.array(theirs)[2:, -6:]).max() > 0  # the longer slopes moved
+    assert np.array(ours).shape == (6, 6 + 15 + 6)
