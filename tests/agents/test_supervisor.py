@@ -120,8 +120,9 @@ def test_only_a_residual_agent_with_one_command_per_step_is_supervised():
         AgentPolicy(Zero(), HistoryFeatures(), supervisor={"threshold": 0.1})
 
 
-def test_the_supervised_shipped_agent_holds_the_paper_ramp_at_150_ms_where_its_network_cycles():
-    """The measured limit cycle (research/agents_v3/hold.md) and its cure, on the one env of the paper's group."""
+def test_the_shipped_agent_holds_the_paper_ramp_at_150_ms_with_and_without_its_supervisor():
+    """The previous agent's network held a limit cycle there (2.6 A, research/agents_v3/hold.md) that the supervisor
+    cut; the longer slopes' network holds by itself (research/agents_v3/past/hold.md); supervised it holds too."""
     import agents
     from agents.registry import MODELS_DIR, agent_policy, read_metadata
     from sbw_gym.evaluation import evaluate
@@ -145,5 +146,5 @@ def test_the_supervised_shipped_agent_holds_the_paper_ramp_at_150_ms_where_its_n
         (result,) = evaluate(build(env), env=env, seeds=[0], record=True)
         late = np.arange(len(result.trajectory.current)) * 1e-3 > 2.0
         spread[label] = float(result.trajectory.current[late].std())
-    assert spread["network alone"] > 2.0  # the cycle: 2.6 A
+    assert spread["network alone"] < 0.5  # 0.24 A; the previous network's cycle: 2.6 A
     assert spread["supervised"] < 0.5  # the base alone: 0.42 A
