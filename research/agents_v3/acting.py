@@ -17,11 +17,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import sys
-import tempfile
 from pathlib import Path
+
+from sbw_gym.files import atomic_folder
 
 #: The acting settings copied from ``--like``: what the shipped agent acts with beyond its training.
 ACTING = ("base", "supervisor")
@@ -36,17 +36,9 @@ def acting_copy(model: Path, like: Path, out: Path) -> dict:
         raise ValueError(f"--like {like} has no agent {missing} in its metadata.json")
     meta["agent"].update({key: shipped[key] for key in ACTING})
     meta["acting_from"] = str(like)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        build = staging / out.name
-        shutil.copytree(model, build)
+    with atomic_folder(out) as build:
+        shutil.copytree(model, build, dirs_exist_ok=True)
         (build / "metadata.json").write_text(json.dumps(meta, indent=2) + "\n")
-        if out.exists():
-            os.replace(out, staging / "old")
-        os.replace(build, out)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
     return meta["agent"]
 
 

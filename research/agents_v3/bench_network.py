@@ -28,10 +28,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import gymnasium as gym
@@ -41,6 +39,7 @@ from agents.plants import check_plants
 from agents.registry import agent_policy
 from agents.smoothing import CorrectionFilter
 from agents.training.selection import SELECTION_SEEDS, Candidate, candidates, episode_errors, model_folder
+from sbw_gym.files import atomic_folder
 
 ENV = dict(gym.spec("sbw_gym/SteerByWireBenchRandom-v1").kwargs)
 #: The bench group's best classical controller that reads nothing privileged (``groups.md``).
@@ -82,22 +81,13 @@ def errors(meta: dict, candidate: object, seeds: list[int]) -> np.ndarray:
 
 def write_model(parent: Path, pick: object, meta: dict, because: str, out: Path) -> None:
     """``out``: the parent's model folder, ``pick`` as its bench network; replaced whole, never half written."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        build = staging / out.name
-        shutil.copytree(parent, build)
+    with atomic_folder(out) as build:
+        shutil.copytree(parent, build, dirs_exist_ok=True)
         model_folder(pick, meta, build / "bench")
         parent_meta = json.loads((parent / "metadata.json").read_text())
         parent_meta["agent"]["plants"] = check_plants({"bench": "bench"}, str(out / "metadata.json"))
         parent_meta["plants_because"] = because
         (build / "metadata.json").write_text(json.dumps(parent_meta, indent=2) + "\n")
-        if out.exists():
-            old = staging / "old"
-            os.replace(out, old)
-        os.replace(build, out)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
 
 
 def main(argv: list[str] | None = None) -> int:
