@@ -229,7 +229,7 @@ def check(config: Any) -> None:
     algorithm_kwargs(hp)
     wrapper = hp.wrapper
     try:  # the features the env_wrapper block describes, as train() will build them
-        HistoryFeatures(
+        features = HistoryFeatures(
             history=wrapper.get("history", DEFAULT_HISTORY),
             decision_period=config.decision_period or wrapper.get("decision_period", DEFAULT_DECISION_PERIOD),
             network=wrapper.get("network", False),
@@ -254,6 +254,29 @@ def check(config: Any) -> None:
         raise ValueError(f"--n-envs must be the env_mixture's rows summed, {hp.n_envs}, got {config.n_envs}")
     if config.init is not None and not (Path(config.init) / "model.zip").is_file():
         raise ValueError(f"--init must be a model folder with model.zip, got {str(config.init)!r}")
+    if config.init is not None:
+        _check_init_features(Path(config.init), features, config.hyperparams or config.algo)
+
+
+def _check_init_features(init: Path, features: Any, source: object) -> None:
+    """A ``ValueError`` where the network of ``init`` sees other features than ``features``, this run's."""
+    import json
+
+    from agents.registry import design_features
+
+    try:
+        design = json.loads((init / "metadata.json").read_text()).get("agent", {}).get("design")
+    except (OSError, ValueError):
+        return  # a folder without readable metadata: the network's own shapes decide, in train()
+    if not isinstance(design, dict):
+        return
+    theirs = design_features(design)
+    if theirs.size != features.size:
+        raise ValueError(
+            f"--init {str(init)!r} sees {theirs.size} features (history {theirs.history}, past {theirs.past}, "
+            f"network {theirs.network}), this run's env_wrapper in {source} makes {features.size} (history "
+            f"{features.history}, past {features.past}, network {features.network}): give it the same settings"
+        )
 
 
 def _without(argv: list[str], options: tuple[str, ...]) -> list[str]:

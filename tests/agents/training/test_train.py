@@ -204,3 +204,16 @@ def test_bad_feature_settings_in_the_yaml_are_one_line_errors(tmp_path, capsys, 
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and re.search(f"{yaml.name}: {message}", err) and "Traceback" not in err
     assert not (tmp_path / "m").exists()
+
+
+def test_an_init_whose_features_do_not_fit_the_yaml_is_one_line(tmp_path, capsys):
+    """A network trained with past: 15 given as --init to a YAML without it: exit 2 naming both, no traceback."""
+    yaml = write_yaml(tmp_path, "ppo")
+    init = "agents/models/ppo-residual-every"
+    with pytest.raises(SystemExit) as exit_:
+        main(["--algo", "ppo", "--hyperparams", str(yaml), "--init", init, "--out", str(tmp_path / "m")])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "Traceback" not in err
+    assert re.search(r"--init 'agents/models/ppo-residual-every' sees 56 features \(history 200, past 15", err)
+    assert "ppo.yml makes 21 (history 150, past 0" in err
+    assert not (tmp_path / "m").exists()
