@@ -139,7 +139,8 @@ def _parser() -> argparse.ArgumentParser:
         type=Path,
         metavar="MODEL_DIR",
         help="start from the network (and normalization statistics) of this model folder, e.g. "
-        "agents/models/ppo-residual-all: fine-tuning (default: fresh networks)",
+        "agents/models/ppo-residual-all: fine-tuning (default: fresh networks); its features (the YAML's history, "
+        "past and network) must be this run's",
     )
     parser.add_argument("--eval-freq", type=_whole(1), default=20_000, help="decisions between validations")
     parser.add_argument(
