@@ -142,6 +142,8 @@ def jitter_tables() -> list[str]:
             error = 1e3 * np.abs(t.reference[tail] - t.angle[tail]).mean()
             cells.append(f"{error:.2f}, {t.current[tail].mean():+.2f}")
         lines.append(f"| {seeds[i]} | " + " | ".join(cells) + " |")
+    if not losses:
+        lines.append("| none | " + " | ".join("" for _ in names) + " |")
     return lines
 
 
