@@ -219,7 +219,6 @@ def check(config: Any) -> None:
 
     import sbw_gym  # noqa: F401  (registers the env ids)
     from agents.training.hyperparams import algorithm_kwargs, load_hyperparams
-    from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
 
     if config.env_id not in gym.registry:
         ids = [i for i in gym.registry if i.startswith("sbw_gym/")]
@@ -228,17 +227,11 @@ def check(config: Any) -> None:
         raise ValueError(f"--env {config.env_id!r} is not a registered env id{hint}")
     hp = load_hyperparams(config.algo, config.env_id, config.hyperparams)
     algorithm_kwargs(hp)
-    wrapper = hp.wrapper
-    try:  # the features the env_wrapper block describes, as train() will build them
-        features = HistoryFeatures(
-            history=wrapper.get("history", DEFAULT_HISTORY),
-            decision_period=config.decision_period or wrapper.get("decision_period", DEFAULT_DECISION_PERIOD),
-            network=wrapper.get("network", False),
-            past=wrapper.get("past", 0),
-        )
+    try:  # the features train() will build
+        features = hp.features(config.decision_period)
     except ValueError as error:
         raise ValueError(f"{config.hyperparams or config.algo}: env_wrapper: {error}") from None
-    base = config.base or wrapper.get("residual")
+    base = config.base or hp.wrapper.get("residual")
     if base:
         from baselines import POLICIES
 

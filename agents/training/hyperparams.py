@@ -41,6 +41,7 @@ import numpy as np
 import yaml
 
 from agents.smoothing import CorrectionFilter
+from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
 
 __all__ = [
     "ALGOS",
@@ -149,6 +150,19 @@ class Hyperparams:
     """The envs of an ``env_mixture`` entry (sbw-train's own key; empty for a single env)."""
     correction_filter: float | None = None
     """The ``correction_filter`` time constant (s; sbw-train's own key), or None for none."""
+
+    def features(self, decision_period: int | None = None) -> HistoryFeatures:
+        """The history features the ``env_wrapper`` block describes (``decision_period`` overrides its own).
+
+        A ``ValueError`` names the setting that makes no features.
+        """
+        w = self.wrapper
+        return HistoryFeatures(
+            history=w.get("history", DEFAULT_HISTORY),
+            decision_period=decision_period or w.get("decision_period", DEFAULT_DECISION_PERIOD),
+            network=w.get("network", False),
+            past=w.get("past", 0),
+        )
 
 
 @dataclass(frozen=True)

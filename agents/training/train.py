@@ -47,7 +47,7 @@ from agents.training.mixture import MixtureVecEnv
 from agents.training.validation import VALIDATION_SEEDS, ValidationCallback, summarize
 from agents.training.vec_env import SB3VecEnv
 from sbw_gym.evaluation import evaluate
-from sbw_gym.features import DEFAULT_DECISION_PERIOD, DEFAULT_HISTORY, HistoryFeatures
+from sbw_gym.features import HistoryFeatures
 from sbw_gym.files import atomic_path, write_text_atomic
 from sbw_gym.plans import HorizonPlan
 from sbw_gym.wrappers import horizon_plan
@@ -169,12 +169,7 @@ def train(config: TrainConfig) -> TrainResult:
     torch.set_num_threads(config.threads)
     hp = load_hyperparams(config.algo, config.env_id, config.hyperparams)
     wrapper = hp.wrapper
-    features = HistoryFeatures(
-        history=int(wrapper.get("history", DEFAULT_HISTORY)),
-        decision_period=config.decision_period or int(wrapper.get("decision_period", DEFAULT_DECISION_PERIOD)),
-        network=bool(wrapper.get("network", False)),
-        past=wrapper.get("past", 0),
-    )
+    features = hp.features(config.decision_period)
     plan = training_plan(config.env_id, hp.env_kwargs, features, wrapper)
     base = _base_name(config.base or wrapper.get("residual"))
     scale = config.residual_scale if config.residual_scale is not None else wrapper.get("residual_scale", 0.2)
