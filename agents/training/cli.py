@@ -254,13 +254,11 @@ def check(config: Any) -> None:
 
 def _check_init_features(init: Path, features: Any, source: object) -> None:
     """A ``ValueError`` where the network of ``init`` sees other features than ``features``, this run's."""
-    import json
-
-    from agents.registry import design_features
+    from agents.registry import ModelFileError, design_features, read_metadata
 
     try:
-        design = json.loads((init / "metadata.json").read_text()).get("agent", {}).get("design")
-    except (OSError, ValueError):
+        design = read_metadata(str(init)).get("agent", {}).get("design")
+    except ModelFileError:
         return  # a folder without readable metadata: the network's own shapes decide, in train()
     if not isinstance(design, dict):
         return
