@@ -1,0 +1,117 @@
+"""The delay sweep delay by delay: agents against the group's best classical controller, from a ``results.json``.
+
+::
+
+    python -m research.agents_v3.sweep_delays RESULTS_JSON --agents A [B ...] [--out FILE]
+
+The leaderboard's ``delay-sweep`` group runs the same seeded random references
+at each of its delays. For each delay: the best non-privileged classical
+controller of the whole group (as :mod:`research.agents_v3.groups` picks it),
+its mean error there, and each agent's mean error over it with the 95% paired
+bootstrap interval over that delay's episodes; the last column is the
+agents' mean (each episode's error averaged over them), as for seeds of one
+recipe. Everything printed is computed from the file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from leaderboard.intervals import ratio_interval
+from research.agents_v3.groups import _interval, classical
+from sbw_gym.files import write_text_atomic
+
+GROUP = "delay-sweep"
+
+
+def delay_errors(results: dict) -> dict[str, dict[float, dict[int, float]]]:
+    """The delay sweep's mean tracking errors (rad): policy -> delay (s) -> seed -> error."""
+    table: dict = defaultdict(lambda: defaultdict(dict))
+    for episode in results["episodes"]:
+        if episode["group"] == GROUP:
+            table[episode["policy"]][float(episode["delay"])][int(episode["seed"])] = float(
+                episode["metrics"]["mean_abs_error"]
+            )
+    return table
+
+
+def compare(results: dict, agents: list[str]) -> tuple[str, list[dict]]:
+    """The best classical controller's name and one row per delay (see the module docstring)."""
+    errors = delay_errors(results)
+    missing = [name for name in agents if name not in errors]
+    if missing:
+        raise ValueError(f"agents {missing} have no {GROUP} episodes in the results; they have {sorted(errors)}")
+    baselines = [name for name in classical(results) if name in errors]
+    if not baselines:
+        raise ValueError(f"the results have no non-privileged classical controller on {GROUP}")
+
+    def group_mean(name: str) -> float:
+        return float(np.mean([e for seeds in errors[name].values() for e in seeds.values()]))
+
+    best = min(baselines, key=group_mean)
+    rows = []
+    for delay in sorted(errors[best]):
+        seeds = sorted(errors[best][delay])
+        base = np.array([errors[best][delay][s] for s in seeds])
+        per_agent = np.array([[errors[name][delay][s] for s in seeds] for name in agents])
+        rows.append(
+            {
+                "delay": delay,
+                "best_error": float(base.mean()),
+                "ratios": [ratio_interval(e, base) for e in per_agent],
+                "mean": ratio_interval(per_agent.mean(axis=0), base),
+            }
+        )
+    return best, rows
+
+
+def report(best: str, rows: list[dict], agents: list[str], command: str) -> str:
+    """The markdown table of :func:`compare`'s rows."""
+    names = " | ".join(f"`{name}`" for name in agents)
+    lines = [
+        f"`{command}`",
+        "",
+        f"The delay sweep's mean tracking error over `{best}`'s (the group's best non-privileged classical "
+        f"controller) at each delay; 95% paired bootstrap intervals over the delay's episodes.",
+        "",
+        f"| delay (ms) | `{best}` (mrad) | {names} | mean |",
+        "|---:|---:|" + "---:|" * (len(agents) + 1),
+    ]
+    for row in rows:
+        cells = " | ".join(_interval(r) for r in row["ratios"])
+        lines.append(
+            f"| {1000 * row['delay']:g} | {1000 * row['best_error']:.2f} | {cells} | {_interval(row['mean'])} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print (and with --out write) the table of the agents named, delay by delay."""
+    argv = sys.argv[1:] if argv is None else argv
+    parser = argparse.ArgumentParser(
+        prog="python -m research.agents_v3.sweep_delays", description=__doc__.split("\n\n")[0]
+    )
+    parser.add_argument("results", type=Path, help="a leaderboard's results.json")
+    parser.add_argument("--agents", nargs="+", required=True, help="the agents, as named in the results")
+    parser.add_argument("--out", type=Path, help="also write the table here")
+    args = parser.parse_args(argv)
+    try:
+        results = json.loads(args.results.read_text())
+        best, rows = compare(results, args.agents)
+    except (OSError, ValueError, KeyError) as error:
+        parser.error(f"{args.results}: {error}")
+    text = report(best, rows, args.agents, " ".join(["python -m research.agents_v3.sweep_delays", *argv]))
+    print(text, end="")
+    if args.out:
+        write_text_atomic(args.out, text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
