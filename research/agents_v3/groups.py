@@ -122,24 +122,39 @@ def report(rows: list[dict], agents: list[str], command: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print (and with --out write) the table of the agents named against the best classical controller."""
+def table_main(argv: list[str] | None, prog: str, description: str, agents_help: str, table) -> int:
+    """A table command: read RESULTS_JSON, print ``table(results, agents, command)`` (and with --out write it).
+
+    A missing or malformed file, or agents the results lack, is one line and exit 2.
+    """
     argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(prog="python -m research.agents_v3.groups", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog=prog, description=description)
     parser.add_argument("results", type=Path, help="a leaderboard's results.json")
-    parser.add_argument("--agents", nargs="+", required=True, help="the seeds of one recipe, as named in the results")
+    parser.add_argument("--agents", nargs="+", required=True, help=agents_help)
     parser.add_argument("--out", type=Path, help="also write the table here")
     args = parser.parse_args(argv)
     try:
         results = json.loads(args.results.read_text())
-        rows, _ = compare(results, args.agents)
+        text = table(results, args.agents, " ".join([prog, *argv]))
     except (OSError, ValueError, KeyError) as error:
         parser.error(f"{args.results}: {error}")
-    text = report(rows, args.agents, " ".join(["python -m research.agents_v3.groups", *argv]))
     print(text, end="")
     if args.out:
         write_text_atomic(args.out, text)
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print (and with --out write) the table of the agents named against the best classical controller."""
+
+    def table(results: dict, agents: list[str], command: str) -> str:
+        rows, _ = compare(results, agents)
+        return report(rows, agents, command)
+
+    return table_main(
+        argv, "python -m research.agents_v3.groups", __doc__.split("\n\n")[0],
+        "the seeds of one recipe, as named in the results", table,
+    )  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -15,17 +15,12 @@ recipe. Everything printed is computed from the file.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 
 from leaderboard.intervals import ratio_interval
-from research.agents_v3.groups import _interval, classical
-from sbw_gym.files import write_text_atomic
+from research.agents_v3.groups import _interval, classical, table_main
 
 GROUP = "delay-sweep"
 
@@ -93,24 +88,14 @@ def report(best: str, rows: list[dict], agents: list[str], command: str) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Print (and with --out write) the table of the agents named, delay by delay."""
-    argv = sys.argv[1:] if argv is None else argv
-    parser = argparse.ArgumentParser(
-        prog="python -m research.agents_v3.sweep_delays", description=__doc__.split("\n\n")[0]
-    )
-    parser.add_argument("results", type=Path, help="a leaderboard's results.json")
-    parser.add_argument("--agents", nargs="+", required=True, help="the agents, as named in the results")
-    parser.add_argument("--out", type=Path, help="also write the table here")
-    args = parser.parse_args(argv)
-    try:
-        results = json.loads(args.results.read_text())
-        best, rows = compare(results, args.agents)
-    except (OSError, ValueError, KeyError) as error:
-        parser.error(f"{args.results}: {error}")
-    text = report(best, rows, args.agents, " ".join(["python -m research.agents_v3.sweep_delays", *argv]))
-    print(text, end="")
-    if args.out:
-        write_text_atomic(args.out, text)
-    return 0
+
+    def table(results: dict, agents: list[str], command: str) -> str:
+        return report(*compare(results, agents), agents, command)
+
+    return table_main(
+        argv, "python -m research.agents_v3.sweep_delays", __doc__.split("\n\n")[0],
+        "the agents, as named in the results", table,
+    )  # fmt: skip
 
 
 if __name__ == "__main__":
