@@ -52,6 +52,18 @@ def classical(results: dict) -> list[str]:
     return [name for name, about in results["about"].items() if about["kind"] == "baseline" and not about["privileged"]]
 
 
+def best_classical(results: dict, group: str, errors: dict | None = None) -> str:
+    """The group's best non-privileged classical controller: the least mean error over the group's episodes.
+
+    ``errors`` is :func:`episode_errors` of the results, when the caller has it already.
+    """
+    errors = episode_errors(results) if errors is None else errors
+    baselines = [name for name in classical(results) if group in errors.get(name, {})]
+    if not baselines:
+        raise ValueError(f"the results have no non-privileged classical controller on {group}")
+    return min(baselines, key=lambda name: np.mean(list(errors[name][group].values())))
+
+
 def compare(results: dict, agents: list[str]) -> tuple[list[dict], list[str]]:
     """One row per group (see the module docstring) and the group names, in the suite's order."""
     errors = episode_errors(results)
@@ -61,10 +73,9 @@ def compare(results: dict, agents: list[str]) -> tuple[list[dict], list[str]]:
     groups = list(dict.fromkeys(e["group"] for e in results["episodes"]))
     rows = []
     for group in groups:
-        baselines = {name: errors[name][group] for name in classical(results) if group in errors[name]}
-        best = min(baselines, key=lambda name: np.mean(list(baselines[name].values())))
-        keys = sorted(baselines[best])
-        base = np.array([baselines[best][k] for k in keys])
+        best = best_classical(results, group, errors)
+        keys = sorted(errors[best][group])
+        base = np.array([errors[best][group][k] for k in keys])
         per_agent = np.array([[errors[name][group][k] for k in keys] for name in agents])
         mean = per_agent.mean(axis=0)
         target = RANDOMIZED_TARGET if group in RANDOMIZED else TARGET

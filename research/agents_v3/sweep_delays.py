@@ -20,7 +20,7 @@ from collections import defaultdict
 import numpy as np
 
 from leaderboard.intervals import ratio_interval
-from research.agents_v3.groups import _interval, classical, table_main
+from research.agents_v3.groups import _interval, best_classical, table_main
 
 GROUP = "delay-sweep"
 
@@ -42,14 +42,7 @@ def compare(results: dict, agents: list[str]) -> tuple[str, list[dict]]:
     missing = [name for name in agents if name not in errors]
     if missing:
         raise ValueError(f"agents {missing} have no {GROUP} episodes in the results; they have {sorted(errors)}")
-    baselines = [name for name in classical(results) if name in errors]
-    if not baselines:
-        raise ValueError(f"the results have no non-privileged classical controller on {GROUP}")
-
-    def group_mean(name: str) -> float:
-        return float(np.mean([e for seeds in errors[name].values() for e in seeds.values()]))
-
-    best = min(baselines, key=group_mean)
+    best = best_classical(results, GROUP)
     rows = []
     for delay in sorted(errors[best]):
         seeds = sorted(errors[best][delay])

@@ -66,3 +66,10 @@ def test_the_table_and_its_errors(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(path), "--agents", "missing"])
     assert "agents ['missing'] have no delay-sweep episodes" in capsys.readouterr().err
+
+
+def test_results_without_a_classical_controller_are_refused():
+    results = _results()
+    results["episodes"] = [e for e in results["episodes"] if e["policy"] in ("a", "oracle")]
+    with pytest.raises(ValueError, match="no non-privileged classical controller on delay-sweep"):
+        compare(results, ["a"])
