@@ -20,6 +20,7 @@ Everything printed is computed from the file.
 from __future__ import annotations
 
 from itertools import combinations
+from math import comb
 
 import numpy as np
 
@@ -61,7 +62,7 @@ def draws(results: dict, agents: list[str]) -> tuple[list[dict], float]:
 def report(rows: list[dict], every: float, agents: list[str], command: str) -> str:
     """The markdown table of :func:`draws`' rows."""
     names = " | ".join(f"`{name}`" for name in agents)
-    count = len(list(combinations(agents, DRAW)))
+    count = comb(len(agents), DRAW)
     lines = [
         f"`{command}`",
         "",
