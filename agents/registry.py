@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.ensemble import DecisionMean, check_members
 from agents.plants import plant_network
 from agents.policy import AgentPolicy
 from agents.smoothing import CorrectionFilter
@@ -271,7 +272,9 @@ def agent_policy(
     """The policy that metadata ``meta`` (its ``algo`` and ``agent`` block) describes, for ``env``.
 
     ``model`` is the network's ``.zip``; ``normalization`` the ``vecnormalize.pkl``
-    read when ``agent.normalize_obs`` is set. See :func:`load` for ``env``.
+    read when ``agent.normalize_obs`` is set. An ensemble (``agent.members``,
+    :mod:`agents.ensemble`) reads its members from ``model``'s folder instead.
+    See :func:`load` for ``env``.
     """
     agent = meta["agent"]
     features = design_features(agent["design"])
@@ -285,12 +288,15 @@ def agent_policy(
         from agents.residual import base_controller
 
         base = base_controller(env, agent["base"])
-    network = load_network(meta["algo"], model)
     normalize = None
-    if agent.get("normalize_obs"):
-        if normalization is None:
-            raise ModelFileError(f"model file {model} was trained on normalized observations: no vecnormalize.pkl")
-        normalize = _normalization(normalization)
+    if agent.get("members") is not None:
+        network = DecisionMean(_members(meta, model.parent), name)
+    else:
+        network = load_network(meta["algo"], model)
+        if agent.get("normalize_obs"):
+            if normalization is None:
+                raise ModelFileError(f"model file {model} was trained on normalized observations: no vecnormalize.pkl")
+            normalize = _normalization(normalization)
     scale = float(agent.get("residual_scale") or 0.0)
     plan = HorizonPlan(**agent["plan"]) if agent.get("plan") else None
     try:
@@ -303,6 +309,31 @@ def agent_policy(
         network, features, normalize, env, base, scale, name, plan=plan, supervisor=supervisor,
         correction_filter=smoothing,
     )  # fmt: skip
+
+
+def _members(meta: dict[str, Any], folder: Path) -> list[tuple[Any, tuple | None]]:
+    """Each member network of the ensemble in ``folder`` (``meta``), with its statistics (:mod:`agents.ensemble`).
+
+    A member must share the ensemble's algorithm and observation design: the features it is handed are the ensemble's.
+    """
+    source = str(folder / "metadata.json")
+    members = []
+    for sub in check_members(meta["agent"]["members"], source):
+        path = folder / sub
+        if not (path / "metadata.json").is_file():
+            raise ModelFileError(f"model file {path / 'metadata.json'} is missing")
+        member = read_metadata(str(path))
+        for key, theirs, ours in (
+            ("algo", member.get("algo"), meta.get("algo")),
+            ("agent.design", (member.get("agent") or {}).get("design"), meta["agent"].get("design")),
+        ):
+            if theirs != ours:
+                raise ValueError(
+                    f"{path / 'metadata.json'}: a member's {key} must be the ensemble's {ours!r}, got {theirs!r}"
+                )
+        statistics = _normalization(path / "vecnormalize.pkl") if member["agent"].get("normalize_obs") else None
+        members.append((load_network(member["algo"], path / "model.zip"), statistics))
+    return members
 
 
 def make(env: object, name: str) -> AgentPolicy:

@@ -115,16 +115,21 @@ def test_acting_settings_are_what_the_policy_uses_and_nothing_else(model_dir):
     assert acting_settings({**meta, "algo": "td3"})["algo"] == "td3"
 
 
-@pytest.mark.parametrize("name", agents.available())
-def test_a_network_loaded_to_act_is_sb3_s_loaded_model_bit_for_bit(name):
+# Every network a shipped model acts with: its own, its plants' and its ensemble members'.
+NETWORKS = sorted(str(p.relative_to(agents.MODELS_DIR)) for p in agents.MODELS_DIR.rglob("model.zip"))
+
+
+@pytest.mark.parametrize("network", NETWORKS)
+def test_a_network_loaded_to_act_is_sb3_s_loaded_model_bit_for_bit(network):
     """The policy alone (no algorithm, no optimizer) acts as SB3's ``load(path).policy`` does."""
     from agents.algorithms import algorithm_class
     from agents.policy import deterministic_actions
-    from agents.registry import _acting_network, read_metadata
+    from agents.registry import _acting_network
 
-    path = agents.registry._model_dir(name, None) / "model.zip"
+    path = agents.MODELS_DIR / network
     light = _acting_network(path)
-    full = algorithm_class(read_metadata(name)["algo"]).load(path, device="cpu").policy
+    algo = json.loads((path.parent / "metadata.json").read_text())["algo"]
+    full = algorithm_class(algo).load(path, device="cpu").policy
     assert type(light) is type(full)
     for (key, a), (other, b) in zip(light.state_dict().items(), full.state_dict().items(), strict=True):
         assert key == other and a.equal(b), key
