@@ -30,12 +30,15 @@ DRAW = 3
 """Seeds per draw: the issue's "the mean of at least three seeds"."""
 
 
-def draws(results: dict, agents: list[str]) -> tuple[list[dict], float]:
-    """One row per group and the share of the draws that meet every target at once."""
+def draws(results: dict, agents: list[str], picks: list[tuple[int, ...]] | None = None) -> tuple[list[dict], float]:
+    """One row per group and the share of the draws that meet every target at once.
+
+    ``picks`` are the draws, as indices into ``agents`` (default: every :data:`DRAW` of them).
+    """
     if len(set(agents)) != len(agents) or len(agents) <= DRAW:
         raise ValueError(f"--agents must name more than {DRAW} distinct seeds, got {agents}")
     rows, _ = compare(results, agents)
-    picks = list(combinations(range(len(agents)), DRAW))
+    picks = list(combinations(range(len(agents)), DRAW)) if picks is None else picks
     met_all = np.ones(len(picks), dtype=bool)
     out = []
     for row in rows:
@@ -59,16 +62,16 @@ def draws(results: dict, agents: list[str]) -> tuple[list[dict], float]:
     return out, float(met_all.mean())
 
 
-def report(rows: list[dict], every: float, agents: list[str], command: str) -> str:
-    """The markdown table of :func:`draws`' rows."""
+def report(rows: list[dict], every: float, agents: list[str], command: str, drawn: str | None = None) -> str:
+    """The markdown table of :func:`draws`' rows; ``drawn`` says what the draws were (default: every three)."""
     names = " | ".join(f"`{name}`" for name in agents)
-    count = comb(len(agents), DRAW)
+    drawn = drawn or f"the {comb(len(agents), DRAW)} draws of {DRAW} of the {len(agents)} seeds"
     lines = [
         f"`{command}`",
         "",
         f"Each seed's mean tracking error over the group's best non-privileged classical controller's; the seeds' "
-        f"mean and standard deviation; over the {count} draws of {DRAW} of the {len(agents)} seeds, the least and "
-        f"greatest {DRAW}-seed mean and the share of draws whose mean meets the target.",
+        f"mean and standard deviation; over {drawn}, the least and greatest {DRAW}-seed mean and the share of draws "
+        "whose mean meets the target.",
         "",
         f"| group (episodes) | best classical | {names} | mean | std | {DRAW}-seed means | target | draws met |",
         "|---|---|" + "---:|" * len(agents) + "---:|---:|---|---:|---:|",
