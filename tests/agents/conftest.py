@@ -18,3 +18,17 @@ def write_yaml(tmp_path, log_std_init, history=150):
         "  n_steps: 32\n  batch_size: 64\n  n_epochs: 2\n"
     )
     return path
+
+
+def closed_loop(policy, env, steps: int = 300):
+    """The commands ``policy`` sends the single env ``env`` in closed loop over ``steps`` control steps from seed 3."""
+    import numpy as np
+
+    obs, _ = env.reset(seed=3)
+    policy.reset()
+    out = []
+    for _ in range(steps):
+        action = policy.predict(obs[None])[0].reshape(env.action_space.shape)
+        obs, *_ = env.step(action)
+        out.append(action.copy())
+    return np.array(out)

@@ -15,6 +15,7 @@ import agents
 from agents.ensemble import DecisionMean, check_members
 from agents.registry import MODELS_DIR, ModelFileError, load_network
 from agents.saved import load_saved
+from tests.agents.conftest import closed_loop
 
 EVERY = MODELS_DIR / "ppo-residual-every"
 
@@ -42,23 +43,12 @@ def _ensemble(tmp_path: Path, *members: Path, **agent: object) -> Path:
     return folder
 
 
-def _actions(policy, env, steps: int = 300) -> np.ndarray:
-    obs, _ = env.reset(seed=3)
-    policy.reset()
-    out = []
-    for _ in range(steps):
-        action = policy.predict(obs[None])[0].reshape(env.action_space.shape)
-        obs, *_ = env.step(action)
-        out.append(action.copy())
-    return np.array(out)
-
-
 @pytest.mark.parametrize("loader", [agents.load, load_saved], ids=["agents.load", "load_saved"])
 def test_an_ensemble_of_one_network_twice_acts_as_that_network_alone_bit_for_bit(tmp_path, loader):
     folder = _ensemble(tmp_path, EVERY, EVERY)
     env = gym.make("sbw_gym/SteerByWireJitter-v1")
     alone = agents.registry.load_own("ppo-residual-every", env)
-    np.testing.assert_array_equal(_actions(loader(str(folder), env), env), _actions(alone, env))
+    np.testing.assert_array_equal(closed_loop(loader(str(folder), env), env), closed_loop(alone, env))
 
 
 def test_an_ensemble_decides_the_mean_of_its_members_as_sb3_decides_them():
@@ -124,3 +114,13 @@ def test_a_member_missing_or_of_another_design_is_named(tmp_path):
     shutil.rmtree(folder / "member-2")
     with pytest.raises(ModelFileError, match=r"model file .*member-2/metadata.json is missing"):
         agents.load(str(folder), env)
+
+
+def test_the_shipped_pair_acts_on_the_bench_with_its_bench_ensemble():
+    """``ppo-residual-pair``'s ``bench/`` is an ensemble too: its members' bench networks, averaged."""
+    pair = MODELS_DIR / "ppo-residual-pair"
+    bench, sim = gym.make("sbw_gym/SteerByWireBench-v1"), gym.make("sbw_gym/SteerByWire-v2")
+    on_bench = closed_loop(agents.load("ppo-residual-pair", bench), bench)
+    np.testing.assert_array_equal(on_bench, closed_loop(agents.load(str(pair / "bench"), bench), bench))
+    assert np.abs(on_bench - closed_loop(agents.registry.load_own("ppo-residual-pair", bench), bench)).max() > 1e-3
+    assert isinstance(agents.load("ppo-residual-pair", sim).model, DecisionMean)

@@ -13,6 +13,7 @@ import agents
 from agents.plants import check_plants, plant_network
 from agents.registry import MODELS_DIR, ModelFileError
 from agents.saved import load_saved
+from tests.agents.conftest import closed_loop
 
 SOURCE = "m/metadata.json"
 META = {"agent": {"plants": {"bench": "bench"}}}
@@ -55,35 +56,24 @@ def _model(tmp_path: Path, own: str, bench: str | None) -> Path:
     return folder
 
 
-def _actions(policy, env, steps: int = 300) -> np.ndarray:
-    obs, _ = env.reset(seed=3)
-    policy.reset()
-    out = []
-    for _ in range(steps):
-        action = policy.predict(obs[None])[0].reshape(env.action_space.shape)
-        obs, *_ = env.step(action)
-        out.append(action.copy())
-    return np.array(out)
-
-
 @pytest.mark.parametrize("loader", [agents.load, load_saved], ids=["agents.load", "load_saved"])
 def test_a_model_acts_with_its_bench_network_on_the_bench_and_with_its_own_elsewhere(tmp_path, loader):
     folder = _model(tmp_path, "ppo-residual-all", "ppo-residual-lqr")
     bench, sim = gym.make("sbw_gym/SteerByWireBench-v1"), gym.make("sbw_gym/SteerByWire-v2")
-    composite_bench = _actions(loader(str(folder), bench), bench)
-    np.testing.assert_array_equal(composite_bench, _actions(agents.load("ppo-residual-lqr", bench), bench))
+    composite_bench = closed_loop(loader(str(folder), bench), bench)
+    np.testing.assert_array_equal(composite_bench, closed_loop(agents.load("ppo-residual-lqr", bench), bench))
     # The bench network differs from the model's own there, so the test tells the two apart.
-    assert np.abs(composite_bench - _actions(agents.load("ppo-residual-all", bench), bench)).max() > 1e-3
+    assert np.abs(composite_bench - closed_loop(agents.load("ppo-residual-all", bench), bench)).max() > 1e-3
     np.testing.assert_array_equal(
-        _actions(loader(str(folder), sim), sim), _actions(agents.load("ppo-residual-all", sim), sim)
+        closed_loop(loader(str(folder), sim), sim), closed_loop(agents.load("ppo-residual-all", sim), sim)
     )
 
 
 def test_the_shipped_every_condition_agent_acts_on_the_bench_with_its_bench_network():
     bench = gym.make("sbw_gym/SteerByWireBench-v1")
     np.testing.assert_array_equal(
-        _actions(agents.load("ppo-residual-every", bench), bench),
-        _actions(agents.load(str(MODELS_DIR / "ppo-residual-every" / "bench"), bench), bench),
+        closed_loop(agents.load("ppo-residual-every", bench), bench),
+        closed_loop(agents.load(str(MODELS_DIR / "ppo-residual-every" / "bench"), bench), bench),
     )
     assert agents.load("ppo-residual-every", bench).correction_filter is not None
 
@@ -106,7 +96,7 @@ def test_load_own_acts_with_the_model_s_own_network_on_every_plant_and_the_setti
     del meta["agent"]["plants"]
     (own / "metadata.json").write_text(json.dumps(meta))
     np.testing.assert_array_equal(
-        _actions(load_own("ppo-residual-every", bench), bench), _actions(agents.load(str(own), bench), bench)
+        closed_loop(load_own("ppo-residual-every", bench), bench), closed_loop(agents.load(str(own), bench), bench)
     )
     policy = load_own("ppo-residual-every", bench, supervisor=None, correction_filter={"time_constant": 0.05})
     assert policy.supervisor is None and policy.correction_filter.time_constant == 0.05
