@@ -11,15 +11,16 @@ as ``research.agents_v3.bench_network`` writes it. ``--out`` becomes an
 ensemble model folder: the members' own networks in ``member-1/``, ... (their
 files as they are, their metadata without ``plants``) acting with the first
 agent's settings (base, bound, supervisor), and in ``bench/`` an ensemble of
-their bench networks. The bench ensemble's supervisor (on or off) and correction filter (one of
-``--filters``, time constants, 0: none) are the pair with the least mean error on the first
+their bench networks. The agents must share their acting settings but for the
+bench networks' supervisor and correction filter: the bench ensemble's own are
+the pair (the first agent's supervisor on or off, a filter of ``--filters``,
+time constants, 0: none) with the least mean error on the first
 ``--episodes`` validation episodes of ``SteerByWireBenchRandom-v1``
 (``agents.training.selection.SELECTION_SEEDS``: no training seed, no
-leaderboard seed, no bench reference), as for one agent's bench network. The
-agents must share their acting settings but for the bench network's supervisor
-and filter, which the mean's own pick replaces (with and without the first
-agent's supervisor, as ``bench_network`` picks them). Prints that table (markdown). The folder is replaced
-whole, never half written.
+leaderboard seed, no bench reference), as ``bench_network`` picks one agent's.
+Prints that table (markdown). The folder is replaced whole, never half
+written; an agent without a bench network, or whose settings differ, is one
+line and exit 2.
 """
 
 from __future__ import annotations
@@ -53,6 +54,14 @@ def _meta(folder: Path) -> dict:
     if not path.is_file():
         raise ValueError(f"agents must be model folders with a metadata.json, got {str(folder)!r}")
     return json.loads(path.read_text())
+
+
+def _bench(folder: Path, meta: dict) -> Path:
+    """The agent's bench network folder (``agent.plants["bench"]``)."""
+    sub = (meta["agent"].get("plants") or {}).get("bench")
+    if not sub:
+        raise ValueError(f"agents must have a bench network (agent.plants.bench), {folder} has none")
+    return folder / sub
 
 
 def ensemble_meta(metas: list[dict], names: list[str], sources: list[str], picked: tuple[str, ...] = ()) -> dict:
@@ -122,23 +131,20 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"agents: an ensemble needs two or more, got {len(args.agents)}")
     if not 1 <= args.episodes <= len(SELECTION_SEEDS):
         parser.error(f"--episodes must be 1-{len(SELECTION_SEEDS)}, got {args.episodes}")
+    names = [f"member-{i + 1}" for i in range(len(args.agents))]
+    sources = [str(folder) for folder in args.agents]
     try:
         filters = [float(f) for f in args.filters.split(",")]
         metas = [_meta(folder) for folder in args.agents]
-        benches = [
-            folder / (meta["agent"].get("plants") or {}).get("bench", "")
-            for folder, meta in zip(args.agents, metas, strict=True)
-        ]
+        benches = [_bench(folder, meta) for folder, meta in zip(args.agents, metas, strict=True)]
         bench_metas = [_meta(folder) for folder in benches]
+        meta = ensemble_meta(metas, names, sources)
+        bench = ensemble_meta(bench_metas, names, [str(folder) for folder in benches], PICKED)
     except ValueError as error:
         parser.error(str(error))
-    names = [f"member-{i + 1}" for i in range(len(args.agents))]
-    sources = [str(folder) for folder in args.agents]
     command = f"python -m research.agents_v3.ensemble {' '.join(argv if argv is not None else sys.argv[1:])}"
-    meta = {**ensemble_meta(metas, names, sources), "name": args.out.name, "command": command}
-    meta["validation"] = {"seeds": metas[0]["validation"]["seeds"]}
+    meta.update(name=args.out.name, command=command, validation={"seeds": metas[0]["validation"]["seeds"]})
     meta["agent"]["plants"] = {"bench": "bench"}
-    bench = ensemble_meta(bench_metas, names, [str(folder) for folder in benches], PICKED)
     supervisor = meta["agent"].get("supervisor")
     seeds = list(SELECTION_SEEDS[: args.episodes])
     best = 1e3 * episode_errors(lambda env: make_policy(BEST, env), ENV, seeds)[0].mean()
