@@ -30,6 +30,7 @@ import argparse
 import json
 import shutil
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import gymnasium as gym
@@ -68,6 +69,18 @@ def staged_candidates(parent: Path, runs: str, every: int) -> list[tuple[str, in
             out += [(run.replace("+", " + "), before + c.timesteps, c, meta) for c in candidates(stage, every)]
             before += int(meta["timesteps"])
     return out
+
+
+def acting_variants(meta: dict, supervisor: dict | None, filters: list[float]) -> Iterator[tuple[bool, float, dict]]:
+    """(supervised, filter, metadata) of each bench acting setting tried for a network acting as ``meta`` says.
+
+    Without ``supervisor`` and, if given one, with it; each with every correction filter of ``filters`` (0: none).
+    """
+    for supervised in (False, True) if supervisor else (False,):
+        for lag in filters:
+            smoothing = CorrectionFilter(lag).to_dict() if lag > 0 else None
+            settings = {"supervisor": supervisor if supervised else None, "correction_filter": smoothing}
+            yield supervised, lag, {**meta, "agent": {**meta["agent"], **settings}}
 
 
 def errors(meta: dict, candidate: object, seeds: list[int]) -> np.ndarray:
@@ -118,12 +131,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     filters = [float(f) for f in args.filters.split(",")]
     for run, decisions, candidate, meta in staged_candidates(parent, args.stages, args.every):
-        for supervised in (False, True) if supervisor else (False,):
-            for lag in filters:
-                acting = {**meta, "agent": {**meta["agent"], "supervisor": supervisor if supervised else None}}
-                acting["agent"]["correction_filter"] = CorrectionFilter(lag).to_dict() if lag > 0 else None
-                error = float(errors(acting, candidate, seeds).mean())
-                rows.append((error, run, decisions, supervised, lag, candidate, acting))
+        for supervised, lag, acting in acting_variants(meta, supervisor, filters):
+            error = float(errors(acting, candidate, seeds).mean())
+            rows.append((error, run, decisions, supervised, lag, candidate, acting))
     pick = min(rows, key=lambda r: r[0])
     print(f"`python -m research.agents_v3.bench_network {' '.join(argv if argv is not None else sys.argv[1:])}`")
     print()

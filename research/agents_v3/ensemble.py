@@ -35,10 +35,9 @@ from pathlib import Path
 import gymnasium as gym
 
 from agents.registry import acting_settings, agent_policy
-from agents.smoothing import CorrectionFilter
 from agents.training.selection import SELECTION_SEEDS, episode_errors
 from agents.training.train import record_shipped
-from research.agents_v3.bench_network import BEST, ENV
+from research.agents_v3.bench_network import BEST, ENV, acting_variants
 from sbw_gym.files import atomic_folder
 
 #: The bench ensemble's acting settings picked on validation, as for one agent's bench network (the members'
@@ -151,12 +150,8 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with tempfile.TemporaryDirectory() as scratch:
         write_members(Path(scratch), benches, bench_metas, names)
-        for supervised in (False, True) if supervisor else (False,):
-            for lag in filters:
-                smoothing = CorrectionFilter(lag).to_dict() if lag > 0 else None
-                settings = {"supervisor": supervisor if supervised else None, "correction_filter": smoothing}
-                acting = {**bench, "agent": {**bench["agent"], **settings}}
-                rows.append((bench_errors(acting, Path(scratch), seeds), supervised, lag, acting))
+        for supervised, lag, acting in acting_variants(bench, supervisor, filters):
+            rows.append((bench_errors(acting, Path(scratch), seeds), supervised, lag, acting))
     pick = min(rows, key=lambda row: row[0])
     error, supervised, lag, acting = pick
     because = (
